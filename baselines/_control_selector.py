@@ -33,8 +33,7 @@ import torch
 from phyplan_envs.tasks import TASKS
 from phyplan_agents import Action, Agent, AgentCapabilities, ConstructionControls, EnvFactory, Observation, \
     TaskDescription
-# Importing the planning package also keeps torch from importing triton, which crashes a process in
-# which the envs have set up EGL (see phyplan_agents/planning/__init__.py); every agent here trains with torch.
+# Importing the planning package also keeps torch from importing triton (phyplan_agents.torch_setup).
 from phyplan_agents.planning import RewardCorrection
 
 

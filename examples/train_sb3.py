@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import sys
 import time
 from collections.abc import Sequence
 
@@ -33,10 +32,9 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-# torch.optim imports triton when it is installed, and importing triton after the envs have set up
-# Mesa's EGL (headless) crashes the process; triton needs a GPU, so without one hide it from torch.
-if not torch.cuda.is_available():
-    sys.modules.setdefault("triton", None)
+from phyplan_agents.torch_setup import hide_triton_without_gpu
+
+hide_triton_without_gpu()  # before stable-baselines3 imports torch.optim
 
 from gymnasium.wrappers import FlattenObservation, RescaleAction  # noqa: E402
 from stable_baselines3 import A2C, DQN, PPO, SAC, TD3  # noqa: E402

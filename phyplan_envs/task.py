@@ -174,6 +174,14 @@ class Task:
         """Base point (x, y, surface z) of a ``surface`` slot, given the extra controls."""
         raise NotImplementedError(f"{self.name} has no surface slot {slot_index}")
 
+    def placement_at(self, slot_index: int, xy: np.ndarray) -> dict[str, float]:
+        """The extra controls that put ``slot_index``'s anchor at (or nearest to) floor point ``xy``.
+
+        The inverse of :meth:`slot_anchor` for slots placed by extra controls; ``{}`` for slots with a
+        fixed place. The oracle search uses it to put a tool where the object would otherwise land.
+        """
+        return {}
+
     def object_start(self, extras: dict[str, float]) -> np.ndarray:
         """The object's centre when it is released (Bounce: set by the drop height)."""
         return np.array(self.object.start, dtype=float)

@@ -31,3 +31,11 @@ def env(env_id):
     environment = gym.make(env_id)
     yield environment
     environment.close()
+
+
+@pytest.fixture(scope="module")
+def launch_env():
+    """One Launch env per test module (the learning baselines' tests play on it)."""
+    env = gym.make("phyplan/Launch-v0")
+    yield env
+    env.close()

@@ -14,31 +14,7 @@ from baselines._gp import ExactGP
 from baselines.dqn_agent import DQNAgent, DQNConfig
 from phyplan_agents import UnitSpec, get_agent, results, run_unit
 from phyplan_agents.protocol import check_action, check_agent
-
-LAUNCH = "phyplan/Launch-v0"
-
-
-class CountingFactory:
-    """A ``make_env`` that counts the real trials of the envs it built."""
-
-    def __init__(self, env_id: str = LAUNCH):
-        self.env_id, self.steps = env_id, 0
-
-    def __call__(self, **kwargs):
-        env = gym.make(self.env_id, **kwargs)
-        original_step = env.step
-
-        def counted(action):
-            self.steps += 1
-            return original_step(action)
-
-        env.step = counted
-        return env
-
-
-def refuse_env(**kwargs):
-    raise AssertionError("a cached model must load without building an env")
-
+from learning_agents import LAUNCH, CountingFactory, refuse_env
 
 def tiny_config(**overrides) -> DQNConfig:
     options = dict(hidden_size=32, train_steps=200, candidates=200, gp_iterations=10, cache_dir=None)
@@ -54,13 +30,6 @@ def fitted() -> tuple[DQNAgent, CountingFactory]:
     agent, factory = DQNAgent(tiny_config()), CountingFactory()
     agent.fit(LAUNCH, budget=60, seed=0, make_env=factory)
     return agent, factory
-
-
-@pytest.fixture(scope="module")
-def launch_env():
-    env = gym.make(LAUNCH)
-    yield env
-    env.close()
 
 
 @pytest.fixture

@@ -1,6 +1,5 @@
 """The MBPO baseline: its policy really trains through the GP mean (the original silently did not),
 each context adapts the GP and the controls, contexts do not leak into each other, the model is cached."""
-import gymnasium as gym
 import numpy as np
 import pytest
 import torch
@@ -8,7 +7,7 @@ import torch
 from baselines.mbpo_agent import MBPOAgent, MBPOConfig, Policy, policy_loss, predicted_reward
 from phyplan_agents import UnitSpec, get_agent, results, run_unit
 from phyplan_agents.protocol import check_action, check_agent
-from test_dqn_agent import LAUNCH, CountingFactory, refuse_env
+from learning_agents import LAUNCH, CountingFactory, refuse_env
 
 
 def tiny_config(**overrides) -> MBPOConfig:
@@ -26,13 +25,6 @@ def fitted() -> tuple[MBPOAgent, CountingFactory]:
     agent, factory = MBPOAgent(tiny_config()), CountingFactory()
     agent.fit(LAUNCH, budget=50, seed=0, make_env=factory)
     return agent, factory
-
-
-@pytest.fixture(scope="module")
-def launch_env():
-    env = gym.make(LAUNCH)
-    yield env
-    env.close()
 
 
 def training_goals(agent: MBPOAgent) -> torch.Tensor:

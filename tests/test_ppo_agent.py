@@ -1,13 +1,12 @@
 """The PPO baseline: SB3 PPO within the fit budget on the reference construction, the policy's mean
 first, then GP-UCB among policy samples; cached as SB3 zips."""
-import gymnasium as gym
 import numpy as np
 import pytest
 
 from baselines.ppo_agent import PPOAgent, PPOConfig, make_training_env
 from phyplan_agents import UnitSpec, get_agent, results, run_unit
 from phyplan_agents.protocol import check_action, check_agent
-from test_dqn_agent import LAUNCH, CountingFactory, refuse_env
+from learning_agents import LAUNCH, CountingFactory, refuse_env
 
 
 def tiny_config(**overrides) -> PPOConfig:
@@ -25,13 +24,6 @@ def fitted() -> tuple[PPOAgent, CountingFactory]:
     agent, factory = PPOAgent(tiny_config()), CountingFactory()
     agent.fit(LAUNCH, budget=40, seed=0, make_env=factory)
     return agent, factory
-
-
-@pytest.fixture(scope="module")
-def launch_env():
-    env = gym.make(LAUNCH)
-    yield env
-    env.close()
 
 
 def test_training_runs_whole_rollouts_within_the_budget(fitted):

@@ -23,6 +23,32 @@ def best_rewards(name: str, construction, goals, pool: int, budget: int) -> list
     return [search.best_for_goal(goal, budget=budget, target=SOLVED)[0] for goal in goals]
 
 
+@pytest.mark.parametrize("name, point", [("Ricochet", (-0.3, -0.4)), ("Ricochet", (-0.5, 0.2)),
+                                         ("Bridge", (-0.2, -0.3)), ("Bridge", (-0.375, 0.0))])
+def test_placement_at_puts_the_slot_anchor_on_the_point(name, point):
+    task = phyplan_envs.TASKS[name]()
+    extras = {c.name: 0.5 * (c.low + c.high) for c in task.extra_controls}
+    extras.update(task.placement_at(1, np.array(point)))
+    anchor = task.slot_anchor(1, extras)[:2]
+    if name == "Ricochet":  # (r, alpha) reach every point of the x <= 0 half-annulus
+        np.testing.assert_allclose(anchor, point, atol=1e-12)
+    else:  # only alpha is free: the anchor is on the slot circle, in the point's direction
+        np.testing.assert_allclose(anchor / np.linalg.norm(anchor), np.array(point) / np.linalg.norm(point), atol=1e-12)
+    assert task.placement_at(0, np.array(point)) == {}  # slot 1 has a fixed place
+
+
+def test_an_anchored_search_places_the_wedge_on_the_balls_path():
+    env = phyplan_envs.PhyPlanEnv("Ricochet")
+    search = ControlSearch(env, (12, 6), pool_size=8, seed=0)
+    assert search.anchored_slots == (1,) and search.pool_anchored.sum() == 4
+    assert search.trials == 8 + 4  # one probe per anchored candidate, counted
+    unit = search.pool[1]
+    controls = search.controls(unit, anchored=True)
+    landing = search._trial((12, 0), controls, (4.5, 4.5))
+    anchor = env.task.slot_anchor(1, {"slot2_radius": controls[8], "slot2_angle": controls[9]})[:2]
+    assert np.linalg.norm(anchor - landing) < 0.2 * 0.8 + 0.2 * np.pi * np.linalg.norm(landing) + 1e-9
+
+
 @pytest.mark.parametrize("name", ["Launch", "Bounce"])
 def test_reference_construction_solves_a_few_goals(name):
     task = phyplan_envs.TASKS[name]()

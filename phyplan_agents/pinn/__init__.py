@@ -11,15 +11,9 @@ Shipped models load with :func:`load_skill` and :func:`load_collision_model`.
 """
 from __future__ import annotations
 
-import sys
+from phyplan_agents.torch_setup import hide_triton_without_gpu
 
-import torch
-
-# torch.optim imports triton when it is installed; on this project's CPU machines importing triton
-# after dm_control has initialised Mesa's EGL (``import phyplan_envs`` does, headless) crashes the
-# process (both bundle LLVM). Triton needs a GPU, so without one hide it from torch.
-if not torch.cuda.is_available():
-    sys.modules.setdefault("triton", None)
+hide_triton_without_gpu()
 
 from phyplan_agents.pinn.collision import CollisionModel  # noqa: E402
 from phyplan_agents.pinn.skills import SkillPINN, SkillSpec, slide_spec, swing_spec, throw_spec  # noqa: E402

@@ -12,15 +12,9 @@ The agents built from them are in :mod:`phyplan_agents.phyplan_agent`; see ``doc
 """
 from __future__ import annotations
 
-import sys
+from phyplan_agents.torch_setup import hide_triton_without_gpu
 
-import torch
-
-# As in phyplan_agents.pinn: torch.optim imports triton when it is installed, and importing triton
-# after dm_control has initialised Mesa's EGL (``import phyplan_envs``, headless) crashes the process.
-# Triton needs a GPU, so without one hide it from torch.
-if not torch.cuda.is_available():
-    sys.modules.setdefault("triton", None)
+hide_triton_without_gpu()
 
 # The first torch optimiser of a process imports torch._dynamo (5-8 s here): import it with this
 # package, so that an agent pays it when it is built, not inside its first context's reasoning time.

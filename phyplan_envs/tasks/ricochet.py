@@ -73,3 +73,11 @@ class Ricochet(Task):
     def slot_anchor(self, slot_index: int, extras: dict[str, float]) -> np.ndarray:
         r, alpha = extras["slot2_radius"], extras["slot2_angle"]
         return np.array([r * math.cos(alpha), r * math.sin(alpha), 0.0])
+
+    def placement_at(self, slot_index: int, xy: np.ndarray) -> dict[str, float]:
+        if slot_index != 1:  # slot 1 (the pillar top / above the puck) has a fixed place
+            return {}
+        x, y = xy
+        alpha = math.atan2(y, x) % (2 * math.pi)
+        return {SLOT2_RADIUS.name: float(np.clip(math.hypot(x, y), SLOT2_RADIUS.low, SLOT2_RADIUS.high)),
+                SLOT2_ANGLE.name: float(np.clip(alpha, SLOT2_ANGLE.low, SLOT2_ANGLE.high))}
