@@ -5,9 +5,11 @@ construction uses (``TaskDescription.controls_used_by``), normalised to [0, 1]:
 
 1. a *pool* of uniformly random control vectors, simulated once with the goal moved out of the way
    (outcomes do not depend on the goal, except through the goal box's walls), shared by all goals;
-2. per goal, a multi-start local search: from the pool's best candidates for that goal, Gaussian
-   perturbations with a shrinking radius, on trials with the real goal in place, until the reward
-   reaches ``target`` or the budget is spent.
+2. per goal, a multi-start local search on trials with the real goal in place: from the candidates
+   simulated so far (the pool's and earlier goals') that landed nearest to the goal, trust-region
+   Gauss-Newton steps that move the outcome xy onto the goal, until the reward reaches ``target``
+   or the budget is spent. Outcomes are piecewise smooth in the controls (they jump where a
+   contact starts or ends), which a trust region handles.
 
 A tool in a slot that extra controls place (Ricochet's wedge, Bridge's bridge: the object must hit
 it) is a needle for uniform sampling: the object flies or slides past it almost always. So such a
@@ -28,6 +30,7 @@ from phyplan_envs.env import PhyPlanEnv, reward
 
 FAR_GOAL = (4.5, 4.5)  # outside every scene: no goal box in the way of the pool's trials
 ANCHOR_OFFSET = 0.2  # half-width of a path-anchored placement's search window, as a fraction of its range
+DISTINCT_START = 0.05  # two starts of one goal's search are at least this far apart (normalised controls)
 
 
 @dataclasses.dataclass
@@ -60,6 +63,9 @@ class ControlSearch:
                                          for k, option in enumerate(self.construction))
         self._rng = np.random.default_rng(self.seed)
         self.trials = 0
+        # Every candidate simulated so far, the pool first: a goal's search starts from those that
+        # landed nearest to it, whichever goal they were simulated for.
+        self._archive: list[tuple[np.ndarray, bool, np.ndarray]] = []
         self.pool = self._rng.uniform(size=(self.pool_size, len(self.used)))
         self.pool_anchored = (np.arange(self.pool_size) % 2 == 1) & bool(self.anchored_slots)
         self.pool_outcomes = np.array([self.outcome(u, FAR_GOAL, anchored)[0]
@@ -91,19 +97,18 @@ class ControlSearch:
     def outcome(self, unit: np.ndarray, goal, anchored: bool = False) -> tuple[np.ndarray, np.ndarray]:
         """Outcome xy of one real trial (the goal only matters for the goal box), and its controls."""
         controls = self.controls(unit, anchored)
-        return self._trial(self.construction, controls, goal), controls
-
-    def pool_rewards(self, goal) -> np.ndarray:
-        start = np.asarray(self.env.task.object.start)[:2]
-        return np.array([reward(p, np.asarray(goal), start) for p in self.pool_outcomes])
+        outcome = self._trial(self.construction, controls, goal)
+        self._archive.append((np.clip(unit, 0.0, 1.0), anchored, outcome))
+        return outcome, controls
 
     def best_for_goal(self, goal, budget: int = 120, starts: int = 12, target: float = 1.0,
                       initial_step: float = 0.1, final_step: float = 0.002,
                       difference_step: float = 0.004) -> tuple[float, np.ndarray]:
         """Best reward found for ``goal`` within ``budget`` candidates, and its controls.
 
-        Each candidate costs one real trial (two when anchored). The pool's ``starts`` best
-        candidates for the goal are refined in turn by trust-region Gauss-Newton on the outcome:
+        Each candidate costs one real trial (two when anchored). The ``starts`` candidates simulated
+        so far (the pool's and earlier goals') that landed nearest to the goal, at least
+        ``DISTINCT_START`` apart, are refined in turn by trust-region Gauss-Newton on the outcome:
         a forward-difference Jacobian of the outcome xy, then the least-squares step that moves the
         outcome onto the goal, no longer than the trust radius (halved after a step that does not
         improve, doubled after one that does). A start ends when its trust radius falls below
@@ -120,10 +125,16 @@ class ControlSearch:
             outcome, controls = self.outcome(unit, goal, anchored)
             return outcome, controls, reward(outcome, goal, start_xy)
 
-        for index in np.argsort(-self.pool_rewards(goal))[:starts]:
-            if spent >= budget or best_value >= target:
+        archive = list(self._archive)
+        distances = np.linalg.norm(np.array([outcome for _, _, outcome in archive]) - goal, axis=1)
+        refined: list[tuple[np.ndarray, bool]] = []
+        for index in np.argsort(distances):
+            if len(refined) >= starts or spent >= budget or best_value >= target:
                 break
-            unit, anchored = self.pool[index].copy(), self.pool_anchored[index]
+            unit, anchored = archive[index][0].copy(), archive[index][1]
+            if any(a == anchored and np.linalg.norm(unit - u) < DISTINCT_START for u, a in refined):
+                continue
+            refined.append((unit.copy(), anchored))
             outcome, controls, value = evaluate(unit, anchored)
             trust = initial_step
             while value < target and trust >= final_step and spent + len(unit) < budget:

@@ -15,7 +15,7 @@ import numpy as np
 
 from phyplan_envs.catalog import ToolKind
 from phyplan_envs.task import CONTROLS_PER_SLOT
-from phyplan_envs.scene import GOAL_WALL_HEIGHT, CompiledScene
+from phyplan_envs.scene import CompiledScene
 from phyplan_envs.tools import BOB_HALF_SIZE, ToolControls, place_as_striker, place_on_surface, yaw_quaternion
 
 CHUNK_STEPS = 20
@@ -71,7 +71,7 @@ class TrialSimulator:
         self.model = scene.model
         self.data = mujoco.MjData(self.model)
         task = scene.task
-        self._terminal_height = GOAL_WALL_HEIGHT if task.goal.kind == "box" else 0.0
+        self._terminal_height = task.goal.wall_height
         self._object_extent = max(task.object.radius, task.object.half_height)
         self._chunk_time = CHUNK_STEPS * self.model.opt.timestep
         self._terminal_geoms = np.array(sorted(scene.terminal_geoms))

@@ -18,8 +18,6 @@ from phyplan_envs.catalog import Material, ToolKind
 from phyplan_envs.task import Task
 from phyplan_envs.tools import ToolEntity, add_geom, build_tool
 
-GOAL_WALL_HEIGHT = 0.02
-GOAL_WALL_HALF_THICKNESS = 0.0025
 PARKING_DEPTH = -3.0  # unused tools wait below the floor, out of every camera's view
 PARKING_SPACING = 1.0
 
@@ -143,7 +141,7 @@ def _add_goal(scene: SceneBuilder, task: Task) -> mjcf.Element:
         add_geom(body, name="goal_marker", type="box", size=[h, h, 0.0005], pos=[0, 0, 0.0005],
                  rgba=_GOAL_COLOUR)
         return body
-    t, wall_half_height = GOAL_WALL_HALF_THICKNESS, GOAL_WALL_HEIGHT / 2
+    t, wall_half_height = task.goal.wall_half_thickness, task.goal.wall_height / 2
     walls = (("north", [0, h + t, wall_half_height], [h + 2 * t, t, wall_half_height]),
              ("south", [0, -h - t, wall_half_height], [h + 2 * t, t, wall_half_height]),
              ("east", [h + t, 0, wall_half_height], [t, h, wall_half_height]),

@@ -90,6 +90,18 @@ class Goal:
     height: float  # z of the surface the goal lies on
     half_size: float = 0.05
     sampler: str = ""  # the distribution, in words
+    wall_height: float = 0.0  # a box's walls (a marker has none), outside the square
+    wall_half_thickness: float = 0.0
+
+    def __post_init__(self):
+        if (self.kind == "box") != (self.wall_height > 0 and self.wall_half_thickness > 0):
+            raise ValueError(f"a {self.kind!r} goal has walls only if it is a box: wall_height={self.wall_height}, "
+                             f"wall_half_thickness={self.wall_half_thickness}")
+
+    @classmethod
+    def open_box(cls, height: float, sampler: str) -> "Goal":
+        """The open goal box of Launch and Bounce: 0.1 x 0.1 inside, 0.02-high, 5 mm thick walls."""
+        return cls("box", height, sampler=sampler, wall_height=0.02, wall_half_thickness=0.0025)
 
 
 ACTION_TABLE_MARKER = "{action_space_table}"

@@ -10,6 +10,7 @@ from gymnasium.wrappers import RescaleAction
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import phyplan_envs
+from phyplan_envs.task import Goal
 from phyplan_envs.wrappers import DiscreteActions, HybridBox, ReferenceTools
 from tests.conftest import reference_action
 
@@ -170,3 +171,23 @@ def test_docstrings_follow_the_gymnasium_template(env):
         assert section in doc, section
     for control in env.unwrapped.task.controls:
         assert control.name in doc, control.name
+
+
+def test_goal_boxes_publish_their_walls_and_match_the_compiled_scene(env):
+    task, model = env.unwrapped.task, env.unwrapped._scene.model
+    goal = env.unwrapped.description.goal
+    walls = [model.geom(i) for i in range(model.ngeom) if model.geom(i).name.startswith("goal_wall_")]
+    if goal.kind == "marker":
+        assert goal.wall_height == 0 and not walls
+        return
+    assert goal == task.goal and len(walls) == 4
+    for wall in walls:  # box half sizes: the wall's half height and, across the wall, its half thickness
+        assert np.isclose(2 * wall.size[2], goal.wall_height)
+        assert np.isclose(min(wall.size[:2]), goal.wall_half_thickness)
+
+
+def test_a_goal_has_walls_exactly_when_it_is_a_box():
+    with pytest.raises(ValueError, match="wall_height=0.0"):
+        Goal("box", 0.0)
+    with pytest.raises(ValueError, match="'marker'"):
+        Goal("marker", 0.0, wall_height=0.02, wall_half_thickness=0.0025)

@@ -29,7 +29,7 @@ class _AirborneProxy(Proxy):
     def terminal_shapes(self, n: int, goal: torch.Tensor | None) -> list[PlacedShape]:
         shapes = [floor(n)]
         if goal is not None and self.description.goal.kind == "box":
-            shapes += goal_box_walls(goal, self.description.goal.height, self.description.goal.half_size)
+            shapes += goal_box_walls(goal, self.description.goal)
         return shapes
 
     def standing_tool_shapes(self, tools: torch.Tensor, controls: torch.Tensor, slot: int,

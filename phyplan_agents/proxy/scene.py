@@ -13,7 +13,8 @@ import torch
 from scipy.spatial import ConvexHull
 
 from phyplan_agents.proxy.geometry import DTYPE, ConvexShape, PlacedShape
-from phyplan_envs.scene import GOAL_WALL_HALF_THICKNESS, GOAL_WALL_HEIGHT, Fixture
+from phyplan_envs.scene import Fixture
+from phyplan_envs.task import Goal
 
 
 @functools.lru_cache(maxsize=None)
@@ -55,10 +56,10 @@ def bridge_deck_shape(geometry: dict[str, float], position: torch.Tensor, yaw: t
     return PlacedShape(deck, position, yaw, present, restitution)
 
 
-def goal_box_walls(goal: torch.Tensor, height: float, half_size: float) -> list[PlacedShape]:
-    """The four walls of an open goal box at ``goal`` (N, 2), as terminal shapes."""
-    n = len(goal)
-    h, t, wall = half_size, GOAL_WALL_HALF_THICKNESS, GOAL_WALL_HEIGHT / 2
+def goal_box_walls(goal: torch.Tensor, box: Goal) -> list[PlacedShape]:
+    """The four walls of the open goal ``box`` centred at ``goal`` (N, 2), as terminal shapes."""
+    n, height = len(goal), box.height
+    h, t, wall = box.half_size, box.wall_half_thickness, box.wall_height / 2
     walls = (((0.0, h + t), (h + 2 * t, t)), ((0.0, -h - t), (h + 2 * t, t)),
              ((h + t, 0.0), (t, h)), ((-h - t, 0.0), (t, h)))
     base = torch.cat([goal, torch.full((n, 1), height, dtype=DTYPE)], dim=1)

@@ -59,7 +59,7 @@ class Bounce(Task):
     airborne = True
     slots = (Slot("slot1", "surface", "the floor at the origin, under the dropped ball"),)
     extra_controls = (DROP_HEIGHT,)
-    goal = Goal("box", 0.0, sampler="gx ~ U(-0.45, 0.45), gy ~ U(-0.45, 0), resampled until |gx|, |gy| > 0.15")
+    goal = Goal.open_box(0.0, sampler="gx ~ U(-0.45, 0.45), gy ~ U(-0.45, 0), resampled until |gx|, |gy| > 0.15")
     reference_construction = (6,)
     camera = {"lookat": (0.0, -0.2, 0.4), "distance": 2.4, "azimuth": 200.0, "elevation": -25.0}
 

@@ -69,7 +69,7 @@ class Launch(Task):
     object = MovingObject("ball", 0.02, 0.02, 1.0, catalog.BALL, BALL_ON_PILLAR)
     airborne = True
     slots = (STRIKER_SLOT,)
-    goal = Goal("box", 0.0, sampler="g = (-d sin a, -d cos a), a ~ U(0, pi/2), d ~ U(0.3, 0.6)")
+    goal = Goal.open_box(0.0, sampler="g = (-d sin a, -d cos a), a ~ U(0, pi/2), d ~ U(0.3, 0.6)")
     reference_construction = (12,)
     camera = {"lookat": (-0.25, -0.25, 0.15), "distance": 1.6, "azimuth": 225.0, "elevation": -30.0}
 
