@@ -7,7 +7,6 @@ stepped one step at a time, so that the first terminal contact is found at the e
 from __future__ import annotations
 
 import dataclasses
-import math
 from typing import Callable
 
 import mujoco
