@@ -27,6 +27,18 @@ def parse_tasks(names: Sequence[str]) -> list[str]:
     return list(names)
 
 
+def non_negative_int(text: str) -> int:
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
+    return value
+
+
+def fit_budget_of(args: argparse.Namespace, spec: AgentSpec) -> int:
+    """The fit budget of ``spec`` under the parsed options (``--fit-budget`` applies to trainers only)."""
+    return spec.fit_budget if args.fit_budget is None or spec.fit_budget == 0 else args.fit_budget
+
+
 def add_run_arguments(parser: argparse.ArgumentParser, contexts: int) -> None:
     """The options shared by ``phyplan-eval`` and ``phyplan-leaderboard``."""
     parser.add_argument("--split", choices=results.SPLITS, default="test",
@@ -42,6 +54,10 @@ def add_run_arguments(parser: argparse.ArgumentParser, contexts: int) -> None:
                              "else a local Ray with --workers CPUs)")
     parser.add_argument("--results", default=str(results.DEFAULT_ROOT), help="results folder (default: results)")
     parser.add_argument("--force", action="store_true", help="redo units that already have results")
+    parser.add_argument("--fit-budget", type=non_negative_int, default=None, metavar="N",
+                        help="real trials each training agent's fit may spend (default: the agent's registered "
+                             "budget, 200 for DQN/PPO/MBPO; the paper's setting is 1000); ignored by agents "
+                             "that do not train")
     parser.add_argument("--trial-timeout", type=float, default=120.0,
                         help="seconds each reset/act/observe call may take (default: 120)")
     parser.add_argument("--fit-timeout", type=float, default=3600.0,
@@ -52,7 +68,7 @@ def add_run_arguments(parser: argparse.ArgumentParser, contexts: int) -> None:
 def units_for(args: argparse.Namespace, agents: Sequence[AgentSpec], tasks: Sequence[str]) -> list[UnitSpec]:
     """Every (agent, task, seed) unit the parsed options ask for."""
     return [UnitSpec(agent=spec.name, entry_point=spec.entry_point, task=task, split=args.split, seed=seed,
-                     contexts=args.contexts, trials=args.trials, fit_budget=spec.fit_budget,
+                     contexts=args.contexts, trials=args.trials, fit_budget=fit_budget_of(args, spec),
                      trial_timeout_s=args.trial_timeout, fit_timeout_s=args.fit_timeout, results_root=args.results)
             for spec in agents for task in tasks for seed in args.seeds]
 

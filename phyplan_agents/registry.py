@@ -84,7 +84,7 @@ register("llm-tools", "baselines.llm_agent:LLMToolsAgent", requires=("openai",),
          summary="the LLM baseline that also chooses the construction (tools per slot, material choices)")
 # The learning control selectors train on random real trials. Their configs default to the paper's
 # 1000 real samples; the registry's budget of 200 keeps the quick leaderboard to a few minutes
-# (docs/baselines.md); a UnitSpec with fit_budget=1000 runs the paper's setting.
+# (docs/baselines.md); `--fit-budget 1000` (or a UnitSpec with fit_budget=1000) runs the paper's setting.
 register("dqn", "baselines.dqn_agent:DQNAgent", paper_name="DQN", fit_budget=200, requires=("torch", "gpytorch"),
          summary="PHYRE-style Q(goal, controls) network on random real trials; best of 1000 random controls by "
                  "Q + GP-UCB")

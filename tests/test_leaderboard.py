@@ -1,4 +1,5 @@
 """The leaderboard: tables, CSV, plots and significance tests from a tiny run; rows for agents not run."""
+import argparse
 import csv
 import subprocess
 import sys
@@ -7,6 +8,7 @@ import pytest
 
 from phyplan_agents import UnitSpec, get_agent, run_sweep
 from phyplan_agents import leaderboard
+from phyplan_agents.cli import add_run_arguments, units_for
 from phyplan_agents.registry import AgentSpec
 
 CONTEXTS = 3
@@ -94,3 +96,14 @@ def test_eval_cli_runs_as_a_module_and_reports(tmp_path):
 def test_eval_cli_rejects_unknown_names():
     with pytest.raises(SystemExit):
         leaderboard.main(["--agents", "nope", "--collect"])
+
+
+def test_fit_budget_option_overrides_only_the_training_agents():
+    parser = argparse.ArgumentParser()
+    add_run_arguments(parser, contexts=2)
+    specs = [get_agent("random"), get_agent("dqn")]
+    default = {u.agent: u.fit_budget for u in units_for(parser.parse_args([]), specs, ["Launch"])}
+    paper = {u.agent: u.fit_budget for u in units_for(parser.parse_args(["--fit-budget", "1000"]), specs, ["Launch"])}
+    assert default == {"random": 0, "dqn": get_agent("dqn").fit_budget} and paper == {"random": 0, "dqn": 1000}
+    with pytest.raises(SystemExit):
+        parser.parse_args(["--fit-budget", "-5"])
