@@ -6,7 +6,9 @@ Constructions are screened coordinate-wise (all 19 options of slot 1, then of ea
 entry with the others fixed at the best so far, then slot 1 again), each by the mean, over
 ``--screen-goals`` sampled goals, of the best reward a :class:`~phyplan_envs.oracle.ControlSearch`
 finds. The ``--finalists`` best are then scored on ``--goals`` (50) goals with a larger budget; the
-best mean is the reference construction. Each finished task is kept as JSON in ``--cache`` (a rerun
+best mean is the reference construction, except that the task's current reference keeps its place
+unless it is beaten by more than ``TIE`` (several constructions saturate near ``GOOD_ENOUGH``, and
+a difference that small is the search's noise, not a better construction). Each finished task is kept as JSON in ``--cache`` (a rerun
 skips it) and the Markdown report is rewritten (atomically) after every task.
 """
 from __future__ import annotations
@@ -25,6 +27,13 @@ from phyplan_envs.oracle import ControlSearch
 
 
 GOOD_ENOUGH = 0.98  # a goal's search stops once it reaches this reward: it cannot rank constructions further
+TIE = 0.005  # mean best R differences below this do not replace the current reference
+
+
+def choose_reference(final: dict[tuple[int, ...], float], current: tuple[int, ...]) -> tuple[int, ...]:
+    """The finalist with the best mean, unless the current reference is within ``TIE`` of it."""
+    best = max(final, key=final.get)
+    return current if current in final and final[current] >= final[best] - TIE else best
 
 
 def score(name: str, construction: tuple[int, ...], goals: int, pool: int, budget: int, seed: int) -> float:
@@ -39,6 +48,7 @@ def score(name: str, construction: tuple[int, ...], goals: int, pool: int, budge
 
 
 def search_task(name: str, args) -> dict:
+    started = time.time()
     task = phyplan_envs.TASKS[name]()
     nvec = task.tool_nvec
     best = list(task.reference_construction)
@@ -55,9 +65,10 @@ def search_task(name: str, args) -> dict:
                         key=scores.get))
         print(f"  {name}: entry {entry} -> {tuple(best)} (screen {scores[tuple(best)]:.3f})", flush=True)
     finalists = sorted(scores, key=scores.get, reverse=True)[:args.finalists]
+    finalists += [task.reference_construction] if task.reference_construction not in finalists else []
     final = {c: score(name, c, args.goals, args.pool, args.final_budget, args.seed + 1) for c in finalists}
-    reference = max(final, key=final.get)
-    return {"task": name, "reference": reference, "final": final, "screen": scores}
+    return {"task": name, "reference": choose_reference(final, task.reference_construction), "final": final,
+            "screen": scores, "seconds": time.time() - started}
 
 
 def describe_construction(task, construction) -> str:
@@ -66,16 +77,20 @@ def describe_construction(task, construction) -> str:
     return " + ".join(names)
 
 
-def write_report(results: list[dict], args, path: str, seconds: float) -> None:
+def write_report(results: list[dict], args, path: str) -> None:
     lines = ["# Reference constructions", "",
              "Found by `python benchmarks/reference_search.py` "
              f"(each goal's search stops at R >= {GOOD_ENOUGH}; screen: {args.screen_goals} goals, pool {args.pool}, budget {args.screen_budget} trials per goal; "
-             f"final: {args.goals} goals, budget {args.final_budget}; {seconds / 60:.0f} min).", "",
-             "| task | reference construction | tools | mean best R (final goals) |", "|---|---|---|---|"]
+             f"final: {args.goals} goals, budget {args.final_budget}; the current reference stays unless beaten by more "
+             f"than {TIE}).", "",
+             "| task | reference construction | tools | mean best R (final goals) | search time (one core) |",
+             "|---|---|---|---|---|"]
     for result in results:
         task = phyplan_envs.TASKS[result["task"]]()
         ref = result["reference"]
-        lines.append(f"| {task.name} | `{ref}` | {describe_construction(task, ref)} | {result['final'][ref]:.3f} |")
+        minutes = "not recorded" if result["seconds"] is None else f"{result['seconds'] / 60:.0f} min"
+        lines.append(f"| {task.name} | `{ref}` | {describe_construction(task, ref)} | {result['final'][ref]:.3f} | "
+                     f"{minutes} |")
     for result in results:
         task = phyplan_envs.TASKS[result["task"]]()
         lines += ["", f"## {task.name}", "", "| construction | tools | screen | final |", "|---|---|---|---|"]
@@ -94,7 +109,7 @@ def save_result(result: dict, directory: str) -> None:
     os.makedirs(directory, exist_ok=True)
     encoded = {"task": result["task"], "reference": list(result["reference"]),
                "final": [[list(k), v] for k, v in result["final"].items()],
-               "screen": [[list(k), v] for k, v in result["screen"].items()]}
+               "screen": [[list(k), v] for k, v in result["screen"].items()], "seconds": result["seconds"]}
     path = os.path.join(directory, f"{result['task']}.json")
     with open(f"{path}.tmp", "w") as handle:
         json.dump(encoded, handle)
@@ -108,9 +123,10 @@ def load_results(directory: str) -> list[dict]:
         if os.path.exists(path):
             with open(path) as handle:
                 raw = json.load(handle)
-            results.append({"task": raw["task"], "reference": tuple(raw["reference"]),
-                            "final": {tuple(k): v for k, v in raw["final"]},
-                            "screen": {tuple(k): v for k, v in raw["screen"]}})
+            final = {tuple(k): v for k, v in raw["final"]}
+            current = tuple(phyplan_envs.TASKS[name].reference_construction)
+            results.append({"task": raw["task"], "reference": choose_reference(final, current), "final": final,
+                            "screen": {tuple(k): v for k, v in raw["screen"]}, "seconds": raw.get("seconds")})
     return results
 
 
@@ -129,7 +145,6 @@ def main() -> None:
                         help="finished tasks are kept here (one JSON each) and skipped on a rerun")
     parser.add_argument("--out", default="docs/reference_constructions.md")
     args = parser.parse_args()
-    start = time.time()
     done = {r["task"] for r in load_results(args.cache)}
     todo = [name for name in args.tasks if name not in done]
     with ProcessPoolExecutor(max(1, min(args.workers, len(todo)))) as pool:
@@ -137,10 +152,10 @@ def main() -> None:
         for future in as_completed(futures):
             result = future.result()
             save_result(result, args.cache)
-            write_report(load_results(args.cache), args, args.out, time.time() - start)
+            write_report(load_results(args.cache), args, args.out)
             print(f"{result['task']}: reference {result['reference']} "
                   f"mean best R {result['final'][result['reference']]:.3f}", flush=True)
-    write_report(load_results(args.cache), args, args.out, time.time() - start)
+    write_report(load_results(args.cache), args, args.out)
 
 
 if __name__ == "__main__":

@@ -101,69 +101,118 @@ class ControlSearch:
         self._archive.append((np.clip(unit, 0.0, 1.0), anchored, outcome))
         return outcome, controls
 
-    def best_for_goal(self, goal, budget: int = 120, starts: int = 12, target: float = 1.0,
-                      initial_step: float = 0.1, final_step: float = 0.002,
-                      difference_step: float = 0.004) -> tuple[float, np.ndarray]:
+    def best_for_goal(self, goal, budget: int = 120, starts: int = 12, target: float = 1.0
+                      ) -> tuple[float, np.ndarray]:
         """Best reward found for ``goal`` within ``budget`` candidates, and its controls.
 
         Each candidate costs one real trial (two when anchored). The ``starts`` candidates simulated
         so far (the pool's and earlier goals') that landed nearest to the goal, at least
-        ``DISTINCT_START`` apart, are refined in turn by trust-region Gauss-Newton on the outcome:
-        a forward-difference Jacobian of the outcome xy, then the least-squares step that moves the
-        outcome onto the goal, no longer than the trust radius (halved after a step that does not
-        improve, doubled after one that does). A start ends when its trust radius falls below
-        ``final_step``, which leaves the rest of the budget to the next start.
+        ``DISTINCT_START`` apart, are refined in turn (:class:`GoalSearch`) until one reaches
+        ``target`` or the budget is spent.
         """
         goal = np.asarray(goal, dtype=float)
-        start_xy = np.asarray(self.env.task.object.start)[:2]
-        best_value, best_controls = -np.inf, None
-        spent = 0
-
-        def evaluate(unit, anchored):
-            nonlocal spent
-            spent += 1
-            outcome, controls = self.outcome(unit, goal, anchored)
-            return outcome, controls, reward(outcome, goal, start_xy)
-
         archive = list(self._archive)
         distances = np.linalg.norm(np.array([outcome for _, _, outcome in archive]) - goal, axis=1)
+        search = GoalSearch(self, goal, budget, target)
+        best: Candidate | None = None
         refined: list[tuple[np.ndarray, bool]] = []
         for index in np.argsort(distances):
-            if len(refined) >= starts or spent >= budget or best_value >= target:
+            if len(refined) >= starts or search.exhausted or (best is not None and best.value >= target):
                 break
-            unit, anchored = archive[index][0].copy(), archive[index][1]
+            unit, anchored = archive[index][0], archive[index][1]
             if any(a == anchored and np.linalg.norm(unit - u) < DISTINCT_START for u, a in refined):
                 continue
-            refined.append((unit.copy(), anchored))
-            outcome, controls, value = evaluate(unit, anchored)
-            trust = initial_step
-            while value < target and trust >= final_step and spent + len(unit) < budget:
-                jacobian = np.empty((2, len(unit)))
-                for i in range(len(unit)):
-                    step = difference_step if unit[i] + difference_step <= 1.0 else -difference_step
-                    probe = unit.copy()
-                    probe[i] += step
-                    jacobian[:, i] = (evaluate(probe, anchored)[0] - outcome) / step
-                improved = False
-                while trust >= final_step and spent < budget:
-                    delta = np.linalg.lstsq(jacobian, goal - outcome, rcond=None)[0]
-                    # Controls at a bound that the step pushes outward are held there.
-                    held = ((unit <= 0.0) & (delta < 0)) | ((unit >= 1.0) & (delta > 0))
-                    if held.any():
-                        delta = np.linalg.lstsq(jacobian * ~held, goal - outcome, rcond=None)[0] * ~held
-                    length = np.linalg.norm(delta)
-                    if length > trust:
-                        delta *= trust / length
-                    candidate = np.clip(unit + delta, 0.0, 1.0)
-                    candidate_outcome, candidate_controls, candidate_value = evaluate(candidate, anchored)
-                    if candidate_value > value:
-                        unit, outcome, controls, value = candidate, candidate_outcome, candidate_controls, candidate_value
-                        trust = min(2 * trust, 0.3) if length >= trust else trust
-                        improved = True
-                        break
-                    trust *= 0.5
-                if not improved:
+            refined.append((unit, anchored))
+            candidate = search.refine(search.evaluate(unit, anchored))
+            if best is None or candidate.value > best.value:
+                best = candidate
+        return best.value, best.controls
+
+
+@dataclasses.dataclass(frozen=True)
+class Candidate:
+    """One simulated candidate of a goal's search."""
+
+    unit: np.ndarray  # the normalised used controls
+    anchored: bool
+    outcome: np.ndarray
+    controls: np.ndarray  # the full controls vector that was simulated
+    value: float  # its reward for the goal
+
+
+@dataclasses.dataclass
+class GoalSearch:
+    """The local searches for one goal, sharing a budget of ``budget`` candidates.
+
+    :meth:`refine` runs trust-region Gauss-Newton on the outcome (a forward-difference Jacobian of
+    the outcome xy, then the least-squares step that moves the outcome onto the goal, no longer
+    than the trust radius: halved after a step that does not improve, doubled after one that does),
+    then a (1+1) evolution strategy around its result. Gauss-Newton converges in a few steps where
+    the outcome is smooth; where a small change of the controls changes which contacts happen
+    (Ricochet's ball on the wedge's edge), outcomes scatter by centimetres and only sampling helps.
+    """
+
+    search: ControlSearch
+    goal: np.ndarray
+    budget: int
+    target: float
+    initial_step: float = 0.1
+    final_step: float = 0.002
+    difference_step: float = 0.004
+    sampling_candidates: int = 40  # the evolution strategy's share of each start
+    sampling_radius: float = 0.02
+    spent: int = 0
+
+    @property
+    def exhausted(self) -> bool:
+        return self.spent >= self.budget
+
+    def evaluate(self, unit: np.ndarray, anchored: bool) -> Candidate:
+        self.spent += 1
+        outcome, controls = self.search.outcome(unit, self.goal, anchored)
+        start = np.asarray(self.search.env.task.object.start)[:2]
+        return Candidate(np.clip(unit, 0.0, 1.0), anchored, outcome, controls, reward(outcome, self.goal, start))
+
+    def refine(self, point: Candidate) -> Candidate:
+        return self.sample_around(self.gauss_newton(point))
+
+    def gauss_newton(self, point: Candidate) -> Candidate:
+        trust, n = self.initial_step, len(point.unit)
+        while point.value < self.target and trust >= self.final_step and self.spent + n < self.budget:
+            jacobian = np.empty((2, n))
+            for i in range(n):
+                step = self.difference_step if point.unit[i] + self.difference_step <= 1.0 else -self.difference_step
+                probe = point.unit.copy()
+                probe[i] += step
+                jacobian[:, i] = (self.evaluate(probe, point.anchored).outcome - point.outcome) / step
+            improved = False
+            while trust >= self.final_step and not self.exhausted:
+                delta = np.linalg.lstsq(jacobian, self.goal - point.outcome, rcond=None)[0]
+                # Controls at a bound that the step pushes outward are held there.
+                held = ((point.unit <= 0.0) & (delta < 0)) | ((point.unit >= 1.0) & (delta > 0))
+                if held.any():
+                    delta = np.linalg.lstsq(jacobian * ~held, self.goal - point.outcome, rcond=None)[0] * ~held
+                length = np.linalg.norm(delta)
+                if length > trust:
+                    delta *= trust / length
+                candidate = self.evaluate(point.unit + delta, point.anchored)
+                if candidate.value > point.value:
+                    point, improved = candidate, True
+                    trust = min(2 * trust, 0.3) if length >= trust else trust
                     break
-            if value > best_value:
-                best_value, best_controls = value, controls
-        return float(best_value), best_controls
+                trust *= 0.5
+            if not improved:
+                break
+        return point
+
+    def sample_around(self, point: Candidate) -> Candidate:
+        radius, rng = self.sampling_radius, self.search._rng
+        for _ in range(self.sampling_candidates):
+            if point.value >= self.target or self.exhausted:
+                break
+            candidate = self.evaluate(point.unit + rng.normal(0.0, radius, point.unit.shape), point.anchored)
+            if candidate.value > point.value:
+                point, radius = candidate, min(radius * 1.5, 0.3)
+            else:
+                radius = max(radius * 0.9, self.final_step)
+        return point
