@@ -49,6 +49,16 @@ def test_an_anchored_search_places_the_wedge_on_the_balls_path():
     assert np.linalg.norm(anchor - landing) < 0.2 * 0.8 + 0.2 * np.pi * np.linalg.norm(landing) + 1e-9
 
 
+def test_a_goal_search_spends_at_most_its_budget_and_returns_what_it_simulated():
+    env = phyplan_envs.PhyPlanEnv("Launch")
+    search = ControlSearch(env, (12,), pool_size=16, seed=0)
+    before = search.trials
+    value, controls = search.best_for_goal((-0.3, -0.3), budget=30, target=2.0)  # unreachable: spends it all
+    assert search.trials - before == 30
+    env.reset(options={"goal": (-0.3, -0.3)})
+    assert np.isclose(env.step({"tools": np.array([12]), "controls": controls})[1], value)
+
+
 @pytest.mark.parametrize("name", ["Launch", "Bounce"])
 def test_reference_construction_solves_a_few_goals(name):
     task = phyplan_envs.TASKS[name]()
