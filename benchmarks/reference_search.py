@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import subprocess
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 
@@ -68,7 +69,16 @@ def search_task(name: str, args) -> dict:
     finalists += [task.reference_construction] if task.reference_construction not in finalists else []
     final = {c: score(name, c, args.goals, args.pool, args.final_budget, args.seed + 1) for c in finalists}
     return {"task": name, "reference": choose_reference(final, task.reference_construction), "final": final,
-            "screen": scores, "seconds": time.time() - started}
+            "screen": scores, "seconds": time.time() - started, "settings": settings_of(args)}
+
+
+def settings_of(args) -> dict:
+    """The search settings a task's result was found with (kept with it: a rerun may change them)."""
+    settings = {name: getattr(args, name) for name in ("screen_goals", "pool", "screen_budget", "finalists", "goals",
+                                                       "final_budget", "seed")}
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                            cwd=os.path.dirname(os.path.abspath(__file__)))
+    return {**settings, "commit": commit.stdout.strip() or "unknown"}
 
 
 def describe_construction(task, construction) -> str:
@@ -77,13 +87,14 @@ def describe_construction(task, construction) -> str:
     return " + ".join(names)
 
 
-def write_report(results: list[dict], args, path: str) -> None:
+def write_report(results: list[dict], path: str) -> None:
     lines = ["# Reference constructions", "",
-             "Found by `python benchmarks/reference_search.py` "
-             f"(each goal's search stops at R >= {GOOD_ENOUGH}; screen: {args.screen_goals} goals, pool {args.pool}, budget {args.screen_budget} trials per goal; "
-             f"final: {args.goals} goals, budget {args.final_budget}; the current reference stays unless beaten by more "
-             f"than {TIE}).", "",
-             "| task | reference construction | tools | mean best R (final goals) | search time (one core) |",
+             "Found by `python benchmarks/reference_search.py`: constructions screened coordinate-wise on a few goals, "
+             "the best scored on 50 goals, each by the mean over goals of the best R that "
+             f"`phyplan_envs.oracle.ControlSearch` finds (a goal's search stops at R >= {GOOD_ENOUGH}); the current "
+             f"reference stays unless beaten by more than {TIE}. Each task's settings and the commit of the code that "
+             "ran it are in its section.", "",
+             "| task | reference construction | tools | mean best R (final goals) | search time |",
              "|---|---|---|---|---|"]
     for result in results:
         task = phyplan_envs.TASKS[result["task"]]()
@@ -93,7 +104,11 @@ def write_report(results: list[dict], args, path: str) -> None:
                      f"{minutes} |")
     for result in results:
         task = phyplan_envs.TASKS[result["task"]]()
-        lines += ["", f"## {task.name}", "", "| construction | tools | screen | final |", "|---|---|---|---|"]
+        settings = result["settings"] or {}
+        lines += ["", f"## {task.name}", "",
+                  "Settings: " + ", ".join(f"{k.replace('_', ' ')} {v}" for k, v in settings.items() if k != "commit")
+                  + f"; code at commit `{settings.get('commit', 'unknown')}`.", "",
+                  "| construction | tools | screen | final |", "|---|---|---|---|"]
         for construction, value in sorted(result["screen"].items(), key=lambda kv: -kv[1]):
             final = result["final"].get(construction)
             lines.append(f"| `{construction}` | {describe_construction(task, construction)} | {value:.3f} | "
@@ -109,7 +124,8 @@ def save_result(result: dict, directory: str) -> None:
     os.makedirs(directory, exist_ok=True)
     encoded = {"task": result["task"], "reference": list(result["reference"]),
                "final": [[list(k), v] for k, v in result["final"].items()],
-               "screen": [[list(k), v] for k, v in result["screen"].items()], "seconds": result["seconds"]}
+               "screen": [[list(k), v] for k, v in result["screen"].items()], "seconds": result["seconds"],
+               "settings": result["settings"]}
     path = os.path.join(directory, f"{result['task']}.json")
     with open(f"{path}.tmp", "w") as handle:
         json.dump(encoded, handle)
@@ -126,7 +142,8 @@ def load_results(directory: str) -> list[dict]:
             final = {tuple(k): v for k, v in raw["final"]}
             current = tuple(phyplan_envs.TASKS[name].reference_construction)
             results.append({"task": raw["task"], "reference": choose_reference(final, current), "final": final,
-                            "screen": {tuple(k): v for k, v in raw["screen"]}, "seconds": raw.get("seconds")})
+                            "screen": {tuple(k): v for k, v in raw["screen"]}, "seconds": raw.get("seconds"),
+                            "settings": raw.get("settings")})
     return results
 
 
@@ -152,10 +169,10 @@ def main() -> None:
         for future in as_completed(futures):
             result = future.result()
             save_result(result, args.cache)
-            write_report(load_results(args.cache), args, args.out)
+            write_report(load_results(args.cache), args.out)
             print(f"{result['task']}: reference {result['reference']} "
                   f"mean best R {result['final'][result['reference']]:.3f}", flush=True)
-    write_report(load_results(args.cache), args, args.out)
+    write_report(load_results(args.cache), args.out)
 
 
 if __name__ == "__main__":

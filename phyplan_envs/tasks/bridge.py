@@ -81,7 +81,7 @@ class Bridge(Task):
              Slot("slot2", "surface", "the gap floor at polar angle slot2_angle, radius 0.375"))
     extra_controls = (SLOT2_ANGLE,)
     goal = Goal("marker", PLATFORM_TOP, sampler="g = (-d sin a, -d cos a), a ~ U(0, pi/2), d ~ U(0.65, 1.35)")
-    reference_construction = (12, 15)
+    reference_construction = (12, 13)
     camera = {"lookat": (-0.6, -0.6, 0.25), "distance": 2.4, "azimuth": 225.0, "elevation": -45.0}
 
     def build_fixtures(self, scene) -> None:
