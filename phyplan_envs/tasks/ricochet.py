@@ -9,6 +9,8 @@ from phyplan_envs import catalog
 from phyplan_envs.task import Control, Goal, MovingObject, Slot, Task, polar_goal
 from phyplan_envs.tasks.launch import BALL_ON_PILLAR, STRIKER_SLOT, add_pillar
 
+# Goals keep this angle from the -y axis, along which a pendulum alone can send the ball (see Goal).
+GOAL_CLEARANCE_ANGLE = math.pi / 20
 SLOT2_RADIUS = Control("slot2_radius", "m", 0.2, 1.0, "distance r of slot 2 from the origin, on the floor")
 SLOT2_ANGLE = Control("slot2_angle", "rad", math.pi / 2, 1.5 * math.pi,
                       "polar angle alpha of slot 2: it lies at (r cos alpha, r sin alpha), x <= 0")
@@ -30,8 +32,12 @@ class Ricochet(Task):
     {action_space_table}
 
     ## Goal
-    A flat red 0.1 x 0.1 square on the floor at g = (-d sin a, -d cos a), a ~ U(-pi, 0),
-    d ~ U(0.3, 0.6) m: the x >= 0 half-plane, which a pendulum alone never reaches.
+    A flat red 0.1 x 0.1 square on the floor at g = (-d sin a, -d cos a), a ~ U(-pi, -pi/20),
+    d ~ U(0.3, 0.6) m: the x >= 0 half-plane, which a pendulum alone never reaches. TASKS.md has
+    a ~ U(-pi, 0), but a goal near the -y axis (a near 0) lies next to where a pendulum alone sends
+    the ball (along -y): a search reached R = 0.92 there without a wedge. A pendulum alone lands
+    the ball in the third quadrant, so R <= 1 - |sin a| (and R <= 0 for goals with y > 0);
+    a <= -pi/20 keeps that below 0.85, and the wedge is necessary for every goal (tested).
 
     ## Observation Space
     As every task; no hidden physics.
@@ -50,7 +56,7 @@ class Ricochet(Task):
     ``gym.make("phyplan/Ricochet-v0", max_trials=5, render_mode=None, record_trials=False)``.
 
     ## Version History
-    * v0: first release.
+    * v0: first release. Unlike TASKS.md, goals keep pi/20 from the -y axis (see Goal).
     """
 
     name = "Ricochet"
@@ -60,7 +66,7 @@ class Ricochet(Task):
     airborne = True
     slots = (STRIKER_SLOT, Slot("slot2", "surface", "the floor at polar (slot2_radius, slot2_angle), x <= 0"))
     extra_controls = (SLOT2_RADIUS, SLOT2_ANGLE)
-    goal = Goal("marker", 0.0, sampler="g = (-d sin a, -d cos a), a ~ U(-pi, 0), d ~ U(0.3, 0.6)")
+    goal = Goal("marker", 0.0, sampler="g = (-d sin a, -d cos a), a ~ U(-pi, -pi/20), d ~ U(0.3, 0.6)")
     reference_construction = (12, 6)
     camera = {"lookat": (-0.1, -0.2, 0.15), "distance": 2.2, "azimuth": 180.0, "elevation": -40.0}
 
@@ -68,7 +74,7 @@ class Ricochet(Task):
         add_pillar(scene)
 
     def sample_goal(self, rng: np.random.Generator) -> np.ndarray:
-        return polar_goal(rng, (-math.pi, 0.0), (0.3, 0.6))
+        return polar_goal(rng, (-math.pi, -GOAL_CLEARANCE_ANGLE), (0.3, 0.6))
 
     def slot_anchor(self, slot_index: int, extras: dict[str, float]) -> np.ndarray:
         r, alpha = extras["slot2_radius"], extras["slot2_angle"]
