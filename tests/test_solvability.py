@@ -70,7 +70,10 @@ def test_reference_construction_solves_a_few_goals(name):
 @pytest.mark.parametrize("name", phyplan_envs.TASK_NAMES)
 def test_reference_construction_solves_20_goals(name):
     task = phyplan_envs.TASKS[name]()
-    rewards = best_rewards(name, task.reference_construction, sampled_goals(task, 20), pool=384, budget=240)
+    # Ricochet's outcomes scatter by centimetres where the ball meets the wedge's edges: its search
+    # needs more starts and more samples to land within the 5 % of the distance that R >= 0.9 means.
+    pool, budget = (1024, 480) if name == "Ricochet" else (384, 240)
+    rewards = best_rewards(name, task.reference_construction, sampled_goals(task, 20), pool=pool, budget=budget)
     assert min(rewards) >= SOLVED, np.round(rewards, 3)
 
 
