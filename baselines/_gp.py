@@ -14,28 +14,17 @@ import gpytorch
 import numpy as np
 import torch
 
+from phyplan_agents.planning.gp import MaternGP
+
 # Cholesky up to this many points: gpytorch's default (800) switches to approximate conjugate
 # gradients, which are slower and noisier than an exact solve at the sizes used here (<= a few 1000).
 _MAX_CHOLESKY_SIZE = 10_000
 
 
-class _MaternGP(gpytorch.models.ExactGP):
-    """Constant mean, scaled ARD Matern-5/2 kernel, with weak priors.
-
-    The priors matter for the first trials of a context: with one or two points the marginal
-    likelihood alone drives the signal variance (and so the UCB's exploration bonus) to zero.
-    They assume standardised targets and inputs of order one (controls in [-1, 1]).
-    """
-
-    def __init__(self, x: torch.Tensor, y: torch.Tensor, likelihood: gpytorch.likelihoods.GaussianLikelihood):
-        super().__init__(x, y, likelihood)
-        self.mean_module = gpytorch.means.ConstantMean()
-        matern = gpytorch.kernels.MaternKernel(nu=2.5, ard_num_dims=x.shape[-1],
-                                               lengthscale_prior=gpytorch.priors.GammaPrior(3.0, 3.0))
-        self.covar_module = gpytorch.kernels.ScaleKernel(matern, outputscale_prior=gpytorch.priors.GammaPrior(2.0, 1.0))
-
-    def forward(self, x: torch.Tensor) -> gpytorch.distributions.MultivariateNormal:
-        return gpytorch.distributions.MultivariateNormal(self.mean_module(x), self.covar_module(x))
+# Weak priors for standardised targets and inputs of order one (controls in [-1, 1]); they matter
+# for the first trials of a context, when the marginal likelihood alone is degenerate.
+LENGTHSCALE_PRIOR = (3.0, 3.0)
+OUTPUTSCALE_PRIOR = (2.0, 1.0)
 
 
 class ExactGP:
@@ -51,7 +40,8 @@ class ExactGP:
         self._likelihood = gpytorch.likelihoods.GaussianLikelihood(
             noise_prior=gpytorch.priors.GammaPrior(1.1, 20.0),
             noise_constraint=gpytorch.constraints.GreaterThan(1e-6))
-        self._model = _MaternGP(x, (y - y_offset) / y_scale, self._likelihood).double()  # the likelihood too
+        self._model = MaternGP(x, (y - y_offset) / y_scale, self._likelihood, LENGTHSCALE_PRIOR,
+                               OUTPUTSCALE_PRIOR).double()  # the likelihood too
 
     @classmethod
     def fit(cls, x: np.ndarray | torch.Tensor, y: np.ndarray | torch.Tensor, iterations: int = 100,

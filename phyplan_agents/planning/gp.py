@@ -23,24 +23,32 @@ import torch
 MIN_RESIDUAL_SCALE = 1e-2
 
 
-class _ResidualModel(gpytorch.models.ExactGP):
-    """Constant mean, scaled ARD Matern-5/2 kernel; priors for standardised targets on the unit cube.
+class MaternGP(gpytorch.models.ExactGP):
+    """Constant mean, scaled ARD Matern-5/2 kernel, Gamma priors on the lengthscale and the signal
+    variance (``(concentration, rate)`` pairs), for standardised targets.
 
-    With one to five points the marginal likelihood cannot pin the hyperparameters down, so the
-    priors choose them: a lengthscale of ~0.1-0.2 of a control's range (rewards are sensitive: a few
-    grid steps change them a lot), unit-order signal variance, and small noise (the env is
-    deterministic; the noise keeps the solve stable).
+    With a few points the marginal likelihood cannot pin the hyperparameters down (it drives the
+    signal variance, and so a UCB's exploration bonus, to zero), so the priors choose them.
     """
 
-    def __init__(self, x: torch.Tensor, y: torch.Tensor, likelihood: gpytorch.likelihoods.GaussianLikelihood):
+    def __init__(self, x: torch.Tensor, y: torch.Tensor, likelihood: gpytorch.likelihoods.GaussianLikelihood,
+                 lengthscale_prior: tuple[float, float], outputscale_prior: tuple[float, float]):
         super().__init__(x, y, likelihood)
         self.mean_module = gpytorch.means.ConstantMean()
         matern = gpytorch.kernels.MaternKernel(nu=2.5, ard_num_dims=x.shape[-1],
-                                               lengthscale_prior=gpytorch.priors.GammaPrior(3.0, 15.0))
-        self.covar_module = gpytorch.kernels.ScaleKernel(matern, outputscale_prior=gpytorch.priors.GammaPrior(2.0, 2.0))
+                                               lengthscale_prior=gpytorch.priors.GammaPrior(*lengthscale_prior))
+        self.covar_module = gpytorch.kernels.ScaleKernel(matern,
+                                                         outputscale_prior=gpytorch.priors.GammaPrior(*outputscale_prior))
 
     def forward(self, x: torch.Tensor) -> gpytorch.distributions.MultivariateNormal:
         return gpytorch.distributions.MultivariateNormal(self.mean_module(x), self.covar_module(x))
+
+
+# Residuals on the unit cube: a lengthscale of ~0.1-0.2 of a control's range (rewards are sensitive:
+# a few grid steps change them a lot) and unit-order signal variance; the small noise (the env is
+# deterministic) keeps the solve stable.
+RESIDUAL_LENGTHSCALE_PRIOR = (3.0, 15.0)
+RESIDUAL_OUTPUTSCALE_PRIOR = (2.0, 2.0)
 
 
 class ResidualGP:
@@ -61,7 +69,8 @@ class ResidualGP:
         self.scale = max(float(y_t.square().mean().sqrt()), MIN_RESIDUAL_SCALE)
         self._likelihood = gpytorch.likelihoods.GaussianLikelihood(
             noise_prior=gpytorch.priors.GammaPrior(1.1, 20.0), noise_constraint=gpytorch.constraints.GreaterThan(1e-5))
-        self._model = _ResidualModel(x_t, (y_t - self.offset) / self.scale, self._likelihood).double()
+        self._model = MaternGP(x_t, (y_t - self.offset) / self.scale, self._likelihood,
+                               RESIDUAL_LENGTHSCALE_PRIOR, RESIDUAL_OUTPUTSCALE_PRIOR).double()
         self._optimise(iterations, learning_rate)
 
     def _optimise(self, iterations: int, learning_rate: float) -> None:
