@@ -1,6 +1,8 @@
 """Helpers shared by the learning baselines' tests (DQN, PPO, MBPO): they all fit on Launch."""
 import gymnasium as gym
 
+from phyplan_agents import UnitSpec, get_agent, results, run_unit
+
 LAUNCH = "phyplan/Launch-v0"
 
 
@@ -24,3 +26,17 @@ class CountingFactory:
 
 def refuse_env(**kwargs):
     raise AssertionError("a cached model must load without building an env")
+
+
+def assert_registered_and_runs_in_the_harness(name: str, paper_name: str, entry_point, fit_budget: int,
+                                              results_root: str) -> None:
+    """``name`` is registered as a trainer and one tiny unit (fit, then a 2-trial context) runs."""
+    spec = get_agent(name)
+    assert spec.paper_name == paper_name and spec.fit_budget > 0 and spec.check_available() == (True, "")
+    unit = UnitSpec(agent=name, entry_point=entry_point, task="Launch", contexts=1, trials=2, fit_budget=fit_budget,
+                    results_root=results_root)
+    data = results.read_json(run_unit(unit))
+    (fit,) = data["fits"]
+    assert fit["error"] is None and fit["real_trials"] == fit_budget
+    (context,) = data["contexts"]
+    assert context["status"] == "ok", context["error"]

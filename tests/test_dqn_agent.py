@@ -12,9 +12,8 @@ from baselines._control_selector import (GPUCB, ModelCache, UnitControls, collec
                                          fingerprint_of)
 from baselines._gp import ExactGP
 from baselines.dqn_agent import DQNAgent, DQNConfig
-from phyplan_agents import UnitSpec, get_agent, results, run_unit
 from phyplan_agents.protocol import check_action, check_agent
-from learning_agents import LAUNCH, CountingFactory, refuse_env
+from learning_agents import LAUNCH, CountingFactory, assert_registered_and_runs_in_the_harness, refuse_env
 
 def tiny_config(**overrides) -> DQNConfig:
     options = dict(hidden_size=32, train_steps=200, candidates=200, gp_iterations=10, cache_dir=None)
@@ -164,15 +163,7 @@ def test_bad_budgets_and_misuse_are_clear_errors(fitted, env_and_context):
 
 
 def test_it_is_registered_and_runs_in_the_harness(tmp_path):
-    spec = get_agent("dqn")
-    assert spec.paper_name == "DQN" and spec.fit_budget > 0 and spec.check_available() == (True, "")
-    unit = UnitSpec(agent="dqn", entry_point=tiny_dqn, task="Launch", contexts=1, trials=2, fit_budget=15,
-                    results_root=str(tmp_path))
-    data = results.read_json(run_unit(unit))
-    (fit,) = data["fits"]
-    assert fit["error"] is None and fit["real_trials"] == 15
-    (context,) = data["contexts"]
-    assert context["status"] == "ok", context["error"]
+    assert_registered_and_runs_in_the_harness("dqn", "DQN", tiny_dqn, 15, str(tmp_path))
 
 
 # --- the shared helpers ----------------------------------------------------------------------------

@@ -5,9 +5,8 @@ import pytest
 import torch
 
 from baselines.mbpo_agent import MBPOAgent, MBPOConfig, Policy, policy_loss, predicted_reward
-from phyplan_agents import UnitSpec, get_agent, results, run_unit
 from phyplan_agents.protocol import check_action, check_agent
-from learning_agents import LAUNCH, CountingFactory, refuse_env
+from learning_agents import LAUNCH, CountingFactory, assert_registered_and_runs_in_the_harness, refuse_env
 
 
 def tiny_config(**overrides) -> MBPOConfig:
@@ -118,12 +117,4 @@ def test_bad_config_values_are_named(field, value):
 
 
 def test_it_is_registered_and_runs_in_the_harness(tmp_path):
-    spec = get_agent("mbpo")
-    assert spec.paper_name == "MBPO" and spec.fit_budget > 0 and spec.check_available() == (True, "")
-    unit = UnitSpec(agent="mbpo", entry_point=tiny_mbpo, task="Launch", contexts=1, trials=2, fit_budget=15,
-                    results_root=str(tmp_path))
-    data = results.read_json(run_unit(unit))
-    (fit,) = data["fits"]
-    assert fit["error"] is None and fit["real_trials"] == 15
-    (context,) = data["contexts"]
-    assert context["status"] == "ok", context["error"]
+    assert_registered_and_runs_in_the_harness("mbpo", "MBPO", tiny_mbpo, 15, str(tmp_path))

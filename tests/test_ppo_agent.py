@@ -4,9 +4,8 @@ import numpy as np
 import pytest
 
 from baselines.ppo_agent import PPOAgent, PPOConfig, make_training_env
-from phyplan_agents import UnitSpec, get_agent, results, run_unit
 from phyplan_agents.protocol import check_action, check_agent
-from learning_agents import LAUNCH, CountingFactory, refuse_env
+from learning_agents import LAUNCH, CountingFactory, assert_registered_and_runs_in_the_harness, refuse_env
 
 
 def tiny_config(**overrides) -> PPOConfig:
@@ -93,12 +92,4 @@ def test_a_budget_below_one_minibatch_is_refused():
 
 
 def test_it_is_registered_and_runs_in_the_harness(tmp_path):
-    spec = get_agent("ppo")
-    assert spec.paper_name == "PPO" and spec.fit_budget > 0 and spec.check_available() == (True, "")
-    unit = UnitSpec(agent="ppo", entry_point=tiny_ppo, task="Launch", contexts=1, trials=2, fit_budget=16,
-                    results_root=str(tmp_path))
-    data = results.read_json(run_unit(unit))
-    (fit,) = data["fits"]
-    assert fit["error"] is None and fit["real_trials"] == 16
-    (context,) = data["contexts"]
-    assert context["status"] == "ok", context["error"]
+    assert_registered_and_runs_in_the_harness("ppo", "PPO", tiny_ppo, 16, str(tmp_path))
