@@ -68,8 +68,8 @@ class ControlSearch:
         self._archive: list[tuple[np.ndarray, bool, np.ndarray]] = []
         self.pool = self._rng.uniform(size=(self.pool_size, len(self.used)))
         self.pool_anchored = (np.arange(self.pool_size) % 2 == 1) & bool(self.anchored_slots)
-        self.pool_outcomes = np.array([self.outcome(u, FAR_GOAL, anchored)[0]
-                                       for u, anchored in zip(self.pool, self.pool_anchored)])
+        for unit, anchored in zip(self.pool, self.pool_anchored):  # their outcomes go to the archive
+            self.outcome(unit, FAR_GOAL, anchored)
 
     def _trial(self, construction: tuple[int, ...], controls: np.ndarray, goal) -> np.ndarray:
         self.env.reset(options={"goal": goal})
