@@ -5,7 +5,8 @@
 
 Runs :class:`~phyplan_envs.oracle.ControlSearch` on the goals ``tests/test_solvability.py`` samples
 (seed 2024) and prints the best reward found for each goal, how many reach R >= 0.9, the real
-trials spent and the time. ``--passes`` > 1 searches the goals still below 0.9 again, from the
+trials spent and the time; first, what the pool alone covers (the R of its outcome nearest to each
+goal). ``--passes`` > 1 searches the goals still below 0.9 again, from the
 candidates every earlier search simulated (the archive grows with each goal).
 """
 import argparse
@@ -27,7 +28,7 @@ def main() -> None:
     parser.add_argument("--goals", type=int, default=20)
     parser.add_argument("--pool", type=int, default=1024)
     parser.add_argument("--budget", type=int, default=480, help="candidates per goal and pass")
-    parser.add_argument("--passes", type=int, default=1)
+    parser.add_argument("--passes", type=int, default=1, help="0: only report what the pool covers")
     parser.add_argument("--seed", type=int, default=0, help="seed of the search (not of the goals)")
     args = parser.parse_args()
     task = phyplan_envs.TASKS[args.task]()
@@ -36,6 +37,12 @@ def main() -> None:
     goals = [task.sample_goal(rng) for _ in range(args.goals)]
     started = time.time()
     search = ControlSearch(phyplan_envs.PhyPlanEnv(task), construction, pool_size=args.pool, seed=args.seed)
+    # Before any goal's search: the R of the pool outcome nearest to each goal (what the pool covers).
+    outcomes = search.simulated_outcomes
+    start = np.asarray(task.object.start)[:2]
+    covered = [1 - np.min(np.linalg.norm(outcomes - g, axis=1)) / np.linalg.norm(start - g) for g in goals]
+    print(f"{args.task} {construction} pool of {args.pool}: R of the nearest pool outcome per goal:",
+          " ".join(f"{c:.2f}" for c in covered), flush=True)
     best = np.full(len(goals), -np.inf)
     for number in range(1, args.passes + 1):
         for i, goal in enumerate(goals):

@@ -101,6 +101,11 @@ class ControlSearch:
         self._archive.append((np.clip(unit, 0.0, 1.0), anchored, outcome))
         return outcome, controls
 
+    @property
+    def simulated_outcomes(self) -> np.ndarray:
+        """Outcome xy (n, 2) of every candidate simulated so far, the pool's first."""
+        return np.array([outcome for _, _, outcome in self._archive])
+
     def best_for_goal(self, goal, budget: int = 120, starts: int = 12, target: float = 1.0
                       ) -> tuple[float, np.ndarray]:
         """Best reward found for ``goal`` within ``budget`` candidates, and its controls.
