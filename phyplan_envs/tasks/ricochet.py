@@ -9,21 +9,22 @@ from phyplan_envs import catalog
 from phyplan_envs.task import Control, Goal, MovingObject, Slot, Task, polar_goal
 from phyplan_envs.tasks.launch import BALL_ON_PILLAR, STRIKER_SLOT, add_pillar
 
-# Goals keep this angle from the -y axis, along which a pendulum alone can send the ball (see Goal).
-GOAL_CLEARANCE_ANGLE = math.pi / 20
+# Goal polar angles a (g = (-d sin a, -d cos a)): pi/20 clear of the -y axis, along which a pendulum
+# alone sends the ball, and pi/12 clear of the +x axis, beyond which one rebound cannot reach (see Goal).
+GOAL_ANGLES = (-math.pi / 2 + math.pi / 12, -math.pi / 20)
 SLOT2_RADIUS = Control("slot2_radius", "m", 0.2, 1.0, "distance r of slot 2 from the origin, on the floor")
 SLOT2_ANGLE = Control("slot2_angle", "rad", math.pi / 2, 1.5 * math.pi,
                       "polar angle alpha of slot 2: it lies at (r cos alpha, r sin alpha), x <= 0")
 
 
 class Ricochet(Task):
-    """Hit the ball off the pillar and rebound it off a tool on the floor into a box behind the pillar.
+    """Hit the ball off the pillar and rebound it off a tool on the floor onto a goal beside the pillar.
 
     ## Description
     The Launch scene (a 1 kg ball on a 0.31 m pillar; slot 1 on the pillar top) plus slot 2 on the
     floor at polar (``slot2_radius`` r, ``slot2_angle`` alpha) in the x <= 0 half-plane. A pendulum
-    can only send the ball into the third quadrant; the goal lies in the x >= 0 half-plane, so a tool
-    in slot 2 (a wedge: its incline or its vertical back wall) must send the ball back.
+    can only send the ball into the third quadrant; the goal lies in the fourth (x > 0, y < 0), so a
+    tool in slot 2 (a wedge: its incline or its vertical back wall) must turn the ball back.
 
     ## Tools
     ``MultiDiscrete([19, 19])``: slot 1 (pillar top), slot 2 (the floor at (r, alpha)).
@@ -32,12 +33,20 @@ class Ricochet(Task):
     {action_space_table}
 
     ## Goal
-    A flat red 0.1 x 0.1 square on the floor at g = (-d sin a, -d cos a), a ~ U(-pi, -pi/20),
-    d ~ U(0.3, 0.6) m: the x >= 0 half-plane, which a pendulum alone never reaches. TASKS.md has
-    a ~ U(-pi, 0), but a goal near the -y axis (a near 0) lies next to where a pendulum alone sends
-    the ball (along -y): a search reached R = 0.92 there without a wedge. A pendulum alone lands
-    the ball in the third quadrant, so R <= 1 - |sin a| (and R <= 0 for goals with y > 0);
-    a <= -pi/20 keeps that below 0.85, and the wedge is necessary for every goal (tested).
+    A flat red 0.1 x 0.1 square on the floor at g = (-d sin a, -d cos a), a ~ U(-5 pi/12, -pi/20),
+    d ~ U(0.3, 0.6) m: beside the pillar, in the quadrant x > 0, y < 0. TASKS.md has a ~ U(-pi, 0),
+    the whole x >= 0 half-plane, which the physics does not allow:
+
+    * *y > 0 (a < -pi/2) and the far goals just below the +x axis are out of reach.* The ball can
+      only come back from the third quadrant, where the pendulum sends it, by reversing its motion
+      on the wedge, and a 45-degree incline turns most of it upward: a rebound carries the ball
+      only a short way past the pillar. Even an idealised rebound (any strike speed of the catalog,
+      any incline height and facing, no pillar) gives R < 0.8 for most goals with y > 0, and the
+      simulator's landing points agree (``benchmarks/ricochet_reachability.py``, ``docs/tasks.md``).
+      a >= -5 pi/12 keeps pi/12 from the +x axis, where that bound is still R >= 0.99.
+    * *Near the -y axis a pendulum alone would do.* It sends the ball along -y at psi = 0 and lands
+      it in the third quadrant, so R <= 1 - |sin a|; a <= -pi/20 keeps that below 0.85, and the
+      wedge is necessary for every goal (tested).
 
     ## Observation Space
     As every task; no hidden physics.
@@ -56,7 +65,8 @@ class Ricochet(Task):
     ``gym.make("phyplan/Ricochet-v0", max_trials=5, render_mode=None, record_trials=False)``.
 
     ## Version History
-    * v0: first release. Unlike TASKS.md, goals keep pi/20 from the -y axis (see Goal).
+    * v0: first release. Unlike TASKS.md, goals lie in the quadrant x > 0, y < 0, pi/20 from the
+      -y axis and pi/12 from the +x axis (see Goal).
     """
 
     name = "Ricochet"
@@ -66,7 +76,7 @@ class Ricochet(Task):
     airborne = True
     slots = (STRIKER_SLOT, Slot("slot2", "surface", "the floor at polar (slot2_radius, slot2_angle), x <= 0"))
     extra_controls = (SLOT2_RADIUS, SLOT2_ANGLE)
-    goal = Goal("marker", 0.0, sampler="g = (-d sin a, -d cos a), a ~ U(-pi, -pi/20), d ~ U(0.3, 0.6)")
+    goal = Goal("marker", 0.0, sampler="g = (-d sin a, -d cos a), a ~ U(-5 pi/12, -pi/20), d ~ U(0.3, 0.6)")
     reference_construction = (9, 6)
     camera = {"lookat": (-0.1, -0.2, 0.15), "distance": 2.2, "azimuth": 180.0, "elevation": -40.0}
 
@@ -74,7 +84,7 @@ class Ricochet(Task):
         add_pillar(scene)
 
     def sample_goal(self, rng: np.random.Generator) -> np.ndarray:
-        return polar_goal(rng, (-math.pi, -GOAL_CLEARANCE_ANGLE), (0.3, 0.6))
+        return polar_goal(rng, GOAL_ANGLES, (0.3, 0.6))
 
     def slot_anchor(self, slot_index: int, extras: dict[str, float]) -> np.ndarray:
         r, alpha = extras["slot2_radius"], extras["slot2_angle"]
