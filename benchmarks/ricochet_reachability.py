@@ -18,8 +18,9 @@ Prints, over a grid of goals g = (-d sin a, -d cos a) covering TASKS.md's whole 
 
 The ball can only come back from the third quadrant, where the pendulum sends it, by reversing
 its horizontal motion on the incline, and a 45-degree incline turns most of the reversed motion
-upward: a rebound carries the ball only a short way past the pillar. So goals with y > 0 (a < -pi/2)
-are out of reach of both (R well below 0.9), and so are the far goals just below the +x axis.
+upward: a rebound carries the ball only a short way past the pillar. So one rebound reaches no goal
+with y > 0 (a < -pi/2) at d >= 0.4 with R >= 0.9, nor the far goals just below the +x axis, and the
+simulator's landing points, several contacts included, reach little more (``docs/tasks.md``).
 """
 import argparse
 import math
