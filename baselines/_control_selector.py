@@ -185,17 +185,20 @@ class ModelCache:
             Path(temporary).unlink(missing_ok=True)  # gone after a successful replace
 
 
-def fingerprint_of(config: Any, samples: int, version: int = 1, construction: tuple[int, ...] = ()) -> dict[str, Any]:
+def fingerprint_of(config: Any, samples: int, version: int = 1, task: dict[str, Any] | None = None) -> dict[str, Any]:
     """What identifies a trained model: the config's fields (less where it is cached), the real
-    samples it was trained on, the version of the agent's training and file format, and the
-    reference construction it was trained on (a task's reference construction may be revised)."""
+    samples it was trained on, the version of the agent's training and file format, and what of the
+    task it was trained on may be revised (:func:`task_fingerprint_of`)."""
     fields = {key: value for key, value in dataclasses.asdict(config).items() if key != "cache_dir"}
-    return {"config": fields, "real_samples": samples, "version": version, "construction": list(construction)}
+    return {"config": fields, "real_samples": samples, "version": version, "task": task or {}}
 
 
-def reference_construction_of(task_id: str) -> tuple[int, ...]:
-    """The reference construction of a registered task id such as ``"phyplan/Launch-v0"``."""
-    return tuple(TASKS[gym.spec(task_id).kwargs["task"]].reference_construction)
+def task_fingerprint_of(task_id: str) -> dict[str, Any]:
+    """The parts of a registered task (e.g. ``"phyplan/Launch-v0"``) that have been revised without a
+    new env version: the reference construction a control-only agent trains on, and the goal
+    distribution its training contexts are drawn from (Ricochet's changed, ``docs/tasks.md``)."""
+    task = TASKS[gym.spec(task_id).kwargs["task"]]
+    return {"construction": list(task.reference_construction), "goal": dataclasses.asdict(task.goal)}
 
 
 class LearnedControlSelector(Agent):
@@ -225,7 +228,7 @@ class LearnedControlSelector(Agent):
                              f"integer, got {budget!r}")
         samples = min(self.config.real_samples, budget)  # the harness's budget is the budget
         cache = ModelCache(self.config.cache_dir, self.cache_name)
-        fingerprint = fingerprint_of(self.config, samples, self.cache_version, reference_construction_of(task_id))
+        fingerprint = fingerprint_of(self.config, samples, self.cache_version, task_fingerprint_of(task_id))
         path = cache.path(task_id, seed, fingerprint, self.cache_suffix)
         if path is not None and path.exists():
             self.load(path)

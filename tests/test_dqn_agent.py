@@ -9,7 +9,7 @@ import pytest
 import torch
 
 from baselines._control_selector import (GPUCB, ModelCache, UnitControls, collect_random_samples, default_cache_dir,
-                                         fingerprint_of)
+                                         fingerprint_of, task_fingerprint_of)
 from baselines._gp import ExactGP
 from baselines.dqn_agent import DQNAgent, DQNConfig
 from phyplan_agents.protocol import check_action, check_agent
@@ -118,7 +118,11 @@ def test_the_cache_keys_on_task_seed_config_and_samples(tmp_path):
              cache.path(LAUNCH, 0, fingerprint_of(config, 199), ".pt"),
              cache.path(LAUNCH, 0, fingerprint_of(tiny_config(train_steps=201), 200), ".pt")}
     paths.add(cache.path(LAUNCH, 0, fingerprint_of(config, 200, version=2), ".pt"))  # the agent's code changed
-    assert len(paths) == 6
+    # The task was revised: its reference construction or its goal distribution.
+    launch = task_fingerprint_of(LAUNCH)
+    for revised in ({**launch, "construction": [11]}, {**launch, "goal": {**launch["goal"], "sampler": "elsewhere"}}):
+        paths.add(cache.path(LAUNCH, 0, fingerprint_of(config, 200, task=revised), ".pt"))
+    assert len(paths) == 8
     # Where the cache lives does not change the model.
     assert fingerprint_of(tiny_config(cache_dir=tmp_path), 200) == fingerprint_of(config, 200)
 
