@@ -66,14 +66,8 @@ def test_reference_construction_solves_a_few_goals(name):
     assert min(rewards) >= SOLVED, rewards
 
 
-RICOCHET_UNCERTIFIED = pytest.mark.xfail(
-    reason="open (docs/tasks.md, Solvability): the search reaches R >= 0.9 on 9 of the 20 Ricochet goals; goals "
-           "behind the pillar (y > 0) are rarely reached", strict=False)
-
-
 @pytest.mark.slow
-@pytest.mark.parametrize("name", [pytest.param(n, marks=RICOCHET_UNCERTIFIED) if n == "Ricochet" else n
-                                  for n in phyplan_envs.TASK_NAMES])
+@pytest.mark.parametrize("name", phyplan_envs.TASK_NAMES)
 def test_reference_construction_solves_20_goals(name):
     task = phyplan_envs.TASKS[name]()
     # Ricochet's outcomes scatter by centimetres where the ball meets the wedge's edges: its search

@@ -79,7 +79,7 @@ class Ricochet(Task):
     slots = (STRIKER_SLOT, Slot("slot2", "surface", "the floor at polar (slot2_radius, slot2_angle), x <= 0"))
     extra_controls = (SLOT2_RADIUS, SLOT2_ANGLE)
     goal = Goal("marker", 0.0, sampler="g = (-d sin a, -d cos a), a ~ U(-5 pi/12, -pi/20), d ~ U(0.3, 0.6)")
-    reference_construction = (9, 6)
+    reference_construction = (12, 6)
     camera = {"lookat": (-0.1, -0.2, 0.15), "distance": 2.2, "azimuth": 180.0, "elevation": -40.0}
 
     def build_fixtures(self, scene) -> None:
