@@ -290,6 +290,10 @@ def render_markdown(rows: Sequence[AgentRow], tasks: Sequence[str], split: str, 
                     [[row.name, *(_milliseconds(row.cells[t].median_reasoning_s) for t in tasks),
                       _fit_text(row, tasks, "fit_wall_s", "{:.1f} s"), _fit_text(row, tasks, "fit_real_trials", "{:.0f}")]
                      for row in ran])
+    lines += ["", "## Regret after each trial (best so far, mean over contexts)", ""]
+    lines += _table(["agent", "task", *(f"trial {t}" for t in range(1, budget + 1))],
+                    [[row.name, task, *(f"{regret:.3f}" for regret in row.cells[task].regret_curve)]
+                     for row in ran for task in tasks if row.cells[task].has_results])
     lines += ["", "## Paired one-sided Wilcoxon signed-rank tests", "",
               f"p-value of \"the row agent's regret after {budget} trials is lower than the column agent's\", "
               "paired over the contexts both completed (every agent plays the same contexts; seeds are "

@@ -37,8 +37,12 @@ def test_markdown_has_the_table_1_layout_with_paper_figures(tiny_run):
     assert f"{random_cell.regret_mean:.2f} ± {random_cell.regret_se:.2f} [0.40]" in line  # paper: Random, Launch
     assert "| reference |" in line
     assert next(line for line in text.splitlines() if line.startswith("| random-tools |")).split(" | ")[1] == "chooses"
-    for heading in ("Regret after 5 trials", "Success rate", "Reasoning time", "Wilcoxon"):
+    for heading in ("Regret after 5 trials", "Success rate", "Reasoning time", "Regret after each trial", "Wilcoxon"):
         assert heading in text
+    # The per-trial table ends with the regret after the last trial, which is the headline figure.
+    curve = next(line for line in text.splitlines() if line.startswith("| random | Launch |")).strip(" |").split(" | ")
+    assert len(curve) == 2 + 5 and float(curve[-1]) == pytest.approx(random_cell.regret_mean, abs=5e-4)
+    assert [float(v) for v in curve[2:]] == sorted((float(v) for v in curve[2:]), reverse=True)  # best so far
 
 
 def test_unavailable_and_paper_only_agents_get_a_row_saying_why(tiny_run):
