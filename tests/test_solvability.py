@@ -59,10 +59,10 @@ def test_a_goal_search_spends_at_most_its_budget_and_returns_what_it_simulated()
     assert np.isclose(env.step({"tools": np.array([12]), "controls": controls})[1], value)
 
 
-@pytest.mark.parametrize("name", ["Launch", "Bounce"])
-def test_reference_construction_solves_a_few_goals(name):
+@pytest.mark.parametrize("name, pool, budget", [("Launch", 96, 80), ("Bounce", 96, 80), ("Ricochet", 256, 160)])
+def test_reference_construction_solves_a_few_goals(name, pool, budget):
     task = phyplan_envs.TASKS[name]()
-    rewards = best_rewards(name, task.reference_construction, sampled_goals(task, 3), pool=96, budget=80)
+    rewards = best_rewards(name, task.reference_construction, sampled_goals(task, 3), pool=pool, budget=budget)
     assert min(rewards) >= SOLVED, rewards
 
 
