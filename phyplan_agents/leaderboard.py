@@ -75,8 +75,10 @@ class CellResult:
     success_rate: float = math.nan
     median_reasoning_s: float = math.nan
     proxy_calls_per_context: float = math.nan  # as the agent reported them (reset and every trial)
-    fit_wall_s: float = math.nan  # mean over fit runs
+    fit_wall_s: float = math.nan  # mean over the fits that trained
     fit_real_trials: float = math.nan
+    fits_trained: int = 0
+    fits_from_cache: int = 0  # fits that loaded a cached model: no real trials, and no training time
     tools: str = "?"  # "chooses" or "reference", from the declared capabilities
 
     @property
@@ -134,9 +136,13 @@ def summarize_units(agent: str, task: str, units: Sequence[dict], contexts: int)
         cell.median_reasoning_s = float(np.median(reasoning))
         cell.proxy_calls_per_context = float(np.mean(proxy_calls))
     fits = [fit for unit in units for fit in unit["fits"] if fit["error"] is None]
-    if fits:
-        cell.fit_wall_s = float(np.mean([fit["wall_s"] for fit in fits]))
-        cell.fit_real_trials = float(np.mean([fit["real_trials"] for fit in fits]))
+    # Training spends at least one real trial (the harness refuses a budget of 0), so a fit that ran
+    # none loaded its model from the cache: its milliseconds are not what training costs.
+    trained = [fit for fit in fits if fit["real_trials"]]
+    cell.fits_trained, cell.fits_from_cache = len(trained), len(fits) - len(trained)
+    if trained:
+        cell.fit_wall_s = float(np.mean([fit["wall_s"] for fit in trained]))
+        cell.fit_real_trials = float(np.mean([fit["real_trials"] for fit in trained]))
     return cell
 
 
@@ -285,10 +291,13 @@ def render_markdown(rows: Sequence[AgentRow], tasks: Sequence[str], split: str, 
     lines += ["", "## Reasoning time (median per trial) and training", "",
               "Reasoning time of a trial: the agent's `act` plus the `observe` of the previous trial "
               "(`reset` for the first), measured in the agent's process. Training (`fit`) is reported apart: "
-              "mean wall time and real trials per fit.", ""]
-    lines += _table(["agent", *tasks, "fit time", "fit real trials"],
+              "mean wall time and real trials per fit that trained. A fit that loaded its model from the "
+              "model cache runs no real trials and is counted apart, not averaged in "
+              "(`PHYPLAN_MODEL_CACHE=off` measures every fit).", ""]
+    lines += _table(["agent", *tasks, "fit time", "fit real trials", "fits loaded from cache"],
                     [[row.name, *(_milliseconds(row.cells[t].median_reasoning_s) for t in tasks),
-                      _fit_text(row, tasks, "fit_wall_s", "{:.1f} s"), _fit_text(row, tasks, "fit_real_trials", "{:.0f}")]
+                      _fit_text(row, tasks, "fit_wall_s", "{:.1f} s"), _fit_text(row, tasks, "fit_real_trials", "{:.0f}"),
+                      _cached_fits_text(row, tasks)]
                      for row in ran])
     lines += ["", "## Regret after each trial (best so far, mean over contexts)", ""]
     lines += _table(["agent", "task", *(f"trial {t}" for t in range(1, budget + 1))],
@@ -328,9 +337,15 @@ def _fit_text(row: AgentRow, tasks: Sequence[str], field: str, form: str) -> str
     return form.format(np.mean(values)) if values else "–"
 
 
+def _cached_fits_text(row: AgentRow, tasks: Sequence[str]) -> str:
+    cached = sum(row.cells[t].fits_from_cache for t in tasks)
+    fits = cached + sum(row.cells[t].fits_trained for t in tasks)
+    return f"{cached} of {fits}" if fits else "–"
+
+
 CSV_FIELDS = ("split", "agent", "paper_name", "task", "status", "tools", "budget", "runs", "failed", "contexts_ok",
               "regret_mean", "regret_se", "success_rate", "median_reasoning_s", "proxy_calls_per_context", "fit_wall_s",
-              "fit_real_trials",
+              "fit_real_trials", "fits_trained", "fits_from_cache",
               "paper_regret", "paper_regret_se")
 
 
@@ -350,7 +365,8 @@ def write_csv(path: Path, rows: Sequence[AgentRow], tasks: Sequence[str], split:
                     "regret_mean": cell.regret_mean, "regret_se": cell.regret_se, "success_rate": cell.success_rate,
                     "median_reasoning_s": cell.median_reasoning_s,
                     "proxy_calls_per_context": cell.proxy_calls_per_context, "fit_wall_s": cell.fit_wall_s,
-                    "fit_real_trials": cell.fit_real_trials, "paper_regret": paper[0], "paper_regret_se": paper[1],
+                    "fit_real_trials": cell.fit_real_trials, "fits_trained": cell.fits_trained,
+                    "fits_from_cache": cell.fits_from_cache, "paper_regret": paper[0], "paper_regret_se": paper[1],
                 })
 
 

@@ -1,6 +1,8 @@
 """The leaderboard: tables, CSV, plots and significance tests from a tiny run; rows for agents not run."""
 import argparse
 import csv
+import json
+import math
 import subprocess
 import sys
 
@@ -111,3 +113,19 @@ def test_fit_budget_option_overrides_only_the_training_agents():
     assert default == {"random": 0, "dqn": get_agent("dqn").fit_budget} and paper == {"random": 0, "dqn": 1000}
     with pytest.raises(SystemExit):
         parser.parse_args(["--fit-budget", "-5"])
+
+
+def test_fits_that_loaded_a_cached_model_are_counted_apart_not_averaged_in(tiny_run):
+    root = tiny_run[0]
+    unit = json.loads(next(root.glob("test/random/Launch/seed*.json")).read_text())
+    fit = {"budget": 200, "proxy_calls": 0, "error": None}
+    trained = {**unit, "fits": [{**fit, "wall_s": 12.0, "real_trials": 200}]}
+    loaded = {**unit, "header": {**unit["header"], "seed": 1}, "fits": [{**fit, "wall_s": 0.02, "real_trials": 0}]}
+    cell = leaderboard.summarize_units("dqn", "Launch", [trained, loaded], CONTEXTS)
+    assert (cell.fit_wall_s, cell.fit_real_trials, cell.fits_trained, cell.fits_from_cache) == (12.0, 200, 1, 1)
+    only_loaded = leaderboard.summarize_units("dqn", "Launch", [loaded], CONTEXTS)
+    assert math.isnan(only_loaded.fit_wall_s) and only_loaded.fits_from_cache == 1
+    row = leaderboard.AgentRow("dqn", None, "ok", {"Launch": only_loaded})
+    text = leaderboard.render_markdown([row], ["Launch"], "test", CONTEXTS, [0], "test")
+    assert next(line for line in text.splitlines() if line.startswith("| dqn |") and "of 1" in line).endswith(
+        "| – | – | 1 of 1 |")
