@@ -10,8 +10,9 @@ Prints, over a grid of goals g = (-d sin a, -d cos a) covering TASKS.md's whole 
    leaves the pillar top horizontally at any speed up to the fastest strike of the catalog (the
    10 kg, e = 0.9 pendulum at the largest release angle, single-impact law), along any swing plane,
    meets a frictionless 45-degree incline of the most elastic wedge at any height and facing, and
-   flies to the floor. Nothing limits where the wedge stands and the pillar blocks nothing, so
-   every real one-contact path is in this set.
+   flies to the floor. Nothing limits where the wedge stands, the pillar blocks nothing and the
+   flight starts at the pillar's centre rather than at its edge (which only shortens the way
+   back), so every real one-contact path is, to within the ball's size, in this set.
 2. **The real simulator**: the landing points of ``--pool`` candidates of the oracle's pool
    (half uniform, half with the wedge anchored on the ball's path) for each construction; these
    include paths with several contacts (incline, back wall, plate, pillar).
