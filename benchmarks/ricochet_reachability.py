@@ -31,12 +31,13 @@ import numpy as np
 
 import phyplan_envs
 from phyplan_envs import catalog
-from phyplan_envs.oracle import FAR_GOAL, ControlSearch
+from phyplan_envs.oracle import FAR_GOAL, ControlSearch, nearest_reward
 from phyplan_envs.tools import PENDULUM_LENGTH, WEDGE_INCLINE_HALF_SPAN, WEDGE_PLATE_THICKNESS
 
 GRAVITY = 9.81
 ANGLES_DEG = tuple(range(-175, 0, 10))
 DISTANCES = (0.3, 0.4, 0.5, 0.6)
+BALL_START = phyplan_envs.TASKS["Ricochet"].object.start
 
 
 def fastest_strike(ball: catalog.Material, ball_mass: float) -> float:
@@ -84,10 +85,7 @@ def print_best_reward_grid(title: str, landings: np.ndarray) -> None:
     print("  a (deg) | " + " ".join(f"d={d:.1f}" for d in DISTANCES))
     for degrees in ANGLES_DEG:
         a = math.radians(degrees)
-        row = []
-        for d in DISTANCES:
-            goal = np.array([-d * math.sin(a), -d * math.cos(a)])
-            row.append(1 - np.min(np.linalg.norm(landings - goal, axis=1)) / d)
+        row = [nearest_reward(landings, (-d * math.sin(a), -d * math.cos(a)), BALL_START) for d in DISTANCES]
         print(f"  {degrees:7d} | " + " ".join(f"{r:5.2f}" for r in row), flush=True)
 
 

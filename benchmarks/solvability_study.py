@@ -15,7 +15,7 @@ import time
 import numpy as np
 
 import phyplan_envs
-from phyplan_envs.oracle import ControlSearch
+from phyplan_envs.oracle import ControlSearch, nearest_reward
 
 SOLVED = 0.9
 GOAL_SEED = 2024  # the slow test's goals
@@ -38,9 +38,7 @@ def main() -> None:
     started = time.time()
     search = ControlSearch(phyplan_envs.PhyPlanEnv(task), construction, pool_size=args.pool, seed=args.seed)
     # Before any goal's search: the R of the pool outcome nearest to each goal (what the pool covers).
-    outcomes = search.simulated_outcomes
-    start = np.asarray(task.object.start)[:2]
-    covered = [1 - np.min(np.linalg.norm(outcomes - g, axis=1)) / np.linalg.norm(start - g) for g in goals]
+    covered = [nearest_reward(search.simulated_outcomes, goal, task.object.start) for goal in goals]
     print(f"{args.task} {construction} pool of {args.pool}: R of the nearest pool outcome per goal:",
           " ".join(f"{c:.2f}" for c in covered), flush=True)
     best = np.full(len(goals), -np.inf)

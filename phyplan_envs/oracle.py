@@ -33,6 +33,14 @@ ANCHOR_OFFSET = 0.2  # half-width of a path-anchored placement's search window, 
 DISTINCT_START = 0.05  # two starts of one goal's search are at least this far apart (normalised controls)
 
 
+def nearest_reward(outcomes: np.ndarray, goal, start) -> float:
+    """The reward for ``goal`` of the outcome (one row of ``outcomes``, (n, 2)) that landed nearest to it:
+    the best that those outcomes offer."""
+    goal = np.asarray(goal, dtype=float)
+    nearest = outcomes[np.argmin(np.linalg.norm(outcomes - goal, axis=1))]
+    return reward(nearest, goal, np.asarray(start, dtype=float)[:2])
+
+
 @dataclasses.dataclass
 class ControlSearch:
     """Control search for one construction of one task on the real simulator.

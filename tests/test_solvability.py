@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 import phyplan_envs
-from phyplan_envs.oracle import ControlSearch
+from phyplan_envs.env import reward
+from phyplan_envs.oracle import ControlSearch, nearest_reward
 
 SOLVED = 0.9
 
@@ -21,6 +22,13 @@ def best_rewards(name: str, construction, goals, pool: int, budget: int) -> list
     env = phyplan_envs.PhyPlanEnv(name)
     search = ControlSearch(env, tuple(construction), pool_size=pool, seed=0)
     return [search.best_for_goal(goal, budget=budget, target=SOLVED)[0] for goal in goals]
+
+
+def test_nearest_reward_is_the_reward_of_the_outcome_nearest_to_the_goal():
+    outcomes = np.array([[0.5, 0.0], [0.1, -0.28], [-0.3, -0.3]])
+    goal, start = np.array([0.1, -0.3]), (0.0, 0.0, 0.33)
+    assert nearest_reward(outcomes, goal, start) == reward(outcomes[1], goal, np.zeros(2))
+    assert nearest_reward(outcomes, goal, start) == max(reward(o, goal, np.zeros(2)) for o in outcomes)
 
 
 @pytest.mark.parametrize("name, point", [("Ricochet", (-0.3, -0.4)), ("Ricochet", (-0.5, 0.2)),

@@ -100,7 +100,7 @@ class Bridge(Task):
         return np.array([-BRIDGE_SLOT_RADIUS * math.cos(alpha), -BRIDGE_SLOT_RADIUS * math.sin(alpha), 0.0])
 
     def placement_at(self, slot_index: int, xy: np.ndarray) -> dict[str, float]:
-        if slot_index != 1:  # slot 1 (the pillar top / above the puck) has a fixed place
+        if slot_index != 1:  # slot 1 (above the puck) has a fixed place
             return {}
         alpha = math.atan2(-xy[1], -xy[0])  # the anchor is at -0.375 (cos alpha, sin alpha)
         return {SLOT2_ANGLE.name: float(np.clip(alpha, SLOT2_ANGLE.low, SLOT2_ANGLE.high))}

@@ -44,8 +44,8 @@ class Ricochet(Task):
       catalog, any incline height and facing, no pillar) gives R < 0.9 for every goal with y > 0
       at d >= 0.4 (``benchmarks/ricochet_reachability.py``, ``docs/tasks.md``). Only rare shots
       with several contacts land there, and they are so sensitive to the controls that the oracle
-      certified R >= 0.9 on only 9 of 20 goals of the old region. a >= -5 pi/12 keeps pi/12 from the +x axis, where the bound is
-      still R >= 0.99.
+      certified R >= 0.9 on only 9 of 20 goals of the old region. a >= -5 pi/12 keeps pi/12 from
+      the +x axis, where the bound is still R >= 0.99.
     * *Near the -y axis a pendulum alone would do.* It sends the ball along -y at psi = 0 and lands
       it in the third quadrant, so R <= 1 - |sin a|; a <= -pi/20 keeps that below 0.85, and the
       wedge is necessary for every goal (tested).
@@ -93,7 +93,7 @@ class Ricochet(Task):
         return np.array([r * math.cos(alpha), r * math.sin(alpha), 0.0])
 
     def placement_at(self, slot_index: int, xy: np.ndarray) -> dict[str, float]:
-        if slot_index != 1:  # slot 1 (the pillar top / above the puck) has a fixed place
+        if slot_index != 1:  # slot 1 (the pillar top) has a fixed place
             return {}
         x, y = xy
         alpha = math.atan2(y, x) % (2 * math.pi)
