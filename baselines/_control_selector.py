@@ -33,8 +33,8 @@ import torch
 from phyplan_envs.tasks import TASKS
 from phyplan_agents import Action, Agent, AgentCapabilities, ConstructionControls, EnvFactory, Observation, \
     TaskDescription
-# Importing the planning package also keeps torch from importing triton (phyplan_agents.torch_setup).
-from phyplan_agents.planning import RewardCorrection
+# Importing the planning package also keeps torch from importing triton (phyplan_agents.runtime).
+from phyplan_agents.phyplan.planning import RewardCorrection
 
 
 class UnitControls:

@@ -2,7 +2,7 @@
 
 Hyperparameters come from maximum a posteriori marginal likelihood (gpytorch); the posterior is then
 computed here. The residual GP of the GP-UCB correction (DQN, PPO, PhyPlan) is
-``phyplan_agents.planning.gp``; this one differs in what MBPO needs of it: a mean that is
+``phyplan_agents.phyplan.planning.gp``; this one differs in what MBPO needs of it: a mean that is
 differentiable in the inputs and cheap to evaluate hundreds of times per trial, conditioning on a
 context's trials without refitting, and saving to the model cache.
 """
@@ -14,7 +14,7 @@ import gpytorch
 import numpy as np
 import torch
 
-from phyplan_agents.planning.gp import MaternGP
+from phyplan_agents.phyplan.planning.gp import MaternGP
 
 # Cholesky up to this many points: gpytorch's default (800) switches to approximate conjugate
 # gradients, which are slower and noisier than an exact solve at the sizes used here (<= a few 1000).

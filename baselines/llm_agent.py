@@ -45,7 +45,7 @@ import openai
 import phyplan_envs
 from phyplan_agents import (Action, Agent, AgentCapabilities, ConstructionControls, Observation, TaskDescription,
                             context_goal)
-from phyplan_agents.results import write_json_atomic
+from phyplan_agents.eval.results import write_json_atomic
 from phyplan_envs.actions import duplicate_tool
 from phyplan_envs.catalog import ToolKind, ToolVariant, options_of_kind
 from phyplan_envs.wrappers import sample_construction

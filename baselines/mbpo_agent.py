@@ -6,7 +6,7 @@ The paper's MBPO baseline (section 7, after Deisenroth and Rasmussen 2011): "a G
 values and gradients are used to optimize a policy". It is a control selector: it plays the task's
 reference construction. The authors' version silently never trained its policy (the gradient was
 lost); here the policy's loss is the negated reward of the GP's predicted outcome, computed
-differentiably, and ``tests/test_mbpo_agent.py`` checks that it falls and reaches every parameter.
+differentiably, and ``tests/agents/test_mbpo_agent.py`` checks that it falls and reaches every parameter.
 
 - ``fit``: ``real_samples`` uniform random trials, one context each; one exact GP per outcome
   coordinate from (standardised goal, normalised controls); then ``policy_steps`` Adam steps on

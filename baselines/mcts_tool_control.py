@@ -21,10 +21,10 @@ import dataclasses
 import numpy as np
 
 from phyplan_agents import TaskDescription
-from phyplan_agents.phyplan_agent import PhyPlanAgent, PhyPlanConfig
-from phyplan_agents.planning import ConstructionSpace
-from phyplan_agents.planning.gflownet import UNDECIDED
-from phyplan_agents.planning.planner import Construction
+from phyplan_agents.phyplan.agent import PhyPlanAgent, PhyPlanConfig
+from phyplan_agents.phyplan.planning import ConstructionSpace
+from phyplan_agents.phyplan.planning.gflownet import UNDECIDED
+from phyplan_agents.phyplan.planning.planner import Construction
 
 
 @dataclasses.dataclass

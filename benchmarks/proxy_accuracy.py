@@ -32,7 +32,7 @@ import numpy as np
 import torch
 
 import phyplan_envs
-from phyplan_agents.proxy import make_proxy
+from phyplan_agents.phyplan.proxy import make_proxy
 from phyplan_envs.catalog import ToolKind, options_of_kind
 
 PENDULUMS = options_of_kind(ToolKind.PENDULUM)

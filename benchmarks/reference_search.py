@@ -4,7 +4,7 @@
 
 Constructions are screened coordinate-wise (all 19 options of slot 1, then of each further tool
 entry with the others fixed at the best so far, then slot 1 again), each by the mean, over
-``--screen-goals`` sampled goals, of the best reward a :class:`~phyplan_envs.oracle.ControlSearch`
+``--screen-goals`` sampled goals, of the best reward a :class:`~phyplan_envs.analysis.oracle.ControlSearch`
 finds. The ``--finalists`` best are then scored on ``--goals`` (50) goals with a larger budget; the
 best mean is the reference construction, except that the task's current reference keeps its place
 unless it is beaten by more than ``TIE`` (several constructions saturate near ``GOOD_ENOUGH``, and
@@ -24,7 +24,7 @@ import numpy as np
 
 import phyplan_envs
 from phyplan_envs.actions import duplicate_tool
-from phyplan_envs.oracle import ControlSearch
+from phyplan_envs.analysis.oracle import ControlSearch
 
 
 GOOD_ENOUGH = 0.98  # a goal's search stops once it reaches this reward: it cannot rank constructions further
@@ -91,7 +91,7 @@ def write_report(results: list[dict], path: str) -> None:
     lines = ["# Reference constructions", "",
              "Found by `python benchmarks/reference_search.py`: constructions screened coordinate-wise on a few goals, "
              "the best scored on 50 goals, each by the mean over goals of the best R that "
-             f"`phyplan_envs.oracle.ControlSearch` finds (a goal's search stops at R >= {GOOD_ENOUGH}); the current "
+             f"`phyplan_envs.analysis.oracle.ControlSearch` finds (a goal's search stops at R >= {GOOD_ENOUGH}); the current "
              f"reference stays unless beaten by more than {TIE}. Each task's settings and the commit of the code that "
              "ran it are in its section.", "",
              "| task | reference construction | tools | mean best R (final goals) | search time |",

@@ -31,7 +31,7 @@ import numpy as np
 
 import phyplan_envs
 from phyplan_envs import catalog
-from phyplan_envs.oracle import FAR_GOAL, ControlSearch, nearest_reward
+from phyplan_envs.analysis.oracle import FAR_GOAL, ControlSearch, nearest_reward
 from phyplan_envs.tools import PENDULUM_LENGTH, WEDGE_INCLINE_HALF_SPAN, WEDGE_PLATE_THICKNESS
 
 GRAVITY = 9.81

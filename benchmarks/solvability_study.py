@@ -3,7 +3,7 @@
     python benchmarks/solvability_study.py --task Ricochet [--construction 9 6] [--goals 20]
         [--pool 1024] [--budget 480] [--passes 1]
 
-Runs :class:`~phyplan_envs.oracle.ControlSearch` on the goals ``tests/test_solvability.py`` samples
+Runs :class:`~phyplan_envs.analysis.oracle.ControlSearch` on the goals ``tests/envs/test_solvability.py`` samples
 (seed 2024) and prints the best reward found for each goal, how many reach R >= 0.9, the real
 trials spent and the time; first, what the pool alone covers (the R of its outcome nearest to each
 goal). ``--passes`` > 1 searches the goals still below 0.9 again, from the
@@ -15,7 +15,7 @@ import time
 import numpy as np
 
 import phyplan_envs
-from phyplan_envs.oracle import ControlSearch, nearest_reward
+from phyplan_envs.analysis.oracle import ControlSearch, nearest_reward
 
 SOLVED = 0.9
 GOAL_SEED = 2024  # the slow test's goals

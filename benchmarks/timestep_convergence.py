@@ -12,7 +12,7 @@ import argparse
 import numpy as np
 
 import phyplan_envs
-from phyplan_envs.oracle import FAR_GOAL
+from phyplan_envs.analysis.oracle import FAR_GOAL
 
 
 def outcomes(name: str, actions: list[dict], timestep: float) -> np.ndarray:

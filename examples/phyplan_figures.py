@@ -30,8 +30,8 @@ import numpy as np  # noqa: E402
 
 import phyplan_envs  # noqa: E402, F401  (registers the envs)
 from phyplan_agents import TaskDescription, results  # noqa: E402
-from phyplan_agents.harness import context_goal  # noqa: E402
-from phyplan_agents.phyplan_agent import PhyPlanAgent, PhyPlanNoAdaptAgent  # noqa: E402
+from phyplan_agents.eval.harness import context_goal  # noqa: E402
+from phyplan_agents.phyplan.agent import PhyPlanAgent, PhyPlanNoAdaptAgent  # noqa: E402
 from phyplan_envs.catalog import tool_variant  # noqa: E402
 
 

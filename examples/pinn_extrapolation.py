@@ -18,8 +18,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from phyplan_agents.pinn import SkillPINN, skill_lab, swing_spec
-from phyplan_agents.pinn.training import Dataset, TrainingConfig, collocation_over, train
+from phyplan_agents.phyplan.pinn import SkillPINN, swing_spec
+from phyplan_agents.phyplan.pinn.lab import skill_scenes
+from phyplan_agents.phyplan.pinn.training import Dataset, TrainingConfig, collocation_over, train
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -37,7 +38,7 @@ def main(argv: list[str] | None = None) -> None:
     import matplotlib.pyplot as plt
 
     spec = swing_spec(t_max=args.horizon)
-    recorded = skill_lab.record_swing(theta0s=np.array([args.theta0]), duration=args.horizon)
+    recorded = skill_scenes.record_swing(theta0s=np.array([args.theta0]), duration=args.horizon)
     early = np.flatnonzero(recorded["t"] <= args.data_window)
     rows = early[np.linspace(0, len(early) - 1, args.points).round().astype(int)]
     data = Dataset.from_arrays(spec, recorded, rows)

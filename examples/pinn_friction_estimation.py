@@ -15,14 +15,15 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from phyplan_agents.pinn import SkillPINN, skill_lab, slide_spec
-from phyplan_agents.pinn.training import Dataset, TrainingConfig, collocation_over, train
+from phyplan_agents.phyplan.pinn import SkillPINN, slide_spec
+from phyplan_agents.phyplan.pinn.lab import skill_scenes
+from phyplan_agents.phyplan.pinn.training import Dataset, TrainingConfig, collocation_over, train
 
 
 def estimate_friction(true_friction: float, speeds: tuple[float, ...], steps: int, seed: int = 0) -> float:
     """Latent-mode estimate of the friction of MuJoCo slides with ``true_friction``."""
     spec = slide_spec(latent_friction=True)
-    recorded = skill_lab.record_slide(mus=np.full(len(speeds), true_friction), v0s=np.array(speeds))
+    recorded = skill_scenes.record_slide(mus=np.full(len(speeds), true_friction), v0s=np.array(speeds))
     data = Dataset.from_arrays(spec, recorded)
     torch.manual_seed(seed)
     model = SkillPINN(spec)

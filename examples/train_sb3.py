@@ -32,7 +32,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from phyplan_agents.torch_setup import hide_triton_without_gpu
+from phyplan_agents.runtime import hide_triton_without_gpu
 
 hide_triton_without_gpu()  # before stable-baselines3 imports torch.optim
 

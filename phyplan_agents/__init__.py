@@ -11,10 +11,10 @@ The public surface an agent author needs:
 See ``docs/leaderboard.md``.
 """
 from phyplan_envs.description import TaskDescription
-from phyplan_agents.protocol import (Action, Agent, AgentCapabilities, AgentProtocolError, ConstructionControls,
+from phyplan_agents.eval.protocol import (Action, Agent, AgentCapabilities, AgentProtocolError, ConstructionControls,
                                      EnvFactory, Observation)
-from phyplan_agents.registry import AGENTS, AgentSpec, get_agent, register
-from phyplan_agents.harness import UnitSpec, context_goal, run_sweep, run_unit
+from phyplan_agents.eval.registry import AGENTS, AgentSpec, get_agent, register
+from phyplan_agents.eval.harness import UnitSpec, context_goal, run_sweep, run_unit
 
 __all__ = ["AGENTS", "Action", "Agent", "AgentCapabilities", "AgentProtocolError", "AgentSpec",
            "ConstructionControls", "EnvFactory", "Observation", "TaskDescription", "UnitSpec", "context_goal",

@@ -11,7 +11,7 @@ import dataclasses
 from typing import Any
 
 from phyplan_envs import catalog, tools
-from phyplan_envs.scene import Fixture
+from phyplan_envs.builder import Fixture
 from phyplan_envs.task import CONTROLS_PER_SLOT, TOOL_CONTROL_NAMES, Control, Goal, MaterialChoice, MovingObject, Slot, Task
 
 #: Tool geometry constants every agent may use (TASKS.md section 1).

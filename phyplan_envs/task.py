@@ -8,14 +8,12 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from typing import TYPE_CHECKING, ClassVar, Literal
+from typing import ClassVar, Literal
 
 import numpy as np
 
+from phyplan_envs.builder import SceneBuilder
 from phyplan_envs.catalog import NUM_TOOL_OPTIONS, Material
-
-if TYPE_CHECKING:
-    from phyplan_envs.scene import SceneBuilder
 
 
 @dataclasses.dataclass(frozen=True)

@@ -7,7 +7,7 @@ import numpy as np
 
 from phyplan_envs import catalog
 from phyplan_envs.catalog import Material
-from phyplan_envs.scene import annulus_sector_pieces
+from phyplan_envs.builder import annulus_sector_pieces
 from phyplan_envs.task import Control, Goal, MovingObject, Slot, Task, polar_goal
 
 LAUNCH_TABLE_RADIUS = 0.25

@@ -1,0 +1,87 @@
+"""Command-line pieces shared by ``phyplan-eval`` and ``phyplan-leaderboard``."""
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from concurrent.futures import Executor
+
+import phyplan_envs
+from phyplan_agents.eval import results
+from phyplan_agents.eval.executors import EXECUTORS
+from phyplan_agents.eval.harness import DEFAULT_TRIALS, SweepError, UnitSpec, run_sweep
+from phyplan_agents.eval.registry import AgentSpec
+
+#: The paper's task order (Table 1).
+TASK_ORDER = ("Bounce", "Launch", "Slide", "Bridge", "Ricochet")
+
+
+def parse_tasks(names: Sequence[str]) -> list[str]:
+    """Task names from the command line; ``all`` means every task, in the paper's order."""
+    if list(names) == ["all"]:
+        return [t for t in TASK_ORDER if t in phyplan_envs.TASKS] + \
+               [t for t in phyplan_envs.TASK_NAMES if t not in TASK_ORDER]
+    unknown = [name for name in names if name not in phyplan_envs.TASKS]
+    if unknown:
+        raise ValueError(f"unknown task(s) {unknown}; tasks are {list(phyplan_envs.TASK_NAMES)} or 'all'")
+    return list(names)
+
+
+def non_negative_int(text: str) -> int:
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
+    return value
+
+
+def fit_budget_of(args: argparse.Namespace, spec: AgentSpec) -> int:
+    """The fit budget of ``spec`` under the parsed options (``--fit-budget`` applies to trainers only)."""
+    return spec.fit_budget if args.fit_budget is None or spec.fit_budget == 0 else args.fit_budget
+
+
+def add_run_arguments(parser: argparse.ArgumentParser, contexts: int) -> None:
+    """The options shared by ``phyplan-eval`` and ``phyplan-leaderboard``."""
+    parser.add_argument("--split", choices=results.SPLITS, default="test",
+                        help="context stream: 'dev' for tuning, 'test' for reporting (default: test)")
+    parser.add_argument("--contexts", type=int, default=contexts, help=f"contexts per task (default: {contexts})")
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0], help="evaluation seeds (default: 0)")
+    parser.add_argument("--trials", type=int, default=DEFAULT_TRIALS,
+                        help=f"real trials per context (default: {DEFAULT_TRIALS}, the paper's budget)")
+    parser.add_argument("--workers", type=int, default=1,
+                        help="units run in parallel (default: 1, in this process)")
+    parser.add_argument("--executor", choices=EXECUTORS, default="process",
+                        help="'process' (a local process pool) or 'ray' (the cluster in RAY_ADDRESS, "
+                             "else a local Ray with --workers CPUs)")
+    parser.add_argument("--results", default=str(results.DEFAULT_ROOT), help="results folder (default: results)")
+    parser.add_argument("--force", action="store_true", help="redo units that already have results")
+    parser.add_argument("--fit-budget", type=non_negative_int, default=None, metavar="N",
+                        help="real trials each training agent's fit may spend (default: the agent's registered "
+                             "budget, 200 for DQN/PPO/MBPO; the paper's setting is 1000); ignored by agents "
+                             "that do not train")
+    parser.add_argument("--trial-timeout", type=float, default=120.0,
+                        help="seconds each reset/act/observe call may take (default: 120)")
+    parser.add_argument("--fit-timeout", type=float, default=3600.0,
+                        help="seconds building and fitting an agent may take (default: 3600)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bars")
+
+
+def units_for(args: argparse.Namespace, agents: Sequence[AgentSpec], tasks: Sequence[str]) -> list[UnitSpec]:
+    """Every (agent, task, seed) unit the parsed options ask for."""
+    return [UnitSpec(agent=spec.name, entry_point=spec.entry_point, task=task, split=args.split, seed=seed,
+                     contexts=args.contexts, trials=args.trials, fit_budget=fit_budget_of(args, spec),
+                     trial_timeout_s=args.trial_timeout, fit_timeout_s=args.fit_timeout, results_root=args.results)
+            for spec in agents for task in tasks for seed in args.seeds]
+
+
+def run_units(args: argparse.Namespace, units: list[UnitSpec], executor: Executor) -> list[str]:
+    """Run ``units`` on ``executor``; return the errors of units that could not run."""
+    try:
+        run_sweep(units, executor, force=args.force, progress=not args.no_progress)
+    except SweepError as error:
+        return [str(error)]
+    except KeyboardInterrupt:
+        executor.shutdown(wait=False, cancel_futures=True)
+        sys.exit("interrupted: every finished context is saved; rerun the same command to resume")
+    finally:
+        executor.shutdown()
+    return []

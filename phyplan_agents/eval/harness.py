@@ -1,0 +1,362 @@
+"""The shared evaluation harness: the same contexts for every agent, a fixed trial budget, results on disk.
+
+The unit of work is one (split, agent, task, seed), described by :class:`UnitSpec` and run by
+:func:`run_unit`, which writes one JSON file (see :mod:`phyplan_agents.eval.results`). :func:`run_sweep`
+runs many units on any ``concurrent.futures.Executor``.
+
+Per context the harness draws the goal from a dedicated RNG, resets the env to it, and plays up to
+``trials`` real trials: ``act`` -> check the action -> ``env.step`` -> ``observe``. The agent runs in
+its own process (:mod:`phyplan_agents.eval.agent_process`); an agent that raises, hangs past the
+deadline, dies, returns a malformed action or breaks its declared capabilities fails that context
+(recorded with the error) and the unit goes on with the next one.
+"""
+from __future__ import annotations
+
+import dataclasses
+import datetime
+import math
+import os
+import platform
+import tempfile
+from collections.abc import Iterable
+from concurrent.futures import Executor, as_completed
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from tqdm.auto import tqdm
+
+import phyplan_envs
+from phyplan_agents.eval import results
+from phyplan_agents.eval.agent_process import AgentFailure, AgentProcess, CallResult, CountedEnvFactory, EntryPoint
+from phyplan_agents.eval.executors import InProcessExecutor
+from phyplan_agents.eval.protocol import AgentCapabilities, AgentProtocolError, check_action
+
+#: Entropy shared by every context of the benchmark: changing it changes the benchmark.
+CONTEXT_SEED = 2026
+DEFAULT_TRIALS = 5  # the paper's budget of real trials per context
+
+
+def _seed_sequence(base: int, task: str, split: str, index: int) -> np.random.SeedSequence:
+    # The task enters through its name's bytes: stable across runs and machines, unlike hash().
+    if split not in results.SPLITS:
+        raise ValueError(f"split must be one of {results.SPLITS}, got {split!r}")
+    return np.random.SeedSequence([base, results.SPLITS.index(split), index, *task.encode()])
+
+
+def context_goal(task: str, split: str, index: int) -> np.ndarray:
+    """The goal of context ``index`` of ``task`` in ``split``: the same for every agent and run."""
+    if task not in phyplan_envs.TASKS:
+        raise ValueError(f"unknown task {task!r}; tasks are {list(phyplan_envs.TASK_NAMES)}")
+    rng = np.random.default_rng(_seed_sequence(CONTEXT_SEED, task, split, index))
+    return phyplan_envs.TASKS[task]().sample_goal(rng)
+
+
+def agent_seed(seed: int, task: str, split: str, index: int) -> int:
+    """The seed handed to ``agent.reset`` in one context of one evaluation seed."""
+    return int(_seed_sequence(seed, task, split, index).generate_state(1)[0])
+
+
+@dataclasses.dataclass(frozen=True)
+class UnitSpec:
+    """One (split, agent, task, seed): the unit of a sweep and of one result file.
+
+    :param agent: the agent's name (the results folder).
+    :param entry_point: builds the agent: a zero-argument callable or ``"module:attribute"``.
+    :param task: a task name, e.g. ``"Launch"``.
+    :param split: ``"dev"`` (tuning) or ``"test"`` (reporting): disjoint context streams.
+    :param seed: the evaluation seed (fit and per-context agent seeds derive from it).
+    :param contexts: contexts 0..contexts-1 are played.
+    :param trials: real trials per context (the budget; the paper's is 5).
+    :param fit_budget: real trials ``fit`` may spend (agents that train).
+    :param trial_timeout_s: deadline of each ``reset``/``act``/``observe`` call.
+    :param fit_timeout_s: deadline of building the agent and of ``fit``.
+    :param results_root: the results folder.
+    """
+
+    agent: str
+    entry_point: EntryPoint
+    task: str
+    split: str = "test"
+    seed: int = 0
+    contexts: int = 20
+    trials: int = DEFAULT_TRIALS
+    fit_budget: int = 0
+    trial_timeout_s: float = 120.0
+    fit_timeout_s: float = 3600.0
+    results_root: str = str(results.DEFAULT_ROOT)
+
+    def __post_init__(self):
+        if self.task not in phyplan_envs.TASKS:
+            raise ValueError(f"unknown task {self.task!r}; tasks are {list(phyplan_envs.TASK_NAMES)}")
+        if self.split not in results.SPLITS:
+            raise ValueError(f"split must be one of {results.SPLITS}, got {self.split!r}")
+        for name in ("seed", "fit_budget"):
+            if not isinstance(getattr(self, name), int) or getattr(self, name) < 0:
+                raise ValueError(f"{name} must be a non-negative integer, got {getattr(self, name)!r}")
+        for name in ("contexts", "trials"):
+            if not isinstance(getattr(self, name), int) or getattr(self, name) < 1:
+                raise ValueError(f"{name} must be a positive integer, got {getattr(self, name)!r}")
+        for name in ("trial_timeout_s", "fit_timeout_s"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be positive, got {getattr(self, name)!r}")
+
+    @property
+    def env_id(self) -> str:
+        return phyplan_envs.TASKS[self.task]().env_id
+
+    @property
+    def path(self) -> Path:
+        return results.unit_path(self.results_root, self.split, self.agent, self.task, self.seed)
+
+    def header(self) -> dict[str, Any]:
+        """What a result file must agree on to be resumed or reused."""
+        return {"schema": results.SCHEMA_VERSION, "agent": self.agent, "task": self.task, "env_id": self.env_id,
+                "split": self.split, "seed": self.seed, "trials": self.trials, "context_seed": CONTEXT_SEED,
+                "fit_budget": self.fit_budget}
+
+
+# --- the agent's side of a unit ---------------------------------------------------------------------
+class _AgentSession:
+    """The agent process of one unit: built and fitted on first use, rebuilt after it was killed.
+
+    A failure while building or fitting fails every remaining context of the unit (retrying would
+    only repeat it); a hang or crash in a context costs that context and a fresh, refitted process.
+    """
+
+    def __init__(self, unit: UnitSpec, counter_path: str, fits: list[dict]):
+        self._unit = unit
+        self._counter_path = counter_path
+        self.fits = fits
+        self._process: AgentProcess | None = None
+        self._capabilities: AgentCapabilities | None = None
+        self._setup_error: str | None = None
+
+    @property
+    def capabilities(self) -> dict | None:
+        """The agent's declared capabilities once it was built, as a JSON-ready dict."""
+        return None if self._capabilities is None else dataclasses.asdict(self._capabilities)
+
+    def start(self) -> AgentCapabilities:
+        """The agent's capabilities, starting (and fitting) its process if none is running."""
+        if self._setup_error is not None:
+            raise AgentFailure(f"agent setup failed earlier in this unit: {self._setup_error}")
+        if self._process is not None:
+            return self._capabilities
+        unit = self._unit
+        self._process = AgentProcess(unit.entry_point, self._counter_path)
+        try:
+            self._capabilities = self._call("build", timeout_s=unit.fit_timeout_s).value
+            if self._capabilities.trains:
+                self._fit()
+        except (AgentFailure, AgentProtocolError) as error:
+            self._setup_error = str(error)
+            self.close()
+            raise
+        return self._capabilities
+
+    def _fit(self) -> None:
+        unit = self._unit
+        fit = {"wall_s": None, "real_trials": None, "budget": unit.fit_budget, "proxy_calls": None, "error": None}
+        self.fits.append(fit)
+        try:
+            reply = self._call("fit", unit.env_id, unit.fit_budget, unit.seed,
+                               CountedEnvFactory(unit.env_id, self._counter_path), timeout_s=unit.fit_timeout_s)
+            fit.update(wall_s=reply.wall_s, real_trials=reply.real_trials, proxy_calls=reply.proxy_calls)
+            if reply.real_trials > unit.fit_budget:
+                raise AgentProtocolError(f"fit() ran {reply.real_trials} real trials, over its budget of "
+                                         f"{unit.fit_budget}")
+        except (AgentFailure, AgentProtocolError) as error:
+            fit["error"] = str(error)
+            raise
+
+    def call(self, method: str, *args: Any) -> CallResult:
+        """One evaluation call (reset, act, observe); it may not run real trials of its own."""
+        reply = self._call(method, *args, timeout_s=self._unit.trial_timeout_s)
+        if reply.real_trials:
+            raise AgentProtocolError(f"the agent ran {reply.real_trials} real trials inside {method}(); "
+                                     "real trials come only from the harness's budget (return an action)")
+        return reply
+
+    def _call(self, method: str, *args: Any, timeout_s: float) -> CallResult:
+        try:
+            return self._process.call(method, *args, timeout_s=timeout_s)
+        except AgentFailure:
+            if not self._process.is_alive():  # killed at its deadline, or crashed: start afresh next time
+                self.close()
+            raise
+
+    def close(self) -> None:
+        if self._process is not None:
+            self._process.close()
+            self._process = None
+
+
+# --- one context --------------------------------------------------------------------------------------
+def _play_context(session: _AgentSession, env: gym.Env, unit: UnitSpec, index: int) -> dict[str, Any]:
+    goal = context_goal(unit.task, unit.split, index)
+    seed = agent_seed(unit.seed, unit.task, unit.split, index)
+    obs, _ = env.reset(options={"goal": goal})
+    record: dict[str, Any] = {"index": index, "goal": goal.tolist(), "agent_seed": seed, "status": "ok",
+                              "error": None, "reset_s": None, "reset_proxy_calls": None, "trials": []}
+    task = env.unwrapped.task
+    try:
+        capabilities = session.start()
+        reply = session.call("reset", env.unwrapped.description, obs, seed)
+        record.update(reset_s=reply.wall_s, reset_proxy_calls=reply.proxy_calls)
+        best_reward = -math.inf
+        for number in range(1, unit.trials + 1):
+            reply = session.call("act", obs)
+            parsed = check_action(task, capabilities, reply.value)
+            act_s, act_proxy_calls = reply.wall_s, reply.proxy_calls
+            try:
+                obs, reward, terminated, truncated, info = env.step(reply.value)
+            except Exception as error:
+                raise AgentFailure(f"env.step raised {type(error).__name__}: {error}") from None
+            best_reward = max(best_reward, reward)
+            executed = {"tools": np.array(parsed.construction, dtype=np.int64), "controls": parsed.controls}
+            trial = {"trial": number, "tools": list(parsed.construction), "controls": parsed.controls.tolist(),
+                     "reward": float(reward), "regret": 1.0 - best_reward, "success": bool(info["success"]),
+                     "outcome": info["outcome"].tolist(), "event": info["event"], "invalid": info["invalid"],
+                     "clipped": parsed.clipped, "act_s": act_s, "observe_s": None, "proxy_calls": None}
+            record["trials"].append(trial)
+            reply = session.call("observe", executed, float(reward), info["outcome"].copy(), obs)
+            trial.update(observe_s=reply.wall_s, proxy_calls=act_proxy_calls + reply.proxy_calls)
+            if terminated or truncated:
+                break
+    except (AgentFailure, AgentProtocolError) as failure:
+        record.update(status="failed", error=str(failure))
+    return record
+
+
+# --- one unit -------------------------------------------------------------------------------------------
+@dataclasses.dataclass
+class _StoredUnit:
+    """What is already on disk for a unit: finished contexts by index, fit runs, declared capabilities."""
+
+    contexts: dict[int, dict]
+    fits: list[dict]
+    capabilities: dict | None
+
+
+def _stored_unit(unit: UnitSpec) -> _StoredUnit:
+    """The unit's file and partial folder, merged, after checking they belong to this configuration."""
+    stored = _StoredUnit({}, [], None)
+    path = unit.path
+    if path.exists():
+        data = results.read_json(path)
+        _check_compatible(path, data["header"], unit)
+        stored.contexts.update((c["index"], c) for c in data["contexts"])
+        stored.fits += data["fits"]
+        stored.capabilities = data["capabilities"]
+    partial = results.partial_dir(path)
+    if (partial / "header.json").exists():
+        _check_compatible(partial, results.read_json(partial / "header.json"), unit)
+        if (partial / "agent.json").exists():
+            agent = results.read_json(partial / "agent.json")
+            stored.fits = agent["fits"]  # a resumed run writes every fit run so far
+            stored.capabilities = agent["capabilities"]
+        for file in sorted(partial.glob("context*.json")):
+            context = results.read_json(file)
+            stored.contexts[context["index"]] = context
+    for index, context in stored.contexts.items():
+        if not np.allclose(context["goal"], context_goal(unit.task, unit.split, index)):
+            raise ValueError(f"{path}: context {index} was played at goal {context['goal']}, which is not "
+                             "this benchmark's context any more; rerun with --force")
+    return stored
+
+
+def _check_compatible(where: Path, header: dict, unit: UnitSpec) -> None:
+    expected = unit.header()
+    differing = {key: (header.get(key), value) for key, value in expected.items() if header.get(key) != value}
+    if differing:
+        details = ", ".join(f"{key}: stored {old!r}, requested {new!r}" for key, (old, new) in differing.items())
+        raise ValueError(f"{where} holds results of another configuration ({details}); "
+                         "rerun with --force or choose another --results folder")
+
+
+def run_unit(unit: UnitSpec, force: bool = False, progress: bool = False) -> Path:
+    """Play every missing context of ``unit`` and write its result file; return the file's path.
+
+    Contexts already on disk are kept (a rerun resumes, or skips a finished unit); ``force``
+    deletes them first. Each finished context is written at once, so an interruption loses at
+    most the context in progress.
+    """
+    path = unit.path
+    if force:
+        results.remove_unit(path)
+    stored = _stored_unit(unit)
+    missing = [index for index in range(unit.contexts) if index not in stored.contexts]
+    if not missing and path.exists():
+        return path
+    partial = results.partial_dir(path)
+    results.write_json_atomic(partial / "header.json", unit.header())
+    started = _now()
+    env = gym.make(unit.env_id, max_trials=unit.trials)
+    counter_descriptor, counter_path = tempfile.mkstemp(prefix="phyplan-real-trials-")
+    os.close(counter_descriptor)
+    session = _AgentSession(unit, counter_path, fits=list(stored.fits))
+    try:
+        for index in tqdm(missing, desc=f"{unit.agent}/{unit.task}/seed{unit.seed}", disable=not progress,
+                          leave=False):
+            stored.contexts[index] = _play_context(session, env, unit, index)
+            results.write_json_atomic(results.context_file(path, index), stored.contexts[index])
+            stored.capabilities = session.capabilities or stored.capabilities
+            results.write_json_atomic(partial / "agent.json",
+                                      {"fits": session.fits, "capabilities": stored.capabilities})
+    finally:
+        session.close()
+        env.close()
+        os.unlink(counter_path)
+    results.write_json_atomic(path, {
+        "header": unit.header(),
+        "run": {"started": started, "finished": _now(), "host": platform.node(),
+                "agent_entry_point": str(unit.entry_point)},
+        "capabilities": stored.capabilities,
+        "fits": session.fits,
+        "contexts": [stored.contexts[index] for index in sorted(stored.contexts)],
+    })
+    results.remove_partials(path)
+    return path
+
+
+def _now() -> str:
+    return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+
+
+# --- many units -------------------------------------------------------------------------------------------
+class SweepError(RuntimeError):
+    """Some units of a sweep could not run (the others finished); ``failures`` maps unit -> error."""
+
+    def __init__(self, failures: dict[UnitSpec, BaseException]):
+        self.failures = failures
+        lines = [f"{u.agent}/{u.task}/seed{u.seed}: {type(e).__name__}: {e}" for u, e in failures.items()]
+        super().__init__(f"{len(failures)} unit(s) failed:\n" + "\n".join(lines))
+
+
+def run_sweep(units: Iterable[UnitSpec], executor: Executor | None = None, force: bool = False,
+              progress: bool = True) -> list[Path]:
+    """Run ``units`` on ``executor`` (default: in this process) and return their result files.
+
+    Finished units are skipped (by :func:`run_unit`, in the worker) unless ``force``. A unit that
+    cannot run (e.g. a results folder of another configuration) does not stop the others; they are
+    reported together in a :class:`SweepError` at the end.
+    """
+    units = list(units)
+    executor = executor or InProcessExecutor()
+    # Worker processes drawing their own bars would garble the terminal: only in-process units do.
+    context_bars = progress and isinstance(executor, InProcessExecutor)
+    failures: dict[UnitSpec, BaseException] = {}
+    with tqdm(total=len(units), desc="units", disable=not progress or len(units) < 2) as bar:
+        futures = {}
+        for unit in units:  # an in-process executor runs the unit right here, inside submit
+            future = executor.submit(run_unit, unit, force, context_bars)
+            future.add_done_callback(lambda _: bar.update())
+            futures[future] = unit
+        for future in as_completed(futures):
+            if future.exception() is not None:
+                failures[futures[future]] = future.exception()
+    if failures:
+        raise SweepError(failures)
+    return [unit.path for unit in units]

@@ -1,0 +1,99 @@
+"""Control planning for the constructions of one context: proxy simulator + GP-UCB correction + MCTS.
+
+:class:`ContextPlanner` turns :func:`~phyplan_agents.phyplan.planning.mcts.search_controls`' unit-cube rows
+into env actions, evaluates them in one proxy call per MCTS call (every construction of the call
+at once) and adds the GP-UCB term of each construction's residual GP; it also records the real
+trials into that GP.
+"""
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from phyplan_agents.phyplan.planning.gp import RewardCorrection
+from phyplan_agents.phyplan.planning.mcts import BatchObjective, MCTSConfig, SearchResult, search_controls
+from phyplan_agents.eval.protocol import Action, ConstructionControls
+from phyplan_agents.phyplan.proxy import Proxy
+from phyplan_envs.description import TaskDescription
+
+Construction = tuple[int, ...]  # the ``tools`` entry of an action: tool option per slot, then material choices
+
+
+class ContextPlanner:
+    """Plans controls for constructions of one context (goal) on the proxy.
+
+    :param task: the task's public description.
+    :param proxy: its batched proxy simulator.
+    :param goal: the context's goal xy.
+    :param correction: the context's GP-UCB correction, or None to plan on the raw proxy (GP off).
+    :param rng: the randomness of the searches (random completions, ties).
+    """
+
+    def __init__(self, task: TaskDescription, proxy: Proxy, goal: np.ndarray, correction: RewardCorrection | None,
+                 rng: np.random.Generator):
+        self.task, self.proxy, self.goal, self.correction, self.rng = task, proxy, np.asarray(goal, float), correction, rng
+        self._spaces: dict[Construction, ConstructionControls] = {}
+        self._template = np.array([0.5 * (c.low + c.high) for c in task.controls])  # unused controls: mid-range
+
+    def controls_of(self, construction: Construction) -> ConstructionControls:
+        """The controls ``construction`` uses (cached)."""
+        if construction not in self._spaces:
+            self._spaces[construction] = ConstructionControls(self.task, construction)
+        return self._spaces[construction]
+
+    def search(self, constructions: Sequence[Construction], config: MCTSConfig, corrected: bool = True,
+               around: Sequence[np.ndarray] | None = None, radius: float = 0.5) -> list[SearchResult]:
+        """One MCTS per construction, all against the same batched proxy calls.
+
+        :param corrected: add the GP-UCB term to every proxy reward (if the planner has a correction).
+        :param around: search each construction's controls within +- ``radius`` of these (in [0, 1]).
+        """
+        dims = [self.controls_of(c).dim for c in constructions]
+        return search_controls(dims, self._objective(list(constructions), corrected), config, self.rng, around, radius)
+
+    def action(self, construction: Construction, unit: np.ndarray) -> Action:
+        """The env action of ``construction`` with its used controls at ``unit`` (in [0, 1])."""
+        space = self.controls_of(construction)
+        return space.action(space.low + np.asarray(unit, dtype=float) * (space.high - space.low))
+
+    def unit_of(self, construction: Construction, action: Action) -> np.ndarray:
+        """The used controls of ``action`` mapped to [0, 1]."""
+        space = self.controls_of(construction)
+        values = np.asarray(action["controls"], dtype=float)[list(space.indices)]
+        return (values - space.low) / (space.high - space.low)
+
+    def record_trial(self, construction: Construction, action: Action, reward: float, plan: SearchResult) -> None:
+        """Add a real trial of ``construction`` (its executed ``action`` and ``reward``) to its residual GP.
+
+        ``plan`` is the search whose action was played. For a deterministic proxy its ``value`` is the
+        corrected reward of that action, so the raw proxy reward is ``value - correction`` and costs
+        no proxy call; an executed action that differs from the plan's (clipped) is evaluated anew.
+        """
+        if self.correction is None:
+            return
+        unit = self.unit_of(construction, action)
+        if np.allclose(unit, plan.unit) and np.isfinite(plan.value):
+            proxy_reward = plan.value - self.correction.ucb_terms(construction, unit[None])[0]
+        else:
+            proxy_reward = self.proxy.rewards(np.array([construction]), np.asarray(action["controls"])[None], self.goal)[0]
+        self.correction.add(construction, unit, reward, proxy_reward)
+
+    def _objective(self, constructions: list[Construction], corrected: bool) -> BatchObjective:
+        tools_of = np.array(constructions, dtype=np.int64).reshape(len(constructions), -1)
+        spaces = [self.controls_of(c) for c in constructions]
+        correction = self.correction if corrected else None
+
+        def evaluate(owner: np.ndarray, unit: np.ndarray) -> np.ndarray:
+            controls = np.tile(self._template, (len(owner), 1))
+            terms = np.zeros(len(owner))
+            for search in np.unique(owner):
+                rows = np.flatnonzero(owner == search)
+                space = spaces[search]
+                values = unit[rows, :space.dim]
+                controls[np.ix_(rows, space.indices)] = space.low + values * (space.high - space.low)
+                if correction is not None:
+                    terms[rows] = correction.ucb_terms(constructions[search], values)
+            return self.proxy.rewards(tools_of[owner], controls, self.goal) + terms
+
+        return evaluate

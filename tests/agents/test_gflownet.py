@@ -1,0 +1,64 @@
+"""GFlowNet over constructions: valid masks, exact log-probabilities, and sampling proportional to exp(beta R)."""
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+
+import phyplan_envs  # noqa: F401  (registers the envs)
+from phyplan_agents.phyplan.planning import ConstructionGFlowNet, ConstructionSpace, GFlowNetConfig, train_gflownet
+from phyplan_envs.actions import duplicate_tool
+
+torch.set_num_threads(1)
+
+
+@pytest.mark.parametrize("task, size", [("Launch", 19), ("Slide", 19 * 6), ("Bridge", 19 * 19 - 18)])
+def test_the_space_of_a_task_holds_its_valid_constructions(task, size):
+    description = gym.make(f"phyplan/{task}-v0").unwrapped.description
+    space = ConstructionSpace.of_task(description)
+    constructions = space.enumerate()
+    assert len(constructions) == size
+    n_slots = len(description.slots)
+    assert all(duplicate_tool(tuple(c[:n_slots].tolist())) is None for c in constructions)
+    if n_slots == 2:  # slot 2 may take anything but slot 1's tool; "empty" may repeat
+        valid = space.valid_options(np.array([[12, -1], [0, -1]]), 1)
+        assert not valid[0, 12] and valid[0].sum() == 18 and valid[1].all()
+
+
+def test_policy_samples_valid_constructions_and_its_probabilities_sum_to_one():
+    space = ConstructionSpace([4, 4, 3], distinct=[0, 1])
+    model = ConstructionGFlowNet(space, hidden=16)
+    constructions, probabilities = model.distribution()
+    assert probabilities.sum() == pytest.approx(1.0, abs=1e-5)
+    samples, log_q = model.sample(500, np.random.default_rng(0), exploration=0.3)
+    assert all(space.is_valid(c) for c in samples)
+    assert np.all(log_q < 0)
+    top, top_probabilities = model.top_k(3)
+    assert list(top_probabilities) == sorted(probabilities, reverse=True)[:3]
+
+
+def _target_and_reward(seed: int):
+    space = ConstructionSpace([5, 5, 2], distinct=[0, 1])
+    constructions = space.enumerate()
+    table = dict(zip(map(tuple, constructions), np.random.default_rng(seed).random(len(constructions))))
+    beta = GFlowNetConfig().beta
+    target = np.exp(beta * np.array([table[tuple(c)] for c in constructions]))
+    return space, target / target.sum(), lambda batch: np.array([table[tuple(c)] for c in batch])
+
+
+@pytest.mark.parametrize("objective, tolerance", [("tb", 0.05), ("fm", 0.1)])
+def test_learned_distribution_matches_the_transformed_reward(objective, tolerance):
+    space, target, reward = _target_and_reward(seed=1)
+    model = train_gflownet(space, reward, GFlowNetConfig(objective=objective, steps=200), seed=0)
+    _, probabilities = model.distribution()
+    total_variation = 0.5 * np.abs(probabilities - target).sum()
+    assert total_variation < tolerance
+    if objective == "tb":
+        assert model.log_z.item() == pytest.approx(np.log(np.exp(4.0 * reward(space.enumerate())).sum()), abs=0.1)
+
+
+def test_reward_is_asked_once_per_round_and_steps_are_reported():
+    space, _, reward = _target_and_reward(seed=2)
+    asked, steps = [], []
+    train_gflownet(space, lambda batch: asked.append(len(batch)) or reward(batch),
+                   GFlowNetConfig(steps=20, batch_size=8, rounds=4), on_step=lambda step, model: steps.append(step))
+    assert asked == [5 * 8] * 4 and steps == list(range(20))

@@ -1,0 +1,120 @@
+"""The MBPO baseline: its policy really trains through the GP mean (the original silently did not),
+each context adapts the GP and the controls, contexts do not leak into each other, the model is cached."""
+import numpy as np
+import pytest
+import torch
+
+from baselines.mbpo_agent import MBPOAgent, MBPOConfig, Policy, policy_loss, predicted_reward
+from phyplan_agents.eval.protocol import check_action, check_agent
+from tests.support.learning_agents import LAUNCH, CountingFactory, assert_registered_and_runs_in_the_harness, refuse_env
+
+
+def tiny_config(**overrides) -> MBPOConfig:
+    options = dict(gp_iterations=20, hidden_size=16, policy_steps=60, policy_learning_rate=1e-2, adapt_steps=30,
+                   cache_dir=None)
+    return MBPOConfig(**{**options, **overrides})
+
+
+def tiny_mbpo() -> MBPOAgent:
+    return MBPOAgent(tiny_config(policy_steps=5, adapt_steps=5))
+
+
+@pytest.fixture(scope="module")
+def fitted() -> tuple[MBPOAgent, CountingFactory]:
+    agent, factory = MBPOAgent(tiny_config()), CountingFactory()
+    agent.fit(LAUNCH, budget=50, seed=0, make_env=factory)
+    return agent, factory
+
+
+def training_goals(agent: MBPOAgent) -> torch.Tensor:
+    return agent.model.goal_mean + agent.model.goal_std * torch.randn(32, 2, dtype=torch.float64,
+                                                                      generator=torch.Generator().manual_seed(0))
+
+
+def test_fit_spends_the_budget_on_the_gp(fitted):
+    agent, factory = fitted
+    assert factory.steps == 50
+    assert all(gp.num_points == 50 for gp in agent.model.gps)
+
+
+def test_the_policy_loss_falls_during_training(fitted):
+    losses = fitted[0].policy_losses
+    assert len(losses) == 60 and np.isfinite(losses).all()
+    assert np.mean(losses[-10:]) < np.mean(losses[:5]) - 0.01
+
+
+def test_every_policy_parameter_receives_gradient_through_the_gp_mean(fitted):
+    agent = fitted[0]
+    policy = Policy(2, 16, agent.model.goal_mean, agent.model.goal_std)  # fresh, untrained
+    start_xy = torch.zeros(2, dtype=torch.float64)
+    loss = policy_loss(policy, agent.model, training_goals(agent), start_xy)
+    loss.backward()
+    for name, parameter in policy.named_parameters():
+        assert parameter.grad is not None and torch.count_nonzero(parameter.grad) > 0, name
+    # One step along the gradient lowers the loss: it is the loss's own gradient, not a detached copy.
+    with torch.no_grad():
+        for parameter in policy.parameters():
+            parameter -= 1e-3 * parameter.grad
+    assert policy_loss(policy, agent.model, training_goals(agent), start_xy) < loss
+
+
+def test_the_trained_policy_beats_a_fresh_one_under_the_model(fitted):
+    agent = fitted[0]
+    fresh = Policy(2, 16, agent.model.goal_mean, agent.model.goal_std)
+    goals, start_xy = training_goals(agent), torch.zeros(2, dtype=torch.float64)
+    with torch.no_grad():
+        trained_loss = policy_loss(agent.policy, agent.model, goals, start_xy)
+        assert trained_loss < policy_loss(fresh, agent.model, goals, start_xy)
+
+
+def test_each_trial_adapts_the_gp_and_reoptimises_the_controls(fitted, launch_env):
+    agent, env = fitted[0], launch_env
+    capabilities = check_agent(agent)
+    assert capabilities.trains and not capabilities.chooses_tools
+    obs, _ = env.reset(seed=5)
+    agent.reset(env.unwrapped.description, obs, seed=5)
+    with torch.no_grad():
+        policy_action = agent.policy(agent.goal)[0].double()
+    first = agent.act(obs)
+    np.testing.assert_allclose(agent.controls.unit_of(first), policy_action.numpy(), atol=1e-6)
+    check_action(env.unwrapped.task, capabilities, first)
+    obs, reward, *_, info = env.step(first)
+    agent.observe(first, reward, info["outcome"], obs)
+    assert [gp.num_points for gp in agent.context_model.gps] == [51, 51]
+    assert [gp.num_points for gp in agent.model.gps] == [50, 50], "the fitted model is not changed"
+    with torch.no_grad():
+        before = predicted_reward(agent.context_model, agent.goal, policy_action[None], agent.start_xy)
+        after = predicted_reward(agent.context_model, agent.goal, agent.planned[None], agent.start_xy)
+    assert after >= before  # gradient ascent from the policy's controls under the updated GP
+    # The next context starts from the fitted model and the policy again.
+    obs, _ = env.reset(seed=5)
+    agent.reset(env.unwrapped.description, obs, seed=5)
+    assert agent.context_model is agent.model
+    np.testing.assert_allclose(agent.controls.unit_of(agent.act(obs)), policy_action.numpy(), atol=1e-6)
+
+
+def test_the_gp_and_policy_are_cached(tmp_path, launch_env):
+    config = tiny_config(policy_steps=5, cache_dir=tmp_path)
+    trained = MBPOAgent(config)
+    trained.fit(LAUNCH, budget=20, seed=2, make_env=CountingFactory())
+    assert len(list(tmp_path.glob("mbpo/phyplan_Launch-v0/seed2-*.pt"))) == 1
+    loaded = MBPOAgent(config)
+    loaded.fit(LAUNCH, budget=20, seed=2, make_env=refuse_env)
+    obs, _ = launch_env.reset(seed=1)
+    probe = torch.as_tensor(np.random.default_rng(0).uniform(-1, 1, (5, 2)))
+    goals = torch.as_tensor(obs["goal"], dtype=torch.float64).expand(5, 2)
+    np.testing.assert_allclose(loaded.model.mean(goals, probe), trained.model.mean(goals, probe))
+    for agent in (trained, loaded):
+        agent.reset(launch_env.unwrapped.description, obs, seed=1)
+    np.testing.assert_allclose(loaded.act(obs)["controls"], trained.act(obs)["controls"])
+
+
+@pytest.mark.parametrize("field, value", [("real_samples", 0), ("gp_fit_points", 0), ("policy_steps", 2.0),
+                                          ("policy_learning_rate", -1e-3), ("adapt_steps", -1)])
+def test_bad_config_values_are_named(field, value):
+    with pytest.raises(ValueError, match=f"MBPOConfig.{field} must be"):
+        MBPOConfig(**{field: value, "cache_dir": None})
+
+
+def test_it_is_registered_and_runs_in_the_harness(tmp_path):
+    assert_registered_and_runs_in_the_harness("mbpo", "MBPO", tiny_mbpo, 15, str(tmp_path))

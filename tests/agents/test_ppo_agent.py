@@ -1,0 +1,95 @@
+"""The PPO baseline: SB3 PPO within the fit budget on the reference construction, the policy's mean
+first, then GP-UCB among policy samples; cached as SB3 zips."""
+import numpy as np
+import pytest
+
+from baselines.ppo_agent import PPOAgent, PPOConfig, make_training_env
+from phyplan_agents.eval.protocol import check_action, check_agent
+from tests.support.learning_agents import LAUNCH, CountingFactory, assert_registered_and_runs_in_the_harness, refuse_env
+
+
+def tiny_config(**overrides) -> PPOConfig:
+    options = dict(rollout_steps=16, minibatch_size=8, epochs=2, hidden_size=16, candidates=100, gp_iterations=10,
+                   cache_dir=None)
+    return PPOConfig(**{**options, **overrides})
+
+
+def tiny_ppo() -> PPOAgent:
+    return PPOAgent(tiny_config())
+
+
+@pytest.fixture(scope="module")
+def fitted() -> tuple[PPOAgent, CountingFactory]:
+    agent, factory = PPOAgent(tiny_config()), CountingFactory()
+    agent.fit(LAUNCH, budget=40, seed=0, make_env=factory)
+    return agent, factory
+
+
+def test_training_runs_whole_rollouts_within_the_budget(fitted):
+    agent, factory = fitted
+    assert PPOConfig().total_timesteps == PPOConfig().real_samples == 1000  # "trained similarly to DQN"
+    assert factory.steps == agent.model.num_timesteps == 32  # two rollouts of 16; a third would overrun 40
+
+
+def test_the_training_env_is_the_reference_construction_in_the_unit_cube():
+    env = make_training_env(CountingFactory(), reward_floor=-1.0)
+    assert env.action_space.shape == (2,) and np.all(env.action_space.low == -1) and np.all(env.action_space.high == 1)
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (2,)  # the goal
+    _, reward, terminated, truncated, _ = env.step(env.action_space.sample())
+    assert reward >= -1.0 and (terminated or truncated)  # one trial per episode
+
+
+def test_first_trial_is_the_policy_mean_then_gp_ucb_picks_among_policy_samples(fitted, launch_env):
+    agent, env = fitted[0], launch_env
+    capabilities = check_agent(agent)
+    assert capabilities.trains and not capabilities.chooses_tools
+    obs, _ = env.reset(seed=1)
+    agent.reset(env.unwrapped.description, obs, seed=1)
+    first = agent.act(obs)
+    mean_action, _ = agent.model.predict(obs["goal"], deterministic=True)
+    np.testing.assert_allclose(agent.controls.unit_of(first), np.clip(mean_action, -1, 1), atol=1e-6)
+    played = [first]
+    for _ in range(3):
+        action = played[-1]
+        check_action(env.unwrapped.task, capabilities, action)  # raises on another construction
+        obs, reward, terminated, _, info = env.step(action)
+        agent.observe(action, reward, info["outcome"], obs)
+        if terminated:  # a success ends the env's episode; the agent plays on in the same context
+            obs, _ = env.reset(options={"goal": obs["goal"]})
+        played.append(agent.act(obs))
+    units = np.array([agent.controls.unit_of(action) for action in played])
+    assert len(np.unique(units.round(6), axis=0)) == 4  # after a trial, the GP sends it elsewhere
+    assert np.all(np.abs(units) <= 1)
+
+
+def test_the_policy_is_cached_as_an_sb3_zip(tmp_path, launch_env):
+    config = tiny_config(total_timesteps=16, cache_dir=tmp_path)
+    trained = PPOAgent(config)
+    trained.fit(LAUNCH, budget=16, seed=3, make_env=CountingFactory())
+    assert len(list(tmp_path.glob("ppo/phyplan_Launch-v0/seed3-*.zip"))) == 1
+    loaded = PPOAgent(config)
+    loaded.fit(LAUNCH, budget=16, seed=3, make_env=refuse_env)
+    obs, _ = launch_env.reset(seed=4)
+    actions = []
+    for agent in (trained, loaded):
+        agent.reset(launch_env.unwrapped.description, obs, seed=4)
+        actions.append(agent.act(obs)["controls"])
+    np.testing.assert_allclose(*actions)
+
+
+@pytest.mark.parametrize("field, value", [("total_timesteps", 0), ("rollout_steps", 1.5), ("epochs", -2),
+                                          ("learning_rate", float("nan")), ("ucb_beta_sqrt", -1.0),
+                                          ("reward_floor", 2.0)])
+def test_bad_config_values_are_named(field, value):
+    with pytest.raises(ValueError, match=f"PPOConfig.{field} must be"):
+        PPOConfig(**{field: value, "cache_dir": None})
+
+
+def test_a_budget_below_one_minibatch_is_refused():
+    with pytest.raises(ValueError, match="at least 2 real samples"):
+        PPOAgent(tiny_config()).fit(LAUNCH, budget=1, seed=0, make_env=refuse_env)
+
+
+def test_it_is_registered_and_runs_in_the_harness(tmp_path):
+    assert_registered_and_runs_in_the_harness("ppo", "PPO", tiny_ppo, 16, str(tmp_path))

@@ -1,0 +1,118 @@
+"""The batched proxy simulator: interface, invalid constructions, geometry, agreement with MuJoCo."""
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+
+import phyplan_envs  # noqa: F401  (registers the envs)
+from phyplan_agents.phyplan.proxy import make_proxy
+from phyplan_agents.phyplan.proxy.geometry import DTYPE, ConvexShape, PlacedShape, first_touch
+
+TASKS = ("Launch", "Slide", "Bounce", "Bridge", "Ricochet")
+
+
+@pytest.fixture(scope="module")
+def envs():
+    torch.set_num_threads(1)
+    made = {name: gym.make(f"phyplan/{name}-v0", max_trials=1000) for name in TASKS}
+    yield made
+    for env in made.values():
+        env.close()
+
+
+@pytest.fixture(scope="module")
+def proxies(envs):
+    return {name: make_proxy(env.unwrapped.description) for name, env in envs.items()}
+
+
+def _random_controls(description, n, rng):
+    low = np.array([c.low for c in description.controls])
+    high = np.array([c.high for c in description.controls])
+    return rng.uniform(low, high, (n, len(low)))
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_batched_outcomes_rewards_and_counters(task, envs, proxies):
+    description = envs[task].unwrapped.description
+    proxy = proxies[task]
+    proxy.reset_counters()
+    rng = np.random.default_rng(0)
+    n = 64
+    tools = np.array([description.reference_construction] * n)
+    controls = _random_controls(description, n, rng)
+    goal = envs[task].unwrapped.task.sample_goal(rng)
+    outcomes = proxy.outcomes(tools, controls, goal)
+    rewards = proxy.rewards(torch.as_tensor(tools), torch.as_tensor(controls), goal)
+    assert outcomes.shape == (n, 2) and rewards.shape == (n,)
+    assert np.all(np.isfinite(outcomes)) and np.all(np.isfinite(rewards))
+    expected = 1 - np.linalg.norm(outcomes - goal, axis=1) / np.linalg.norm(goal)
+    np.testing.assert_allclose(rewards, expected, atol=1e-12)
+    assert proxy.calls == 2 and proxy.evaluated == 2 * n
+    # One candidate alone gets the same prediction as inside the batch.
+    np.testing.assert_allclose(proxy.outcomes(tools[3:4], controls[3:4], goal), outcomes[3:4], atol=1e-9)
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_constructions_that_cannot_move_or_are_invalid_predict_the_start(task, envs, proxies):
+    description = envs[task].unwrapped.description
+    n_slots = len(description.slots)
+    extra = [0] * len(description.material_choices)
+    rng = np.random.default_rng(1)
+    bridge = 15
+    constructions = [[bridge] + [0] * (n_slots - 1) + extra]  # a bridge held above the object moves nothing
+    if n_slots == 2:
+        constructions.append([12, 12] + extra)  # the same pendulum twice: invalid
+    if task == "Bounce":
+        constructions = [[0] + extra]  # nothing under the dropped ball
+    tools = np.array(constructions)
+    controls = _random_controls(description, len(tools), rng)
+    goal = np.array([0.3, -0.4])
+    # A dropped ball lands at the start up to the throwing PINN's error (it flies no distance).
+    np.testing.assert_allclose(proxies[task].outcomes(tools, controls, goal), 0.0, atol=2e-3)
+    np.testing.assert_allclose(proxies[task].rewards(tools, controls, goal), 0.0, atol=5e-3)
+
+
+def test_bad_shapes_are_rejected(proxies):
+    proxy = proxies["Launch"]
+    with pytest.raises(ValueError, match="tools"):
+        proxy.outcomes(np.zeros((2, 2), dtype=int), np.zeros((2, 4)))
+    with pytest.raises(ValueError, match="controls"):
+        proxy.outcomes(np.zeros((2, 1), dtype=int), np.zeros((2, 3)))
+    with pytest.raises(ValueError, match="finite"):
+        proxy.outcomes(np.zeros((1, 1), dtype=int), np.full((1, 4), np.nan))
+
+
+def test_ball_drop_on_a_box_touches_at_the_right_time_and_misses_beside_an_edge():
+    box = ConvexShape.box((0.1, 0.1, 0.05), (0.0, 0.0, 0.05))  # top at z = 0.1
+    n = 3
+    placed = PlacedShape.fixed(box, n, restitution=0.5)
+    position = torch.tensor([[0.0, 0.0, 1.0], [0.115, 0.0, 1.0], [0.13, 0.0, 1.0]], dtype=DTYPE)
+    velocity = torch.zeros(n, 3, dtype=DTYPE)
+    time, normal = first_touch(placed, position, velocity, radius=0.02, gravity=9.81)
+    assert time[0].item() == pytest.approx(math.sqrt(2 * (1.0 - 0.12) / 9.81), rel=1e-9)
+    torch.testing.assert_close(normal[0], torch.tensor([0.0, 0.0, 1.0], dtype=DTYPE))
+    # 15 mm beyond the edge the 20 mm ball still catches the rounded edge, later and with a tilted normal.
+    assert time[1] > time[0] and 0.0 < normal[1, 0] < 1.0
+    assert math.isinf(time[2].item())  # 30 mm beyond: it passes by
+
+
+REFERENCE_CASES = {
+    # task: (tools, controls, tolerance in m)
+    "Launch": ([12], [0.0, -0.6, 1.0, 0.0], 0.03),
+    "Slide": ([12, 2], [0.0, -0.7, 0.9, 0.0], 0.04),
+    "Bounce": ([6], [-2.5, 0.0, 0.5, 0.0, 1.2], 0.03),
+    "Bridge": ([12, 15], [0.0, -0.8, 1.1, 0.0, 0.0, 0.0, 0.5, 0.7708, 0.7708], 0.08),
+    "Ricochet": ([12, 6], [0.0, -0.4, 1.0, 0.0, math.pi / 2 + 0.4, 0.0, 0.5, 0.0, 0.55, 4.3], 0.08),
+}
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_proxy_agrees_with_mujoco_on_a_sensible_action(task, envs, proxies):
+    tools, controls, tolerance = REFERENCE_CASES[task]
+    env = envs[task]
+    env.reset(options={"goal": (0.3, -0.3)})
+    _, _, _, _, info = env.step({"tools": np.array(tools), "controls": np.array(controls)})
+    predicted = proxies[task].outcomes(np.array([tools]), np.array([controls]), (0.3, -0.3))[0]
+    assert np.linalg.norm(predicted - info["outcome"]) < tolerance, (predicted, info["outcome"], info["event"])

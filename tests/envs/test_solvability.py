@@ -1,0 +1,98 @@
+"""Every task is solvable with its reference construction; Bridge and Ricochet need their second tool.
+
+The full study (20 goals per task, TASKS.md section 4) is marked slow: ``python -m pytest -m slow``.
+The default suite checks a few goals of the quick tasks.
+"""
+import numpy as np
+import pytest
+
+import phyplan_envs
+from phyplan_envs.env import reward
+from phyplan_envs.analysis.oracle import ControlSearch, nearest_reward
+
+SOLVED = 0.9
+
+
+def sampled_goals(task, n: int, seed: int = 2024) -> list[np.ndarray]:
+    rng = np.random.default_rng(seed)
+    return [task.sample_goal(rng) for _ in range(n)]
+
+
+def best_rewards(name: str, construction, goals, pool: int, budget: int) -> list[float]:
+    env = phyplan_envs.PhyPlanEnv(name)
+    search = ControlSearch(env, tuple(construction), pool_size=pool, seed=0)
+    return [search.best_for_goal(goal, budget=budget, target=SOLVED)[0] for goal in goals]
+
+
+def test_nearest_reward_is_the_reward_of_the_outcome_nearest_to_the_goal():
+    outcomes = np.array([[0.5, 0.0], [0.1, -0.28], [-0.3, -0.3]])
+    goal, start = np.array([0.1, -0.3]), (0.0, 0.0, 0.33)
+    assert nearest_reward(outcomes, goal, start) == reward(outcomes[1], goal, np.zeros(2))
+    assert nearest_reward(outcomes, goal, start) == max(reward(o, goal, np.zeros(2)) for o in outcomes)
+
+
+@pytest.mark.parametrize("name, point", [("Ricochet", (-0.3, -0.4)), ("Ricochet", (-0.5, 0.2)),
+                                         ("Bridge", (-0.2, -0.3)), ("Bridge", (-0.375, 0.0))])
+def test_placement_at_puts_the_slot_anchor_on_the_point(name, point):
+    task = phyplan_envs.TASKS[name]()
+    extras = {c.name: 0.5 * (c.low + c.high) for c in task.extra_controls}
+    extras.update(task.placement_at(1, np.array(point)))
+    anchor = task.slot_anchor(1, extras)[:2]
+    if name == "Ricochet":  # (r, alpha) reach every point of the x <= 0 half-annulus
+        np.testing.assert_allclose(anchor, point, atol=1e-12)
+    else:  # only alpha is free: the anchor is on the slot circle, in the point's direction
+        np.testing.assert_allclose(anchor / np.linalg.norm(anchor), np.array(point) / np.linalg.norm(point), atol=1e-12)
+    assert task.placement_at(0, np.array(point)) == {}  # slot 1 has a fixed place
+
+
+def test_an_anchored_search_places_the_wedge_on_the_balls_path():
+    env = phyplan_envs.PhyPlanEnv("Ricochet")
+    search = ControlSearch(env, (12, 6), pool_size=8, seed=0)
+    assert search.anchored_slots == (1,) and search.pool_anchored.sum() == 4
+    assert search.trials == 8 + 4  # one probe per anchored candidate, counted
+    unit = search.pool[1]
+    controls = search.controls(unit, anchored=True)
+    landing = search._trial((12, 0), controls, (4.5, 4.5))
+    anchor = env.task.slot_anchor(1, {"slot2_radius": controls[8], "slot2_angle": controls[9]})[:2]
+    assert np.linalg.norm(anchor - landing) < 0.2 * 0.8 + 0.2 * np.pi * np.linalg.norm(landing) + 1e-9
+
+
+def test_a_goal_search_spends_at_most_its_budget_and_returns_what_it_simulated():
+    env = phyplan_envs.PhyPlanEnv("Launch")
+    search = ControlSearch(env, (12,), pool_size=16, seed=0)
+    before = search.trials
+    value, controls = search.best_for_goal((-0.3, -0.3), budget=30, target=2.0)  # unreachable: spends it all
+    assert search.trials - before == 30
+    env.reset(options={"goal": (-0.3, -0.3)})
+    assert np.isclose(env.step({"tools": np.array([12]), "controls": controls})[1], value)
+
+
+@pytest.mark.parametrize("name, pool, budget", [("Launch", 96, 80), ("Bounce", 96, 80), ("Ricochet", 256, 160)])
+def test_reference_construction_solves_a_few_goals(name, pool, budget):
+    task = phyplan_envs.TASKS[name]()
+    rewards = best_rewards(name, task.reference_construction, sampled_goals(task, 3), pool=pool, budget=budget)
+    assert min(rewards) >= SOLVED, rewards
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", phyplan_envs.TASK_NAMES)
+def test_reference_construction_solves_20_goals(name):
+    task = phyplan_envs.TASKS[name]()
+    # Ricochet's outcomes scatter by centimetres where the ball meets the wedge's edges: its search
+    # needs more starts and more samples to land within the 5 % of the distance that R >= 0.9 means.
+    pool, budget = (1024, 480) if name == "Ricochet" else (384, 240)
+    rewards = best_rewards(name, task.reference_construction, sampled_goals(task, 20), pool=pool, budget=budget)
+    assert min(rewards) >= SOLVED, np.round(rewards, 3)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["Bridge", "Ricochet"])
+def test_unsolvable_without_the_second_tool(name):
+    task = phyplan_envs.TASKS[name]()
+    goals = sampled_goals(task, 20)
+    for option in range(len(phyplan_envs.TOOL_CATALOG)):
+        construction = (option, 0)
+        # Without a second tool the outcome does not depend on the goal (a flat marker): the pool's
+        # outcomes bound every goal at once; the local search then tries hard on each goal.
+        rewards = best_rewards(name, construction, goals, pool=256, budget=40)
+        assert max(rewards) < SOLVED, (construction, np.round(rewards, 3))

@@ -1,0 +1,54 @@
+"""Smoke tests of examples/train_sb3.py (CleanRL style: the script's main at a tiny budget)."""
+import importlib.util
+import sys
+from pathlib import Path
+
+import pytest
+
+SCRIPT = Path(__file__).resolve().parents[2] / "examples" / "train_sb3.py"
+_spec = importlib.util.spec_from_file_location("train_sb3", SCRIPT)
+train_sb3 = sys.modules["train_sb3"] = importlib.util.module_from_spec(_spec)  # dataclasses look it up there
+_spec.loader.exec_module(train_sb3)
+
+TINY = ["--task", "Launch", "--total-timesteps", "24", "--eval-every", "12", "--eval-episodes", "1",
+        "--max-trials", "2", "--discrete-actions", "50"]
+
+
+@pytest.mark.parametrize("algo", list(train_sb3.ALGORITHMS))
+def test_every_algorithm_trains_and_is_evaluated(algo, capsys):
+    evaluation = train_sb3.main(["--algo", algo, *TINY])
+    assert evaluation.episodes == 1 and 0.0 <= evaluation.success_rate <= 1.0
+    lines = capsys.readouterr().out.splitlines()
+    evaluations = [line for line in lines if line.startswith("timesteps")]
+    assert len(evaluations) >= 2, lines  # every --eval-every timesteps, and the final policy
+    assert any(line.startswith("trained") for line in lines)
+
+
+@pytest.mark.parametrize("algo, actions", [("sac", "Box(-1.0, 1.0, (5,), float32)"), ("dqn", "Discrete(50)")])
+def test_hybrid_views_act_on_tools_too(algo, actions, capsys):
+    train_sb3.main(["--algo", algo, "--hybrid", *TINY])
+    assert f"actions {actions}" in capsys.readouterr().out  # Launch: one slot (tool entry + 4 controls)
+
+
+def test_a_saved_model_loads_and_evaluates_the_same(tmp_path, capsys):
+    path = tmp_path / "ppo_launch.zip"
+    trained = train_sb3.main(["--algo", "ppo", *TINY, "--save", str(path)])
+    assert path.exists()
+    assert train_sb3.main(["--algo", "ppo", *TINY[:2], "--max-trials", "2", "--eval-episodes", "1",
+                           "--load", str(path)]) == trained  # deterministic policy, the same contexts
+    with pytest.raises(ValueError, match="pass the --algo, --task and view options it was trained with"):
+        train_sb3.main(["--algo", "ppo", "--hybrid", "--eval-episodes", "1", "--load", str(path)])
+
+
+@pytest.mark.parametrize("argv, message", [(["--task", "Nope"], "unknown task 'Nope'"),
+                                           (["--total-timesteps", "0"], "must be a positive integer, got 0"),
+                                           (["--algo", "ddpg"], "invalid choice: 'ddpg'"),
+                                           (["--load", "a.zip", "--save", "b.zip"], "--save has nothing to save")])
+def test_bad_options_are_usage_errors(argv, message, capsys):
+    with pytest.raises(SystemExit):
+        train_sb3.main(argv)
+    assert message in capsys.readouterr().err
+
+
+def test_task_ids_are_accepted_as_well_as_names():
+    assert train_sb3.env_id_of("Bridge") == train_sb3.env_id_of("phyplan/Bridge-v0") == "phyplan/Bridge-v0"

@@ -1,0 +1,131 @@
+"""The leaderboard: tables, CSV, plots and significance tests from a tiny run; rows for agents not run."""
+import argparse
+import csv
+import json
+import math
+import subprocess
+import sys
+
+import pytest
+
+from phyplan_agents import UnitSpec, get_agent, run_sweep
+from phyplan_agents.eval import leaderboard
+from phyplan_agents.eval.cli import add_run_arguments, units_for
+from phyplan_agents.eval.registry import AgentSpec
+
+CONTEXTS = 3
+NO_ENDPOINT = AgentSpec("llm", "baselines.llm_agent:LLMAgent", "an LLM", paper_name="LLM",
+                        availability=lambda: (False, "no LLM endpoint configured"))
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    root = tmp_path_factory.mktemp("results")
+    agents = [get_agent("random"), get_agent("random-tools")]
+    run_sweep([UnitSpec(agent=spec.name, entry_point=spec.entry_point, task="Launch", contexts=CONTEXTS,
+                        results_root=str(root)) for spec in agents], progress=False)
+    rows = leaderboard.collect(root, "test", [*agents, NO_ENDPOINT], ["Launch"], seeds=[0], contexts=CONTEXTS)
+    out = root / "leaderboard"
+    paths = leaderboard.write_leaderboard(out, rows, ["Launch"], "test", CONTEXTS, [0], "phyplan-leaderboard (test)")
+    return root, rows, {path.name: path for path in paths}
+
+
+def test_markdown_has_the_table_1_layout_with_paper_figures(tiny_run):
+    _, rows, files = tiny_run
+    text = files["leaderboard.md"].read_text()
+    random_cell = rows[0].cells["Launch"]
+    assert random_cell.runs == CONTEXTS and random_cell.failed == 0 and len(random_cell.regret_by_context) == CONTEXTS
+    line = next(line for line in text.splitlines() if line.startswith("| random |"))
+    assert f"{random_cell.regret_mean:.2f} ± {random_cell.regret_se:.2f} [0.40]" in line  # paper: Random, Launch
+    assert "| reference |" in line
+    assert next(line for line in text.splitlines() if line.startswith("| random-tools |")).split(" | ")[1] == "chooses"
+    for heading in ("Regret after 5 trials", "Success rate", "Reasoning time", "Regret after each trial", "Wilcoxon"):
+        assert heading in text
+    # The per-trial table ends with the regret after the last trial, which is the headline figure.
+    curve = next(line for line in text.splitlines() if line.startswith("| random | Launch |")).strip(" |").split(" | ")
+    assert len(curve) == 2 + 5 and float(curve[-1]) == pytest.approx(random_cell.regret_mean, abs=5e-4)
+    assert [float(v) for v in curve[2:]] == sorted((float(v) for v in curve[2:]), reverse=True)  # best so far
+
+
+def test_unavailable_and_paper_only_agents_get_a_row_saying_why(tiny_run):
+    text = tiny_run[2]["leaderboard.md"].read_text()
+    llm = next(line for line in text.splitlines() if line.startswith("| llm |"))
+    assert "not run: no LLM endpoint configured" in llm and "[0.40]" in llm
+    phyplan = next(line for line in text.splitlines() if line.startswith("| PhyPlan |"))
+    assert "not run: no agent in this repository implements it yet" in phyplan and "[0.05]" in phyplan
+    assert not any(line.startswith("| Random |") for line in text.splitlines())  # "random" stands for it
+
+
+def test_csv_has_one_row_per_agent_and_task(tiny_run):
+    with open(tiny_run[2]["leaderboard.csv"]) as file:
+        table = {row["agent"]: row for row in csv.DictReader(file)}
+    assert {"random", "random-tools", "llm", "PhyPlan", "DQN"} <= set(table)
+    assert table["random"]["status"] == "ok" and int(table["random"]["runs"]) == CONTEXTS
+    assert float(table["random"]["regret_mean"]) == pytest.approx(tiny_run[1][0].cells["Launch"].regret_mean)
+    assert float(table["random"]["paper_regret"]) == 0.40
+    assert table["llm"]["status"] == "not run: no LLM endpoint configured"
+
+
+def test_plots_are_written(tiny_run):
+    for name in ("regret_vs_trial.png", "regret_vs_time.png"):
+        assert tiny_run[2][name].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        assert tiny_run[2][name].stat().st_size > 10_000
+
+
+def test_paired_wilcoxon_is_one_sided_and_paired_over_shared_contexts():
+    better = {0: 0.1, 1: 0.2, 2: 0.3, 3: 0.1, 4: 0.2, 5: 0.9}
+    worse = {0: 0.5, 1: 0.6, 2: 0.7, 3: 0.8, 4: 0.9}  # context 5 missing: left out of the pairs
+    p, pairs = leaderboard.paired_wilcoxon(better, worse)
+    assert pairs == 5 and p == pytest.approx(1 / 32)  # all five pairs favour "better": the exact minimum
+    assert leaderboard.paired_wilcoxon(worse, better)[0] == pytest.approx(1.0)
+    assert leaderboard.paired_wilcoxon(worse, worse) == (None, 5)  # all ties: no evidence either way
+
+
+def test_collect_only_cli_reads_what_exists(tiny_run, tmp_path):
+    root = tiny_run[0]
+    code = leaderboard.main(["--collect", "--agents", "random", "--tasks", "Launch", "--contexts", str(CONTEXTS),
+                             "--results", str(root), "--out", str(tmp_path)])
+    assert code == 0
+    text = (tmp_path / "leaderboard.md").read_text()
+    assert "| random |" in text and "| PhyPlan |" not in text  # --agents given: no paper-only rows
+
+
+def test_eval_cli_runs_as_a_module_and_reports(tmp_path):
+    completed = subprocess.run(
+        [sys.executable, "-m", "phyplan_agents.eval.evaluate", "--agent", "random", "--task", "Launch", "--contexts", "1",
+         "--trials", "1", "--results", str(tmp_path), "--no-progress"], capture_output=True, text=True, timeout=120)
+    assert completed.returncode == 0, completed.stderr
+    assert "random" in completed.stdout and "regret after 1 trials" in completed.stdout
+    assert (tmp_path / "test" / "random" / "Launch" / "seed0.json").exists()
+
+
+def test_eval_cli_rejects_unknown_names():
+    with pytest.raises(SystemExit):
+        leaderboard.main(["--agents", "nope", "--collect"])
+
+
+def test_fit_budget_option_overrides_only_the_training_agents():
+    parser = argparse.ArgumentParser()
+    add_run_arguments(parser, contexts=2)
+    specs = [get_agent("random"), get_agent("dqn")]
+    default = {u.agent: u.fit_budget for u in units_for(parser.parse_args([]), specs, ["Launch"])}
+    paper = {u.agent: u.fit_budget for u in units_for(parser.parse_args(["--fit-budget", "1000"]), specs, ["Launch"])}
+    assert default == {"random": 0, "dqn": get_agent("dqn").fit_budget} and paper == {"random": 0, "dqn": 1000}
+    with pytest.raises(SystemExit):
+        parser.parse_args(["--fit-budget", "-5"])
+
+
+def test_fits_that_loaded_a_cached_model_are_counted_apart_not_averaged_in(tiny_run):
+    root = tiny_run[0]
+    unit = json.loads(next(root.glob("test/random/Launch/seed*.json")).read_text())
+    fit = {"budget": 200, "proxy_calls": 0, "error": None}
+    trained = {**unit, "fits": [{**fit, "wall_s": 12.0, "real_trials": 200}]}
+    loaded = {**unit, "header": {**unit["header"], "seed": 1}, "fits": [{**fit, "wall_s": 0.02, "real_trials": 0}]}
+    cell = leaderboard.summarize_units("dqn", "Launch", [trained, loaded], CONTEXTS)
+    assert (cell.fit_wall_s, cell.fit_real_trials, cell.fits_trained, cell.fits_from_cache) == (12.0, 200, 1, 1)
+    only_loaded = leaderboard.summarize_units("dqn", "Launch", [loaded], CONTEXTS)
+    assert math.isnan(only_loaded.fit_wall_s) and only_loaded.fits_from_cache == 1
+    row = leaderboard.AgentRow("dqn", None, "ok", {"Launch": only_loaded})
+    text = leaderboard.render_markdown([row], ["Launch"], "test", CONTEXTS, [0], "test")
+    assert next(line for line in text.splitlines() if line.startswith("| dqn |") and "of 1" in line).endswith(
+        "| – | – | 1 of 1 |")
