@@ -28,12 +28,10 @@ from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
-import torch
 
 from phyplan_envs.tasks import TASKS
 from phyplan_agents import Action, Agent, AgentCapabilities, ConstructionControls, EnvFactory, Observation, \
     TaskDescription
-# Importing the planning package also keeps torch from importing triton (phyplan_agents.runtime).
 from phyplan_agents.phyplan.planning import RewardCorrection
 
 
@@ -216,8 +214,6 @@ class LearnedControlSelector(Agent):
     cache_version: ClassVar[int] = 1
 
     def __init__(self, config: Any):
-        # Small networks and GPs run fastest on one thread, and parallel units share the cores.
-        torch.set_num_threads(1)
         self.config = config
         self.task_id: str | None = None
 

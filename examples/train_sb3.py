@@ -32,9 +32,9 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from phyplan_agents.runtime import hide_triton_without_gpu
+from phyplan_agents.runtime import setup_runtime
 
-hide_triton_without_gpu()  # before stable-baselines3 imports torch.optim
+setup_runtime()  # this script's first act: before stable-baselines3 imports torch.optim
 
 from gymnasium.wrappers import FlattenObservation, RescaleAction  # noqa: E402
 from stable_baselines3 import A2C, DQN, PPO, SAC, TD3  # noqa: E402

@@ -5,18 +5,19 @@ Ricochet; ``gymnasium.make("phyplan/Launch-v0")`` then builds one.
 """
 from __future__ import annotations
 
-import os
+import warnings
 
-# Headless machines have no display: render offscreen with EGL unless the user chose a backend.
-if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
-    os.environ["MUJOCO_GL"] = "egl"
+import gymnasium as gym
 
-import gymnasium as gym  # noqa: E402
-
-from phyplan_envs.catalog import TOOL_CATALOG, ToolKind, tool_variant  # noqa: E402
-from phyplan_envs.description import TaskDescription  # noqa: E402
-from phyplan_envs.env import PhyPlanEnv, reward  # noqa: E402
-from phyplan_envs.tasks import TASKS  # noqa: E402
+with warnings.catch_warnings():
+    # dm_control (imported for MJCF) probes GLFW at import and, with no display and no MUJOCO_GL,
+    # warns that X11 is missing. Nothing renders through dm_control; our renderer picks its own
+    # backend when the first frame is drawn (phyplan_envs.rendering).
+    warnings.filterwarnings("ignore", message=".*DISPLAY environment variable is missing")
+    from phyplan_envs.catalog import TOOL_CATALOG, ToolKind, tool_variant
+    from phyplan_envs.description import TaskDescription
+    from phyplan_envs.env import PhyPlanEnv, reward
+    from phyplan_envs.tasks import TASKS
 
 TASK_NAMES = tuple(TASKS)
 ENV_IDS = tuple(f"phyplan/{name}-v{cls.version}" for name, cls in TASKS.items())

@@ -13,6 +13,7 @@ from phyplan_envs import catalog
 from phyplan_envs.actions import ParsedAction, action_space, duplicate_tool, parse_action
 from phyplan_envs.description import TaskDescription, describe
 from phyplan_envs.physics import Trajectory, TrialResult, TrialSimulator
+from phyplan_envs.rendering import make_renderer
 from phyplan_envs.scene import build_scene
 from phyplan_envs.task import Task
 from phyplan_envs.tasks import TASKS
@@ -238,6 +239,6 @@ class PhyPlanEnv(gym.Env):
 
     def _render_frame(self) -> np.ndarray:
         if self._renderer is None:
-            self._renderer = mujoco.Renderer(self._scene.model, height=self._height, width=self._width)
+            self._renderer = make_renderer(self._scene.model, height=self._height, width=self._width)
         self._renderer.update_scene(self._simulator.data, camera=self._camera)
         return self._renderer.render()

@@ -6,6 +6,10 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import gymnasium as gym  # noqa: E402
 import pytest  # noqa: E402
 
+from phyplan_agents.runtime import setup_runtime  # noqa: E402
+
+setup_runtime()  # before MUJOCO_GL=egl initialises EGL and a test imports torch.optim
+
 import phyplan_envs  # noqa: E402
 
 

@@ -34,7 +34,6 @@ import dataclasses
 from collections.abc import Callable
 
 import numpy as np
-import torch
 
 from phyplan_agents.phyplan.planning import ConstructionGFlowNet, ConstructionSpace, GFlowNetConfig, MCTSConfig, \
     RewardCorrection, SearchResult, train_gflownet
@@ -88,7 +87,6 @@ class PhyPlanAgent(Agent):
     capabilities = AgentCapabilities(chooses_tools=True)
 
     def __init__(self, config: PhyPlanConfig = PhyPlanConfig()):
-        torch.set_num_threads(1)  # the harness runs one agent per core
         self.config = config
         self.gflownet_callback: Callable[[int, ConstructionGFlowNet], None] | None = None
         self.correction = RewardCorrection(config.beta_sqrt, config.gp_iterations)

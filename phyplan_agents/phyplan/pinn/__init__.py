@@ -11,13 +11,9 @@ Shipped models load with :func:`load_skill` and :func:`load_collision_model`.
 """
 from __future__ import annotations
 
-from phyplan_agents.runtime import hide_triton_without_gpu
-
-hide_triton_without_gpu()
-
-from phyplan_agents.phyplan.pinn.collision import CollisionModel  # noqa: E402
-from phyplan_agents.phyplan.pinn.skill_models import SkillPINN, SkillSpec, slide_spec, swing_spec, throw_spec  # noqa: E402
-from phyplan_agents.phyplan.pinn.storage import WEIGHTS_DIR, load_collision_model, load_skill, save_skill  # noqa: E402
+from phyplan_agents.phyplan.pinn.collision import CollisionModel
+from phyplan_agents.phyplan.pinn.skill_models import SkillPINN, SkillSpec, slide_spec, swing_spec, throw_spec
+from phyplan_agents.phyplan.pinn.storage import WEIGHTS_DIR, load_collision_model, load_skill, save_skill
 
 __all__ = ["WEIGHTS_DIR", "CollisionModel", "SkillPINN", "SkillSpec", "load_collision_model", "load_skill",
            "save_skill", "slide_spec", "swing_spec", "throw_spec"]

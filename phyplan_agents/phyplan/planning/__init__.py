@@ -12,18 +12,14 @@ The agents built from them are in :mod:`phyplan_agents.phyplan.agent`; see ``doc
 """
 from __future__ import annotations
 
-from phyplan_agents.runtime import hide_triton_without_gpu
-
-hide_triton_without_gpu()
-
 # The first torch optimiser of a process imports torch._dynamo (5-8 s here): import it with this
 # package, so that an agent pays it when it is built, not inside its first context's reasoning time.
-import torch._dynamo  # noqa: E402, F401
+import torch._dynamo  # noqa: F401
 
 from phyplan_agents.phyplan.planning.gflownet import ConstructionGFlowNet, ConstructionSpace, GFlowNetConfig, \
-    train_gflownet  # noqa: E402
-from phyplan_agents.phyplan.planning.gp import RewardCorrection, ResidualGP  # noqa: E402
-from phyplan_agents.phyplan.planning.mcts import MCTSConfig, SearchResult, search_controls  # noqa: E402
+    train_gflownet
+from phyplan_agents.phyplan.planning.gp import RewardCorrection, ResidualGP
+from phyplan_agents.phyplan.planning.mcts import MCTSConfig, SearchResult, search_controls
 
 __all__ = ["ConstructionGFlowNet", "ConstructionSpace", "GFlowNetConfig", "MCTSConfig", "RewardCorrection",
            "ResidualGP", "SearchResult", "search_controls", "train_gflownet"]
