@@ -1,1 +1,1 @@
-"""Baseline agents, one short file each; each is registered by name in ``phyplan_agents.eval.registry``."""
+"""Baseline agents, one short file each; ``baselines.specs`` names them to the ``phyplan.agents`` entry points."""

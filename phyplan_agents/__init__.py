@@ -5,7 +5,8 @@ The public surface an agent author needs:
 - :class:`Agent`, :class:`AgentCapabilities`: the protocol (``reset``/``act``/``observe``, optional ``fit``);
 - :class:`TaskDescription`: what an agent may know about a task (``env.unwrapped.description``);
 - :class:`ConstructionControls`: the controls a construction uses, for control-only agents;
-- :func:`register`: make an agent known to ``phyplan-eval`` and ``phyplan-leaderboard``;
+- :class:`AgentSpec`: what a ``phyplan.agents`` entry point names, making an agent known to
+  ``phyplan-eval`` and ``phyplan-leaderboard`` (:func:`register` does it for one process);
 - :class:`UnitSpec`, :func:`run_unit`, :func:`run_sweep`: evaluate from Python.
 
 See ``docs/leaderboard.md``.
@@ -13,9 +14,9 @@ See ``docs/leaderboard.md``.
 from phyplan_envs.description import TaskDescription
 from phyplan_agents.eval.protocol import (Action, Agent, AgentCapabilities, AgentProtocolError, ConstructionControls,
                                      EnvFactory, Observation)
-from phyplan_agents.eval.registry import AGENTS, AgentSpec, get_agent, register
+from phyplan_agents.eval.registry import AgentSpec, agent_names, get_agent, register, registered_agents
 from phyplan_agents.eval.harness import UnitSpec, context_goal, run_sweep, run_unit
 
-__all__ = ["AGENTS", "Action", "Agent", "AgentCapabilities", "AgentProtocolError", "AgentSpec",
-           "ConstructionControls", "EnvFactory", "Observation", "TaskDescription", "UnitSpec", "context_goal",
-           "get_agent", "register", "run_sweep", "run_unit"]
+__all__ = ["Action", "Agent", "AgentCapabilities", "AgentProtocolError", "AgentSpec", "ConstructionControls",
+           "EnvFactory", "Observation", "TaskDescription", "UnitSpec", "agent_names", "context_goal", "get_agent",
+           "register", "registered_agents", "run_sweep", "run_unit"]

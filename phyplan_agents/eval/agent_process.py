@@ -28,6 +28,7 @@ from typing import Any
 import gymnasium as gym
 
 from phyplan_agents.eval.protocol import Agent, check_agent
+from phyplan_agents.runtime import setup_runtime
 
 #: An agent factory: a zero-argument callable, or an import string ``"package.module:attribute"``.
 EntryPoint = str | Callable[[], Agent]
@@ -110,6 +111,7 @@ def _serve(connection: Connection, entry_point: EntryPoint, counter_path: str, e
     os.environ.update(environment)
     os.chdir(working_directory)
     sys.path[:] = import_path
+    setup_runtime(torch_threads=1)  # before the agent imports torch; parallel units share the cores
     install_trial_counter(counter_path)
     agent: Agent | None = None
     try:

@@ -7,24 +7,41 @@ from collections.abc import Sequence
 from concurrent.futures import Executor
 
 import phyplan_envs
-from phyplan_agents.eval import results
+from phyplan_agents.eval import provenance, results
 from phyplan_agents.eval.executors import EXECUTORS
 from phyplan_agents.eval.harness import DEFAULT_TRIALS, SweepError, UnitSpec, run_sweep
-from phyplan_agents.eval.registry import AgentSpec
+from phyplan_agents.eval.registry import AgentSpec, agent_names
 
 #: The paper's task order (Table 1).
 TASK_ORDER = ("Bounce", "Launch", "Slide", "Bridge", "Ricochet")
 
 
 def parse_tasks(names: Sequence[str]) -> list[str]:
-    """Task names from the command line; ``all`` means every task, in the paper's order."""
-    if list(names) == ["all"]:
+    """Task names from the command line, in any case or as env ids (``phyplan/Launch-v0``);
+    ``all`` means every task, in the paper's order."""
+    if [name.lower() for name in names] == ["all"]:
         return [t for t in TASK_ORDER if t in phyplan_envs.TASKS] + \
                [t for t in phyplan_envs.TASK_NAMES if t not in TASK_ORDER]
-    unknown = [name for name in names if name not in phyplan_envs.TASKS]
+    by_key = {key: task for task, cls in phyplan_envs.TASKS.items()
+              for key in (task.lower(), cls().env_id.lower())}
+    unknown = [name for name in names if name.lower() not in by_key]
     if unknown:
-        raise ValueError(f"unknown task(s) {unknown}; tasks are {list(phyplan_envs.TASK_NAMES)} or 'all'")
-    return list(names)
+        raise ValueError(f"unknown task(s) {unknown}; tasks are {list(phyplan_envs.TASK_NAMES)} (any case, or "
+                         f"their env ids {list(phyplan_envs.ENV_IDS)}) or 'all'")
+    return list(dict.fromkeys(by_key[name.lower()] for name in names))
+
+
+def add_selection_arguments(parser: argparse.ArgumentParser, default_tasks: Sequence[str] | None) -> None:
+    """``--agent/--agents`` and ``--task/--tasks`` (either spelling in both CLIs)."""
+    parser.add_argument("--agent", "--agents", dest="agents", nargs="+", metavar="AGENT",
+                        help=f"registered agent(s) ({', '.join(agent_names())}) or module:Class")
+    tasks_help = f"task(s): {', '.join(TASK_ORDER)} (any case), env ids such as phyplan/Launch-v0, or 'all'"
+    if default_tasks is None:
+        parser.add_argument("--task", "--tasks", dest="tasks", nargs="+", metavar="TASK", required=True,
+                            help=tasks_help)
+    else:
+        parser.add_argument("--task", "--tasks", dest="tasks", nargs="+", metavar="TASK", default=list(default_tasks),
+                            help=f"{tasks_help} (default: {' '.join(default_tasks)})")
 
 
 def non_negative_int(text: str) -> int:
@@ -63,6 +80,8 @@ def add_run_arguments(parser: argparse.ArgumentParser, contexts: int) -> None:
     parser.add_argument("--fit-timeout", type=float, default=3600.0,
                         help="seconds building and fitting an agent may take (default: 3600)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bars")
+    parser.add_argument("--version", action="version",
+                        version=f"%(prog)s: {provenance.describe_versions(provenance.software_versions())}")
 
 
 def units_for(args: argparse.Namespace, agents: Sequence[AgentSpec], tasks: Sequence[str]) -> list[UnitSpec]:

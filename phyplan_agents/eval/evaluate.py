@@ -1,37 +1,50 @@
-"""``phyplan-eval``: evaluate registered agents on tasks and write one result file per unit.
-
-Example::
-
-    phyplan-eval --agent random --task Launch --split test --contexts 20
-    phyplan-eval --agent random random-tools --task all --seeds 0 1 2 --workers 2
-    RAY_ADDRESS=auto phyplan-eval --agent random --task all --executor ray
-"""
+"""``phyplan-eval``: evaluate agents on tasks and write one result file per (agent, task, seed)."""
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from collections.abc import Sequence
 
 from phyplan_agents.eval import results
-from phyplan_agents.eval.cli import TASK_ORDER, add_run_arguments, parse_tasks, run_units, units_for
+from phyplan_agents.eval.aggregate import summarize_units
+from phyplan_agents.eval.cli import add_run_arguments, add_selection_arguments, parse_tasks, run_units, units_for
 from phyplan_agents.eval.executors import make_executor
-from phyplan_agents.eval.leaderboard import summarize_unit
-from phyplan_agents.eval.registry import AGENTS, get_agent
+from phyplan_agents.eval.harness import UnitSpec
+from phyplan_agents.eval.registry import get_agent
+from phyplan_agents.runtime import setup_runtime
+
+EXAMPLES = """examples:
+  phyplan-eval --agent random --task Launch --split test --contexts 20
+  phyplan-eval --agents random random-tools --tasks all --seeds 0 1 2 --workers 2
+  phyplan-eval --agent mypackage.agents:MyAgent --task phyplan/Bridge-v0
+  RAY_ADDRESS=auto phyplan-eval --agent random --task all --executor ray
+"""
+
+
+def unit_summary(unit: UnitSpec) -> str:
+    """One line on a finished unit: its regret and success, or why it has none."""
+    cell = summarize_units(unit.agent, unit.task, [results.read_json(unit.path)], unit.contexts)
+    where = f"{unit.agent:>14} {unit.task:>9} seed {unit.seed}"
+    if not cell.has_results:
+        return f"{where}: every context failed ({cell.failed}/{cell.runs}); first: {cell.errors[0]}  -> {unit.path}"
+    spread = f" +- {cell.regret_se:.3f}" if math.isfinite(cell.regret_se) else ""
+    return (f"{where}: regret after {unit.trials} trials {cell.regret_mean:.3f}{spread}, success "
+            f"{cell.success_rate:.0%}, failed {cell.failed}/{cell.runs}  -> {unit.path}")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """``phyplan-eval`` (and ``python -m phyplan_agents.eval.evaluate``); returns the exit status."""
-    parser = argparse.ArgumentParser(prog="phyplan-eval", description=__doc__.split("\n")[0],
+    parser = argparse.ArgumentParser(prog="phyplan-eval", description=__doc__.split(": ", 1)[1], epilog=EXAMPLES,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--agent", nargs="+", required=True, metavar="NAME",
-                        help=f"registered agent(s): {', '.join(sorted(AGENTS))}")
-    parser.add_argument("--task", nargs="+", required=True, metavar="TASK",
-                        help=f"task(s): {', '.join(TASK_ORDER)}, or 'all'")
+    add_selection_arguments(parser, default_tasks=None)
     add_run_arguments(parser, contexts=20)
     args = parser.parse_args(argv)
     try:
-        agents = [get_agent(name) for name in args.agent]
-        tasks = parse_tasks(args.task)
+        if not args.agents:
+            raise ValueError("give at least one agent with --agent")
+        agents = [get_agent(name) for name in args.agents]
+        tasks = parse_tasks(args.tasks)
         units = units_for(args, agents, tasks)
         for spec in agents:
             available, reason = spec.check_available()
@@ -40,13 +53,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         executor = make_executor(args.executor, args.workers)
     except ValueError as error:
         parser.error(str(error))
+    setup_runtime()
     errors = run_units(args, units, executor)
     for unit in units:
         if unit.path.exists():
-            summary = summarize_unit(results.read_json(unit.path), unit.contexts)
-            print(f"{unit.agent:>14} {unit.task:>9} seed {unit.seed}: regret after {unit.trials} trials "
-                  f"{summary['regret_mean']:.3f} +- {summary['regret_se']:.3f}, success "
-                  f"{summary['success_rate']:.0%}, failed {summary['failed']}/{summary['runs']}  -> {unit.path}")
+            print(unit_summary(unit))
     for error in errors:
         print(error, file=sys.stderr)
     return 1 if errors else 0

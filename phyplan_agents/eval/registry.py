@@ -1,20 +1,32 @@
-"""The agents the CLI and the leaderboard know, by name.
+"""The agents the CLIs know: the ``phyplan.agents`` entry-point group, or a ``module:Class`` path.
 
-Adding an agent is one :func:`register` call at the bottom of this file. Entry points are import
-strings, so registering never imports the agent (nor torch, nor an LLM client) and the dependency
-arrow stays ``baselines -> phyplan_agents``. An agent that cannot run here (a missing package, no
-LLM endpoint) still gets its leaderboard row, saying why.
+A package makes its agents known by declaring entry points in that group (this project's own are
+in ``setup.cfg``); see ``docs/leaderboard.md``. An entry point names either an :class:`AgentSpec`
+(the agent's summary, paper row, fit budget and requirements, in a module light enough to import
+without torch or an LLM client) or the agent class itself. This module names no agent.
+
+Entry points are read from the installed package metadata. In a source checkout that metadata is
+the ``phyplan.egg-info`` folder that ``pip install -e .`` or ``python setup.py egg_info`` writes.
 """
 from __future__ import annotations
 
 import dataclasses
+import importlib.metadata
 import importlib.util
+import re
 from collections.abc import Callable
+from typing import Any
 
 from phyplan_agents.eval.agent_process import EntryPoint, load_entry_point
+from phyplan_agents.eval.protocol import Agent
 
+#: The entry-point group agents register in.
+ENTRY_POINT_GROUP = "phyplan.agents"
+#: Real trials a training agent given as ``module:Class`` may spend in ``fit`` (``--fit-budget`` overrides).
+DEFAULT_FIT_BUDGET = 200
 #: Says whether an agent can run on this machine: ``(True, "")`` or ``(False, reason)``.
 AvailabilityCheck = Callable[[], tuple[bool, str]]
+_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -27,6 +39,7 @@ class AgentSpec:
     :param paper_name: the agent's row in the paper's Table 1, if it has one.
     :param fit_budget: real trials ``fit`` may spend (agents that train).
     :param requires: Python packages the agent imports; missing ones make it unavailable.
+    :param extra: the ``pip install phyplan[<extra>]`` extra that provides ``requires``.
     :param availability: an extra check, ``"module:function"`` or a callable returning
         ``(available, reason)`` (e.g. whether an LLM endpoint is configured).
     """
@@ -37,13 +50,20 @@ class AgentSpec:
     paper_name: str | None = None
     fit_budget: int = 0
     requires: tuple[str, ...] = ()
+    extra: str | None = None
     availability: str | AvailabilityCheck | None = None
+
+    def __post_init__(self):
+        if not isinstance(self.name, str) or not _NAME.fullmatch(self.name):
+            raise ValueError(f"agent name {self.name!r} must be letters, digits, '.', '_' or '-' (it names a "
+                             "results folder)")
 
     def check_available(self) -> tuple[bool, str]:
         """``(True, "")`` if the agent can run here, else ``(False, why not)``."""
         missing = [package for package in self.requires if importlib.util.find_spec(package) is None]
         if missing:
-            return False, f"needs the Python package(s) {', '.join(missing)}"
+            hint = f"; install it with: pip install 'phyplan[{self.extra}]'" if self.extra else ""
+            return False, f"needs the Python package(s) {', '.join(missing)}{hint}"
         if self.availability is None:
             return True, ""
         try:
@@ -53,53 +73,83 @@ class AgentSpec:
         return check()
 
 
-AGENTS: dict[str, AgentSpec] = {}
+_REGISTERED: dict[str, AgentSpec] = {}  # register() calls of this process
 
 
 def register(name: str, entry_point: EntryPoint, summary: str, **options) -> AgentSpec:
-    """Register an agent under ``name`` (see :class:`AgentSpec` for the options)."""
-    if name in AGENTS:
+    """Make an agent known to this process under ``name`` (see :class:`AgentSpec` for the options).
+
+    For a notebook or a test; a package registers its agents with ``phyplan.agents`` entry points,
+    which every process (and the CLIs) see.
+    """
+    if name in agent_names():
         raise ValueError(f"an agent named {name!r} is already registered")
-    AGENTS[name] = AgentSpec(name, entry_point, summary, **options)
-    return AGENTS[name]
+    _REGISTERED[name] = AgentSpec(name, entry_point, summary, **options)
+    return _REGISTERED[name]
+
+
+def _entry_points() -> dict[str, importlib.metadata.EntryPoint]:
+    found: dict[str, importlib.metadata.EntryPoint] = {}
+    for entry_point in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP):
+        other = found.setdefault(entry_point.name, entry_point)
+        if other.value != entry_point.value:
+            raise ValueError(f"two packages register an agent named {entry_point.name!r}: {other.value!r} and "
+                             f"{entry_point.value!r}")
+    return found
+
+
+def agent_names() -> list[str]:
+    """The registered agents' names, sorted; no agent module is imported."""
+    return sorted({*_entry_points(), *_REGISTERED})
+
+
+def _spec_of(name: str, entry_point: str, target: Any) -> AgentSpec:
+    """The :class:`AgentSpec` that ``entry_point`` (``module:attribute``, already loaded as ``target``) stands for."""
+    if isinstance(target, AgentSpec):
+        if target.name != name:
+            raise ValueError(f"entry point {name!r} names the AgentSpec of {target.name!r} ({entry_point})")
+        return target
+    if not (isinstance(target, type) and issubclass(target, Agent)):
+        raise ValueError(f"{entry_point} is neither an AgentSpec nor an Agent subclass: {target!r}")
+    summary = (target.__doc__ or "").strip().split("\n")[0]
+    trains = getattr(target, "capabilities", None) is not None and target.capabilities.trains
+    return AgentSpec(name, entry_point, summary, fit_budget=DEFAULT_FIT_BUDGET if trains else 0)
 
 
 def get_agent(name: str) -> AgentSpec:
-    """The registered agent ``name``; raises ``ValueError`` listing the known ones."""
-    if name not in AGENTS:
-        raise ValueError(f"unknown agent {name!r}; registered agents are {sorted(AGENTS)}")
-    return AGENTS[name]
+    """The agent ``name``: a registered name, or ``module:Class`` / ``module:SPEC`` (imported here).
+
+    Raises ``ValueError`` naming the known agents for an unknown name, and one line (not a
+    traceback) when the agent's module cannot be imported.
+    """
+    if name in _REGISTERED:
+        return _REGISTERED[name]
+    registered = _entry_points()
+    if name in registered:
+        entry_point, value = registered[name], registered[name].value
+    elif ":" in name:
+        entry_point, value = None, name
+    else:
+        known = agent_names()
+        hint = "" if known else (f" (no '{ENTRY_POINT_GROUP}' entry points were found: install the package with "
+                                 "`pip install -e .`, or run `python setup.py egg_info` in a source checkout)")
+        raise ValueError(f"unknown agent {name!r}; registered agents are {known}, or give module:Class{hint}")
+    try:
+        target = entry_point.load() if entry_point is not None else load_entry_point(value)
+    except ModuleNotFoundError as error:
+        raise ValueError(f"agent {name!r} ({value}) needs the Python package {error.name!r}, which is not installed "
+                         f"(this project's agents' packages: pip install 'phyplan[agents]')") from None
+    except (ImportError, AttributeError) as error:
+        raise ValueError(f"agent {name!r} ({value}) cannot be loaded: {type(error).__name__}: {error}") from None
+    if entry_point is not None:
+        spec_name = name
+    elif isinstance(target, AgentSpec):
+        spec_name = target.name
+    else:
+        spec_name = value.replace(":", ".")  # a results-folder name for a module:Class path
+    return _spec_of(spec_name, value, target)
 
 
-register("random", "baselines.random_agent:RandomAgent", paper_name="Random",
-         summary="uniform random controls on the task's reference construction")
-register("random-tools", "baselines.random_agent:RandomToolsAgent",
-         summary="a uniformly random valid construction and uniform random controls each trial")
-register("llm", "baselines.llm_agent:LLMAgent", paper_name="LLM", requires=("openai",),
-         availability="baselines.llm_agent:endpoint_availability",
-         summary="an OpenAI-compatible chat model proposes the controls of the reference construction "
-                 "from the task description and per-trial miss feedback")
-register("llm-tools", "baselines.llm_agent:LLMToolsAgent", requires=("openai",),
-         availability="baselines.llm_agent:endpoint_availability",
-         summary="the LLM baseline that also chooses the construction (tools per slot, material choices)")
-# The learning control selectors train on random real trials. Their configs default to the paper's
-# 1000 real samples; the registry's budget of 200 keeps the quick leaderboard to a few minutes
-# (docs/baselines.md); `--fit-budget 1000` (or a UnitSpec with fit_budget=1000) runs the paper's setting.
-register("dqn", "baselines.dqn_agent:DQNAgent", paper_name="DQN", fit_budget=200, requires=("torch", "gpytorch"),
-         summary="PHYRE-style Q(goal, controls) network on random real trials; best of 1000 random controls by "
-                 "Q + GP-UCB")
-register("ppo", "baselines.ppo_agent:PPOAgent", paper_name="PPO", fit_budget=200,
-         requires=("torch", "gpytorch", "stable_baselines3"),
-         summary="stable-baselines3 PPO on the reference construction; best of 1000 policy samples by GP-UCB")
-register("mbpo", "baselines.mbpo_agent:MBPOAgent", paper_name="MBPO", fit_budget=200, requires=("torch", "gpytorch"),
-         summary="PILCO-style policy trained through a GP outcome model of random real trials; GP adaptation "
-                 "in each context")
-register("phyplan", "phyplan_agents.phyplan.agent:PhyPlanAgent", paper_name="PhyPlan", requires=("torch", "gpytorch"),
-         summary="GFlowNet top-3 constructions, soft-adaptive MCTS controls on the PINN proxy, GP-UCB reward correction")
-register("phyplan-noadapt", "phyplan_agents.phyplan.agent:PhyPlanNoAdaptAgent", requires=("torch", "gpytorch"),
-         summary="PhyPlan without the GP correction (paper Fig. 11 ablation)")
-register("phyplan-convmcts", "phyplan_agents.phyplan.agent:PhyPlanConvMCTSAgent", requires=("torch", "gpytorch"),
-         summary="PhyPlan with mean-backup (conventional) MCTS (paper Fig. 12 ablation)")
-register("mcts-tool-control", "baselines.mcts_tool_control:MCTSToolControlAgent", paper_name="MCTS Tool+Control",
-         requires=("torch", "gpytorch"),
-         summary="outer MCTS over the construction (2 iterations) instead of the GFlowNet, then PhyPlan's controls")
+def registered_agents() -> list[AgentSpec]:
+    """Every registered agent's spec, in name order."""
+    return [get_agent(name) for name in agent_names()]

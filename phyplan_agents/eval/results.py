@@ -35,6 +35,12 @@ def unit_path(root: str | os.PathLike, split: str, agent: str, task: str, seed: 
     return Path(root) / split / agent / task / f"seed{seed}.json"
 
 
+def agents_with_results(root: str | os.PathLike, split: str) -> list[str]:
+    """The names of the agents with at least one finished result file under ``root`` in ``split``."""
+    folder = Path(root) / split
+    return sorted(agent.name for agent in folder.glob("*") if agent.is_dir() and any(agent.glob("*/seed*.json")))
+
+
 def partial_dir(unit_file: Path) -> Path:
     """The folder of per-context files of a unit that is still running."""
     return unit_file.with_suffix(".partial")

@@ -9,7 +9,7 @@ import sys
 import pytest
 
 from phyplan_agents import UnitSpec, get_agent, run_sweep
-from phyplan_agents.eval import leaderboard
+from phyplan_agents.eval import aggregate, leaderboard, report
 from phyplan_agents.eval.cli import add_run_arguments, units_for
 from phyplan_agents.eval.registry import AgentSpec
 
@@ -24,7 +24,7 @@ def tiny_run(tmp_path_factory):
     agents = [get_agent("random"), get_agent("random-tools")]
     run_sweep([UnitSpec(agent=spec.name, entry_point=spec.entry_point, task="Launch", contexts=CONTEXTS,
                         results_root=str(root)) for spec in agents], progress=False)
-    rows = leaderboard.collect(root, "test", [*agents, NO_ENDPOINT], ["Launch"], seeds=[0], contexts=CONTEXTS)
+    rows = aggregate.collect(root, "test", [*agents, NO_ENDPOINT], ["Launch"], seeds=[0], contexts=CONTEXTS)
     out = root / "leaderboard"
     paths = leaderboard.write_leaderboard(out, rows, ["Launch"], "test", CONTEXTS, [0], "phyplan-leaderboard (test)")
     return root, rows, {path.name: path for path in paths}
@@ -75,10 +75,10 @@ def test_plots_are_written(tiny_run):
 def test_paired_wilcoxon_is_one_sided_and_paired_over_shared_contexts():
     better = {0: 0.1, 1: 0.2, 2: 0.3, 3: 0.1, 4: 0.2, 5: 0.9}
     worse = {0: 0.5, 1: 0.6, 2: 0.7, 3: 0.8, 4: 0.9}  # context 5 missing: left out of the pairs
-    p, pairs = leaderboard.paired_wilcoxon(better, worse)
+    p, pairs = aggregate.paired_wilcoxon(better, worse)
     assert pairs == 5 and p == pytest.approx(1 / 32)  # all five pairs favour "better": the exact minimum
-    assert leaderboard.paired_wilcoxon(worse, better)[0] == pytest.approx(1.0)
-    assert leaderboard.paired_wilcoxon(worse, worse) == (None, 5)  # all ties: no evidence either way
+    assert aggregate.paired_wilcoxon(worse, better)[0] == pytest.approx(1.0)
+    assert aggregate.paired_wilcoxon(worse, worse) == (None, 5)  # all ties: no evidence either way
 
 
 def test_collect_only_cli_reads_what_exists(tiny_run, tmp_path):
@@ -121,11 +121,11 @@ def test_fits_that_loaded_a_cached_model_are_counted_apart_not_averaged_in(tiny_
     fit = {"budget": 200, "proxy_calls": 0, "error": None}
     trained = {**unit, "fits": [{**fit, "wall_s": 12.0, "real_trials": 200}]}
     loaded = {**unit, "header": {**unit["header"], "seed": 1}, "fits": [{**fit, "wall_s": 0.02, "real_trials": 0}]}
-    cell = leaderboard.summarize_units("dqn", "Launch", [trained, loaded], CONTEXTS)
+    cell = aggregate.summarize_units("dqn", "Launch", [trained, loaded], CONTEXTS)
     assert (cell.fit_wall_s, cell.fit_real_trials, cell.fits_trained, cell.fits_from_cache) == (12.0, 200, 1, 1)
-    only_loaded = leaderboard.summarize_units("dqn", "Launch", [loaded], CONTEXTS)
+    only_loaded = aggregate.summarize_units("dqn", "Launch", [loaded], CONTEXTS)
     assert math.isnan(only_loaded.fit_wall_s) and only_loaded.fits_from_cache == 1
-    row = leaderboard.AgentRow("dqn", None, "ok", {"Launch": only_loaded})
-    text = leaderboard.render_markdown([row], ["Launch"], "test", CONTEXTS, [0], "test")
+    row = aggregate.AgentRow("dqn", None, "ok", {"Launch": only_loaded})
+    text = report.render_markdown([row], ["Launch"], "test", CONTEXTS, [0], "test")
     assert next(line for line in text.splitlines() if line.startswith("| dqn |") and "of 1" in line).endswith(
         "| – | – | 1 of 1 |")

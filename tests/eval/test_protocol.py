@@ -120,6 +120,8 @@ def test_registry_knows_random_and_rejects_unknown_or_duplicate_names():
 def test_unavailable_agents_say_why():
     missing_package = AgentSpec("x", "x:X", "", requires=("surely_not_a_package_xyz",))
     assert missing_package.check_available() == (False, "needs the Python package(s) surely_not_a_package_xyz")
+    with_extra = AgentSpec("x", "x:X", "", requires=("surely_not_a_package_xyz",), extra="agents")
+    assert with_extra.check_available()[1].endswith("install it with: pip install 'phyplan[agents]'")
     no_endpoint = AgentSpec("x", "x:X", "", availability=lambda: (False, "no LLM endpoint configured"))
     assert no_endpoint.check_available() == (False, "no LLM endpoint configured")
     assert get_agent("random").check_available() == (True, "")

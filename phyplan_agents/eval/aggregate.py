@@ -1,0 +1,193 @@
+"""From result files to leaderboard cells: per-(agent, task) means, curves, times, and paired tests.
+
+Everything here reads the files :mod:`phyplan_agents.eval.results` describes; nothing runs an agent.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import warnings
+from collections.abc import Sequence
+
+import numpy as np
+
+from phyplan_agents.eval import results
+from phyplan_agents.eval.paper import PAPER_REGRET, PAPER_TOOLS
+from phyplan_agents.eval.registry import AgentSpec
+
+
+@dataclasses.dataclass
+class CellResult:
+    """One agent on one task, over the requested contexts and seeds.
+
+    Failed runs of a context are counted in ``failed`` and left out of every mean (counting them as
+    some regret would reward crashing on tasks where random play scores worse than that).
+    """
+
+    agent: str
+    task: str
+    status: str = "ok"  # or why there is nothing to show
+    budget: int = 0
+    runs: int = 0  # (context, seed) runs found
+    failed: int = 0
+    errors: list[str] = dataclasses.field(default_factory=list)
+    regret_by_context: dict[int, float] = dataclasses.field(default_factory=dict)  # mean over seeds
+    regret_curve: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))  # mean after each trial
+    regret_curve_se: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
+    cumulative_reasoning_s: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
+    success_rate: float = math.nan
+    median_reasoning_s: float = math.nan
+    proxy_calls_per_context: float = math.nan  # as the agent reported them (reset and every trial)
+    fit_wall_s: float = math.nan  # mean over the fits that trained
+    fit_real_trials: float = math.nan
+    fits_trained: int = 0
+    fits_from_cache: int = 0  # fits that loaded a cached model: no real trials, and no training time
+    tools: str = "?"  # "chooses" or "reference", from the declared capabilities
+
+    @property
+    def has_results(self) -> bool:
+        return bool(self.regret_by_context)
+
+    @property
+    def regret_mean(self) -> float:
+        return float(np.mean(list(self.regret_by_context.values()))) if self.has_results else math.nan
+
+    @property
+    def regret_se(self) -> float:
+        values = list(self.regret_by_context.values())
+        return float(np.std(values, ddof=1) / np.sqrt(len(values))) if len(values) > 1 else math.nan
+
+
+def summarize_units(agent: str, task: str, units: Sequence[dict], contexts: int) -> CellResult:
+    """The :class:`CellResult` of result files ``units`` (one per seed), over contexts 0..contexts-1."""
+    cell = CellResult(agent, task)
+    budgets = {unit["header"]["trials"] for unit in units}
+    if len(budgets) != 1:
+        raise ValueError(f"{agent}/{task}: seeds were run with different trial budgets {sorted(budgets)}")
+    cell.budget = budget = budgets.pop()
+    regrets: dict[int, list[float]] = {}
+    curves, times, reasoning, successes, proxy_calls = [], [], [], [], []
+    for unit in units:
+        capabilities = unit.get("capabilities")
+        if capabilities is not None:
+            cell.tools = "chooses" if capabilities["chooses_tools"] else "reference"
+        for context in unit["contexts"]:
+            if context["index"] >= contexts:
+                continue
+            cell.runs += 1
+            if context["status"] != "ok":
+                cell.failed += 1
+                cell.errors.append(f"context {context['index']} (seed {unit['header']['seed']}): {context['error']}")
+                continue
+            curve = results.regret_curve(context, budget)
+            curves.append(curve)
+            regrets.setdefault(context["index"], []).append(curve[-1])
+            thinking = results.reasoning_times(context)
+            reasoning += thinking
+            cumulative = np.cumsum(thinking)
+            times.append(np.concatenate([cumulative, np.full(budget - len(cumulative), cumulative[-1])]))
+            successes.append(any(trial["success"] for trial in context["trials"]))
+            proxy_calls.append(context["reset_proxy_calls"] + sum(trial["proxy_calls"] for trial in context["trials"]))
+    if curves:
+        cell.regret_by_context = {index: float(np.mean(values)) for index, values in sorted(regrets.items())}
+        curves = np.array(curves)
+        cell.regret_curve = curves.mean(axis=0)
+        cell.regret_curve_se = curves.std(axis=0, ddof=1) / np.sqrt(len(curves)) if len(curves) > 1 \
+            else np.full(budget, np.nan)
+        cell.cumulative_reasoning_s = np.mean(times, axis=0)
+        cell.success_rate = float(np.mean(successes))
+        cell.median_reasoning_s = float(np.median(reasoning))
+        cell.proxy_calls_per_context = float(np.mean(proxy_calls))
+    fits = [fit for unit in units for fit in unit["fits"] if fit["error"] is None]
+    # Training spends at least one real trial (the harness refuses a budget of 0), so a fit that ran
+    # none loaded its model from the cache: its milliseconds are not what training costs.
+    trained = [fit for fit in fits if fit["real_trials"]]
+    cell.fits_trained, cell.fits_from_cache = len(trained), len(fits) - len(trained)
+    if trained:
+        cell.fit_wall_s = float(np.mean([fit["wall_s"] for fit in trained]))
+        cell.fit_real_trials = float(np.mean([fit["real_trials"] for fit in trained]))
+    return cell
+
+
+def summarize_unit(unit: dict, contexts: int) -> dict[str, float]:
+    """Headline figures of one result file (what ``phyplan-eval`` prints)."""
+    cell = summarize_units(unit["header"]["agent"], unit["header"]["task"], [unit], contexts)
+    return {"regret_mean": cell.regret_mean, "regret_se": cell.regret_se, "success_rate": cell.success_rate,
+            "failed": cell.failed, "runs": cell.runs}
+
+
+@dataclasses.dataclass
+class AgentRow:
+    """A leaderboard row: one agent (registered, or known only from the paper) on every task."""
+
+    name: str
+    paper_name: str | None
+    status: str  # "ok" or why it was not run
+    cells: dict[str, CellResult]
+
+    @property
+    def tools(self) -> str:
+        """From the capabilities recorded with the results, else from the paper's description."""
+        recorded = {cell.tools for cell in self.cells.values()} - {"?"}
+        if recorded:
+            return recorded.pop()
+        if self.paper_name in PAPER_REGRET:
+            return PAPER_TOOLS.get(self.paper_name, "reference")
+        return "?"
+
+
+def collect(root: str | os.PathLike, split: str, agents: Sequence[AgentSpec], tasks: Sequence[str],
+            seeds: Sequence[int], contexts: int, paper_only_rows: bool = True, unregistered: bool = False) -> list[AgentRow]:
+    """Read every (agent, task, seed) result under ``root`` into leaderboard rows.
+
+    Unavailable agents get a row that says why; with ``paper_only_rows``, the paper's agents that
+    no registered agent stands for get a row with the paper's figures only; with ``unregistered``,
+    every other agent that has results under ``root`` gets a row too (e.g. one run as ``module:Class``).
+    """
+    rows = [_row(root, split, spec.name, spec.paper_name, spec.check_available(), tasks, seeds, contexts)
+            for spec in agents]
+    if unregistered:
+        known = {spec.name for spec in agents}
+        rows += [_row(root, split, name, None, (True, ""), tasks, seeds, contexts)
+                 for name in results.agents_with_results(root, split) if name not in known]
+    if paper_only_rows:
+        represented = {spec.paper_name for spec in agents}
+        for paper_name in PAPER_REGRET:
+            if paper_name not in represented:
+                status = "not run: no agent in this repository implements it yet"
+                rows.append(AgentRow(paper_name, paper_name, status,
+                                     {task: CellResult(paper_name, task, status=status) for task in tasks}))
+    return rows
+
+
+def _row(root: str | os.PathLike, split: str, name: str, paper_name: str | None, availability: tuple[bool, str],
+         tasks: Sequence[str], seeds: Sequence[int], contexts: int) -> AgentRow:
+    available, reason = availability
+    status = "ok" if available else f"not run: {reason}"
+    cells = {}
+    for task in tasks:
+        files = [results.unit_path(root, split, name, task, seed) for seed in seeds]
+        found = [results.read_json(file) for file in files if file.exists()]
+        if not available:
+            cells[task] = CellResult(name, task, status=status)
+        elif not found:
+            cells[task] = CellResult(name, task, status=f"no results under {root}")
+        else:
+            cells[task] = summarize_units(name, task, found, contexts)
+    return AgentRow(name, paper_name, status, cells)
+
+
+def paired_wilcoxon(better: dict[int, float], worse: dict[int, float]) -> tuple[float | None, int]:
+    """One-sided paired Wilcoxon signed-rank test of "``better``'s regret is lower than ``worse``'s"
+    over the contexts both have; returns (p-value, number of pairs). The p-value is None when
+    there is no pair or every pair is tied (no evidence either way)."""
+    from scipy.stats import wilcoxon
+
+    shared = sorted(set(better) & set(worse))
+    differences = np.array([better[i] - worse[i] for i in shared])
+    if not np.any(differences != 0):
+        return None, len(shared)
+    with warnings.catch_warnings():  # scipy warns on ties, which the test handles
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return float(wilcoxon(differences, alternative="less").pvalue), len(shared)

@@ -1,0 +1,62 @@
+"""The leaderboard's figures: regret after each trial, and regret against reasoning time (paper Fig. 9)."""
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from phyplan_agents.eval.aggregate import AgentRow
+
+
+def _pyplot():
+    """matplotlib's pyplot on the file-only Agg backend (no display needed)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def plot_regret_vs_trial(path: Path, rows: Sequence[AgentRow], tasks: Sequence[str]) -> None:
+    """Best-so-far regret after each trial (mean +- SE over contexts), one panel per task."""
+    plt = _pyplot()
+    figure, axes = plt.subplots(1, len(tasks), figsize=(3.2 * len(tasks), 3.2), squeeze=False, sharex=True)
+    for axis, task in zip(axes[0], tasks):
+        for row in rows:
+            cell = row.cells[task]
+            if not cell.has_results:
+                continue
+            trials = np.arange(1, cell.budget + 1)
+            (line,) = axis.plot(trials, cell.regret_curve, marker="o", label=row.name)
+            axis.fill_between(trials, cell.regret_curve - cell.regret_curve_se,
+                              cell.regret_curve + cell.regret_curve_se, color=line.get_color(), alpha=0.2)
+        axis.set(title=task, xlabel="trial")
+        axis.xaxis.get_major_locator().set_params(integer=True)
+    axes[0][0].set_ylabel("regret (1 - best reward so far)")
+    axes[0][-1].legend(fontsize="small")
+    figure.tight_layout()
+    figure.savefig(path, dpi=120)
+    plt.close(figure)
+
+
+def plot_regret_vs_time(path: Path, rows: Sequence[AgentRow], tasks: Sequence[str]) -> None:
+    """The paper's Fig. 9: regret after t trials against the cumulative reasoning time, both averaged
+    over the tasks (an agent is drawn when it has results on every task)."""
+    plt = _pyplot()
+    figure, axis = plt.subplots(figsize=(5, 3.6))
+    for row in rows:
+        cells = [row.cells[task] for task in tasks]
+        if not all(cell.has_results for cell in cells):
+            continue
+        time = np.mean([cell.cumulative_reasoning_s for cell in cells], axis=0)
+        regret = np.mean([cell.regret_curve for cell in cells], axis=0)
+        axis.plot(time, regret, marker="o", label=row.name)
+    axis.set(xscale="log", xlabel="cumulative reasoning time per context (s)", ylabel="mean regret over tasks",
+             title="Regret vs reasoning time (trials 1..budget)")
+    if axis.lines:
+        axis.legend(fontsize="small")
+    figure.tight_layout()
+    figure.savefig(path, dpi=120)
+    plt.close(figure)

@@ -1,0 +1,65 @@
+"""What produced a result: the package version, its git commit and the versions of the software under it.
+
+Every result file records :func:`software_versions`; the leaderboard prints them, and every CLI's
+``--version`` shows them. Versions are read from package metadata, so nothing heavy (torch) is imported.
+"""
+from __future__ import annotations
+
+import functools
+import importlib.metadata
+import platform
+import subprocess
+from pathlib import Path
+
+#: Distributions whose versions a result depends on (``None`` where one is not installed).
+RECORDED_DISTRIBUTIONS = {"mujoco": "mujoco", "gymnasium": "gymnasium", "torch": "torch"}
+
+
+def package_version() -> str:
+    """``phyplan_envs.__version__`` when the package defines it, else the installed metadata's."""
+    import phyplan_envs
+
+    version = getattr(phyplan_envs, "__version__", None)
+    if version is not None:
+        return version
+    try:
+        return importlib.metadata.version("phyplan")
+    except importlib.metadata.PackageNotFoundError:
+        return "unknown"
+
+
+@functools.cache
+def git_commit() -> str | None:
+    """The commit of the checkout the package is imported from (``+dirty`` with local changes), if it is one."""
+    source = Path(__file__).resolve().parents[2]
+    try:
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=source, capture_output=True, text=True,
+                                timeout=10, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=source,
+                               capture_output=True, text=True, timeout=10, check=True).stdout.strip()
+    except (OSError, subprocess.SubprocessError):  # no git, or not a checkout (an installed wheel)
+        return None
+    return commit + ("+dirty" if dirty else "")
+
+
+def _installed_version(distribution: str) -> str | None:
+    try:
+        return importlib.metadata.version(distribution)
+    except importlib.metadata.PackageNotFoundError:
+        return None
+
+
+def software_versions() -> dict[str, str | None]:
+    """``phyplan``, ``git_commit``, ``python`` and the versions of :data:`RECORDED_DISTRIBUTIONS`."""
+    return {"phyplan": package_version(), "git_commit": git_commit(), "python": platform.python_version(),
+            **{key: _installed_version(name) for key, name in RECORDED_DISTRIBUTIONS.items()}}
+
+
+def describe_versions(versions: dict[str, str | None]) -> str:
+    """One line, e.g. ``phyplan 0.1.0 (git 1a2b3c4d), Python 3.11.7, mujoco 3.2.0, gymnasium 1.0.0, torch 2.4.0``."""
+    commit = versions.get("git_commit")
+    text = f"phyplan {versions.get('phyplan')}" + (f" (git {commit[:8]}{'+dirty' if commit.endswith('+dirty') else ''})"
+                                                   if commit else "")
+    others = [f"Python {versions.get('python')}"] + [f"{key} {versions[key]}" for key in RECORDED_DISTRIBUTIONS
+                                                       if versions.get(key)]
+    return ", ".join([text, *others])

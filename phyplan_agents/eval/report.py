@@ -1,0 +1,162 @@
+"""The leaderboard's Markdown and CSV, from the cells of :mod:`phyplan_agents.eval.aggregate`."""
+from __future__ import annotations
+
+import csv
+import datetime
+import math
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from phyplan_agents.eval.aggregate import AgentRow, CellResult, paired_wilcoxon
+from phyplan_agents.eval.paper import PAPER_REGRET
+
+
+def _number(value: float, digits: int = 2) -> str:
+    return "–" if value is None or not math.isfinite(value) else f"{value:.{digits}f}"
+
+
+def _regret_text(cell: CellResult, paper: tuple[float, float] | None) -> str:
+    text = f"{_number(cell.regret_mean)} ± {_number(cell.regret_se)}" if cell.has_results else "–"
+    if cell.failed:
+        text += f" ({cell.failed}/{cell.runs} failed)"
+    if paper is not None:
+        text += f" [{paper[0]:.2f}]"
+    return text
+
+
+def _percent(fraction: float) -> str:
+    return "–" if not math.isfinite(fraction) else f"{100 * fraction:.0f} %"
+
+
+def _milliseconds(seconds: float) -> str:
+    return "–" if not math.isfinite(seconds) else f"{1000 * seconds:.3g} ms"
+
+
+def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
+    return ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)] + \
+           ["| " + " | ".join(row) + " |" for row in rows]
+
+
+def _task_mean(row: AgentRow, tasks: Sequence[str]) -> tuple[float, float]:
+    """The average over tasks of the per-task means, with the SE of that average (independent tasks)."""
+    cells = [row.cells[task] for task in tasks]
+    if not all(cell.has_results for cell in cells):
+        return math.nan, math.nan
+    means = [cell.regret_mean for cell in cells]
+    ses = [cell.regret_se for cell in cells]
+    return float(np.mean(means)), float(np.sqrt(np.sum(np.square(ses))) / len(cells))
+
+
+def render_markdown(rows: Sequence[AgentRow], tasks: Sequence[str], split: str, contexts: int,
+                    seeds: Sequence[int], command: str) -> str:
+    """The leaderboard as Markdown."""
+    budget = next((cell.budget for row in rows for cell in row.cells.values() if cell.budget), 5)
+    lines = [f"# PhyPlan leaderboard ({split} split)", "",
+             f"{contexts} contexts per task, seed(s) {', '.join(map(str, seeds))}, {budget} real trials per "
+             f"context. Produced by `{command}` on {datetime.date.today().isoformat()}.", "",
+             f"## Regret after {budget} trials (mean ± SE over contexts; lower is better)", "",
+             "Regret = 1 - best reward so far. In brackets: the paper's Table 1 figure for the same agent "
+             "and task (Isaac Gym scenes; the paper's own contexts). \"tools\": *chooses* = the agent picks "
+             "the construction, *reference* = it gets the task's reference construction and picks controls only.",
+             ""]
+    header = ["agent", "tools", *tasks, "mean", "notes"]
+    table = []
+    for row in rows:
+        paper = PAPER_REGRET.get(row.paper_name, {})
+        mean, mean_se = _task_mean(row, tasks)
+        paper_mean = [paper[t][0] for t in tasks if t in paper]
+        mean_text = f"{_number(mean)} ± {_number(mean_se)}" if math.isfinite(mean) else "–"
+        if len(paper_mean) == len(tasks):
+            mean_text += f" [{np.mean(paper_mean):.2f}]"
+        notes = row.status if row.status != "ok" else \
+            "; ".join(sorted({c.status for c in row.cells.values() if c.status != "ok"}))
+        table.append([row.name, row.tools, *(_regret_text(row.cells[t], paper.get(t)) for t in tasks),
+                      mean_text, notes])
+    lines += _table(header, table)
+    ran = [row for row in rows if any(cell.has_results for cell in row.cells.values())]
+    lines += ["", f"## Success rate (goal reached within {budget} trials)", ""]
+    lines += _table(["agent", *tasks, "mean"], [[row.name, *(_percent(row.cells[t].success_rate) for t in tasks),
+                                                 _percent(np.mean([row.cells[t].success_rate for t in tasks]))]
+                                                for row in ran])
+    lines += ["", "## Reasoning time (median per trial) and training", "",
+              "Reasoning time of a trial: the agent's `act` plus the `observe` of the previous trial "
+              "(`reset` for the first), measured in the agent's process. Training (`fit`) is reported apart: "
+              "mean wall time and real trials per fit that trained. A fit that loaded its model from the "
+              "model cache runs no real trials and is counted apart, not averaged in "
+              "(`PHYPLAN_MODEL_CACHE=off` measures every fit).", ""]
+    lines += _table(["agent", *tasks, "fit time", "fit real trials", "fits loaded from cache"],
+                    [[row.name, *(_milliseconds(row.cells[t].median_reasoning_s) for t in tasks),
+                      _fit_text(row, tasks, "fit_wall_s", "{:.1f} s"), _fit_text(row, tasks, "fit_real_trials", "{:.0f}"),
+                      _cached_fits_text(row, tasks)]
+                     for row in ran])
+    lines += ["", "## Regret after each trial (best so far, mean over contexts)", ""]
+    lines += _table(["agent", "task", *(f"trial {t}" for t in range(1, budget + 1))],
+                    [[row.name, task, *(f"{regret:.3f}" for regret in row.cells[task].regret_curve)]
+                     for row in ran for task in tasks if row.cells[task].has_results])
+    lines += ["", "## Paired one-sided Wilcoxon signed-rank tests", "",
+              f"p-value of \"the row agent's regret after {budget} trials is lower than the column agent's\", "
+              "paired over the contexts both completed (every agent plays the same contexts; seeds are "
+              f"averaged per context). With n pairs the smallest possible p is 2^-n (n = {contexts}: "
+              f"{2.0 ** -contexts:.3g}). – : no pair differs.", ""]
+    if len(ran) < 2:
+        lines.append("(fewer than two agents with results: nothing to compare)")
+    for task in tasks:
+        lines += [f"**{task}**", ""]
+        matrix = []
+        for row in ran:
+            entries = []
+            for column in ran:
+                if column is row:
+                    entries.append("")
+                    continue
+                p, _ = paired_wilcoxon(row.cells[task].regret_by_context, column.cells[task].regret_by_context)
+                entries.append("–" if p is None else (f"**{p:.3f}**" if p < 0.05 else f"{p:.3f}"))
+            matrix.append([row.name, *entries])
+        lines += _table(["row < column", *(row.name for row in ran)], matrix) + [""]
+    failures = [(row.name, cell) for row in rows for cell in row.cells.values() if cell.failed]
+    if failures:
+        lines += ["## Failed contexts", ""]
+        for name, cell in failures:
+            lines.append(f"- {name} / {cell.task}: {cell.failed} of {cell.runs} runs failed; first: {cell.errors[0]}")
+        lines.append("")
+    return "\n".join(lines).rstrip() + "\n"
+
+
+def _fit_text(row: AgentRow, tasks: Sequence[str], field: str, form: str) -> str:
+    values = [getattr(row.cells[t], field) for t in tasks if math.isfinite(getattr(row.cells[t], field))]
+    return form.format(np.mean(values)) if values else "–"
+
+
+def _cached_fits_text(row: AgentRow, tasks: Sequence[str]) -> str:
+    cached = sum(row.cells[t].fits_from_cache for t in tasks)
+    fits = cached + sum(row.cells[t].fits_trained for t in tasks)
+    return f"{cached} of {fits}" if fits else "–"
+
+
+CSV_FIELDS = ("split", "agent", "paper_name", "task", "status", "tools", "budget", "runs", "failed", "contexts_ok",
+              "regret_mean", "regret_se", "success_rate", "median_reasoning_s", "proxy_calls_per_context", "fit_wall_s",
+              "fit_real_trials", "fits_trained", "fits_from_cache",
+              "paper_regret", "paper_regret_se")
+
+
+def write_csv(path: Path, rows: Sequence[AgentRow], tasks: Sequence[str], split: str) -> None:
+    """One line per (agent, task) with the figures of the Markdown tables."""
+    with open(path, "w", newline="") as file:
+        writer = csv.DictWriter(file, CSV_FIELDS)
+        writer.writeheader()
+        for row in rows:
+            for task in tasks:
+                cell = row.cells[task]
+                paper = PAPER_REGRET.get(row.paper_name, {}).get(task, (None, None))
+                writer.writerow({
+                    "split": split, "agent": row.name, "paper_name": row.paper_name or "", "task": task,
+                    "status": cell.status, "tools": row.tools, "budget": cell.budget or "", "runs": cell.runs,
+                    "failed": cell.failed, "contexts_ok": len(cell.regret_by_context),
+                    "regret_mean": cell.regret_mean, "regret_se": cell.regret_se, "success_rate": cell.success_rate,
+                    "median_reasoning_s": cell.median_reasoning_s,
+                    "proxy_calls_per_context": cell.proxy_calls_per_context, "fit_wall_s": cell.fit_wall_s,
+                    "fit_real_trials": cell.fit_real_trials, "fits_trained": cell.fits_trained,
+                    "fits_from_cache": cell.fits_from_cache, "paper_regret": paper[0], "paper_regret_se": paper[1],
+                })
