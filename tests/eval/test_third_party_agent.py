@@ -1,0 +1,67 @@
+"""A third-party agent in a package of its own reaches both CLIs by entry-point name and as module:Class."""
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+
+AGENT_MODULE = '''
+"""Mid-range controls on the reference construction, every trial."""
+from phyplan_agents import Agent, AgentCapabilities, AgentSpec, ConstructionControls
+
+
+class ConstantAgent(Agent):
+    """Mid-range controls on the task's reference construction."""
+
+    capabilities = AgentCapabilities(chooses_tools=False)
+
+    def reset(self, task, obs, seed):
+        self.controls = ConstructionControls(task)
+
+    def act(self, obs):
+        return self.controls.action(0.5 * (self.controls.low + self.controls.high))
+
+
+CONSTANT = AgentSpec("constant", "phyplan_constant:ConstantAgent", summary="mid-range controls, every trial")
+'''
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory) -> Path:
+    """The package as an installer leaves it: the module and a .dist-info with the entry point."""
+    site = tmp_path_factory.mktemp("site")
+    (site / "phyplan_constant.py").write_text(AGENT_MODULE)
+    info = site / "phyplan_constant-0.1.0.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: phyplan-constant\nVersion: 0.1.0\n")
+    (info / "entry_points.txt").write_text("[phyplan.agents]\nconstant = phyplan_constant:CONSTANT\n")
+    return site
+
+
+def cli(site: Path, module: str, *args: str) -> subprocess.CompletedProcess:
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(REPO), str(site)]))
+    done = subprocess.run([sys.executable, "-m", f"phyplan_agents.eval.{module}", *args], env=env,
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    return done
+
+
+def test_a_third_party_agent_runs_by_name_and_by_class_path_and_is_collected(site, tmp_path):
+    common = ["--contexts", "1", "--trials", "1", "--results", str(tmp_path), "--no-progress"]
+    by_name = cli(site, "evaluate", "--agent", "constant", "--task", "launch", *common)
+    assert "constant" in by_name.stdout and "regret after 1 trials" in by_name.stdout
+    assert "+- nan" not in by_name.stdout  # one context: no spread to show
+    cli(site, "evaluate", "--agents", "phyplan_constant:ConstantAgent", "--tasks", "phyplan/Launch-v0", *common)
+    assert (tmp_path / "test" / "constant" / "Launch" / "seed0.json").exists()
+    assert (tmp_path / "test" / "phyplan_constant.ConstantAgent" / "Launch" / "seed0.json").exists()
+
+    cli(site, "leaderboard", "--agents", "constant", "--tasks", "Launch", "--out", str(tmp_path / "run"), *common)
+    assert "| constant |" in (tmp_path / "run" / "leaderboard.md").read_text()
+    cli(site, "leaderboard", "--collect", "--tasks", "Launch", "--contexts", "1", "--results", str(tmp_path),
+        "--out", str(tmp_path / "collected"))
+    table = (tmp_path / "collected" / "leaderboard.md").read_text()
+    # the registered one by name, the unregistered one because it has results in the folder
+    assert "| constant |" in table and "| phyplan_constant.ConstantAgent |" in table
