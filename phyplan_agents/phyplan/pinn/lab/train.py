@@ -16,7 +16,6 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from phyplan_agents.phyplan.pinn import
 from phyplan_agents.phyplan.pinn.lab import skill_scenes
 from phyplan_agents.phyplan.pinn.collision import CollisionModel
 from phyplan_agents.phyplan.pinn.skill_models import SPEC_FACTORIES, SkillPINN
