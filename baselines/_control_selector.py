@@ -5,7 +5,7 @@
   SB3 policies all work in one normalised space.
 * :func:`collect_random_samples`: uniform random trials through ``make_env``, one fresh context
   (goal) per trial: the "random (context, action, reward) samples" of PHYRE's DQN.
-* :class:`GPUCB`: the GP-UCB correction of ALGORITHMS.md section 3 (PhyPlan's own
+* :class:`GPUCB`: the GP-UCB correction of docs/algorithms.md section 3 (PhyPlan's own
   ``RewardCorrection``) around a reward model, for controls in [-1, 1].
 * :class:`ModelCache`: trained models on disk per (agent, task, seed, config, samples), written
   atomically, so a rerun (more contexts, ``--force``, a refit after a crash) loads instead of training.

@@ -3,7 +3,7 @@ trial runs the best of N random actions by Q + GP-UCB.
 
 The paper's DQN baseline (section 7, after Bakhtin et al. 2019): "a Deep Q-Network trained on 1000
 random state-action-reward samples, with policy inferred by sampling 1000 actions and selecting the
-best", adapting within a context through the GP correction of ALGORITHMS.md section 3. It is a
+best", adapting within a context through the GP correction of docs/algorithms.md section 3. It is a
 control selector: it plays the task's reference construction and chooses only the controls it uses.
 
 - ``fit``: ``real_samples`` uniform random trials, each in a fresh context; Q regresses their
@@ -47,7 +47,7 @@ class DQNConfig:
     candidates: int = 1000
     """random controls scored per trial (the paper's 1000)"""
     ucb_beta_sqrt: float = 0.5
-    """GP-UCB exploration weight beta^(1/2) (ALGORITHMS.md section 3)"""
+    """GP-UCB exploration weight beta^(1/2) (docs/algorithms.md section 3)"""
     gp_iterations: int = 40
     """Adam steps of the residual GP's hyperparameter fit after each trial (PhyPlan's default)"""
     cache_dir: str | Path | None = dataclasses.field(default_factory=default_cache_dir)

@@ -176,7 +176,7 @@ def endpoint_availability() -> tuple[bool, str]:
     return (True, "") if config.is_configured else (False, NO_ENDPOINT_REASON)
 
 
-# --- feedback after a trial (ALGORITHMS.md section 6) ------------------------------------------------------
+# --- feedback after a trial (docs/algorithms.md section 6) ------------------------------------------------------
 @dataclasses.dataclass(frozen=True)
 class MissReport:
     """How a trial's outcome p missed the goal g, measured along the line from the start s0 to g.

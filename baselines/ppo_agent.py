@@ -2,7 +2,7 @@
 trial picks among samples of the policy by GP-UCB.
 
 The paper's PPO baseline (section 7, after Schulman et al. 2017): "trained similarly to DQN and
-evaluated via best-of-1000 sampling", adapting within a context through a GP (ALGORITHMS.md section 6).
+evaluated via best-of-1000 sampling", adapting within a context through a GP (docs/algorithms.md section 6).
 It is a control selector: it plays the task's reference construction.
 
 - ``fit``: SB3 PPO on ``ReferenceTools`` + ``RescaleAction(-1, 1)`` with one trial per episode
@@ -54,7 +54,7 @@ class PPOConfig:
     candidates: int = 1000
     """policy samples scored per trial after the first (the paper's best-of-1000)"""
     ucb_beta_sqrt: float = 0.5
-    """GP-UCB exploration weight beta^(1/2) (ALGORITHMS.md section 3)"""
+    """GP-UCB exploration weight beta^(1/2) (docs/algorithms.md section 3)"""
     gp_iterations: int = 40
     """Adam steps of the reward GP's hyperparameter fit after each trial (PhyPlan's default)"""
     cache_dir: str | Path | None = dataclasses.field(default_factory=default_cache_dir)

@@ -1,4 +1,4 @@
-"""Find each task's reference construction by search on the real simulator (TASKS.md section 4).
+"""Find each task's reference construction by search on the real simulator (docs/tasks.md section 4).
 
     python benchmarks/reference_search.py [--tasks Launch Slide ...] [--workers 2] [--out docs/reference_constructions.md]
 

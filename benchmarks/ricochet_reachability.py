@@ -3,7 +3,7 @@
     python benchmarks/ricochet_reachability.py [--samples 2000000] [--pool 2000]
         [--constructions 9,6 12,6]
 
-Prints, over a grid of goals g = (-d sin a, -d cos a) covering TASKS.md's whole x >= 0 half-plane
+Prints, over a grid of goals g = (-d sin a, -d cos a) covering the whole x >= 0 half-plane
 (a in (-pi, 0)), the best reward R = 1 - ||p - g|| / ||g|| that a landing point p can give:
 
 1. **One rebound, idealised** (an upper bound for paths with one wedge contact): a point ball

@@ -3,8 +3,8 @@
     python benchmarks/timestep_convergence.py [--actions 40] [--seed 0] [--timestep 0.00025]
 
 For each task, ``--actions`` random reference-construction trials run at the chosen timestep
-(``phyplan_envs.contacts.TIMESTEP``) and at half of it, contacts unchanged. TASKS.md asks that
-halving moves no outcome by more than 1 cm; the light 0.05 kg bob (several chaotic re-strikes)
+(``phyplan_envs.contacts.TIMESTEP``) and at half of it, contacts unchanged. The contract
+(docs/tasks.md section 1.7) asks that halving moves no outcome by more than 1 cm; the light 0.05 kg bob (several chaotic re-strikes)
 is reported apart because its outcome is sensitive to any perturbation.
 """
 import argparse

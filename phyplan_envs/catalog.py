@@ -1,4 +1,4 @@
-"""The tool catalog and the materials of every body in the benchmark (TASKS.md section 1).
+"""The tool catalog and the materials of every body in the benchmark (docs/tasks.md section 1.4).
 
 A *tool option* is an integer: 0 is "empty", 1-6 the six 45-degree wedges, 7-12 the six
 pendulums and 13-18 the six bridges. Each option is one physical tool: a construction that uses
@@ -80,7 +80,7 @@ def options_of_kind(kind: ToolKind) -> tuple[int, ...]:
     return tuple(v.option for v in TOOL_CATALOG if v.kind is kind)
 
 
-# Materials of the scene's fixed bodies and of the moving objects (TASKS.md sections 1-2).
+# Materials of the scene's fixed bodies and of the moving objects (docs/tasks.md sections 1.6-2).
 BALL = Material(friction=0.0, restitution=0.5)
 PUCK = Material(friction=0.4, restitution=0.5)
 PILLAR = Material(friction=0.0, restitution=1.0)

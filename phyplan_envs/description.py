@@ -14,7 +14,7 @@ from phyplan_envs import catalog, tools
 from phyplan_envs.builder import Fixture
 from phyplan_envs.task import CONTROLS_PER_SLOT, TOOL_CONTROL_NAMES, Control, Goal, MaterialChoice, MovingObject, Slot, Task
 
-#: Tool geometry constants every agent may use (TASKS.md section 1).
+#: Tool geometry constants every agent may use (docs/tasks.md section 1.5).
 TOOL_GEOMETRY: dict[str, dict[str, float]] = {
     "pendulum": {"pivot_height": tools.PENDULUM_PIVOT_HEIGHT, "length": tools.PENDULUM_LENGTH,
                  "bob_side": 2 * tools.BOB_HALF_SIZE},

@@ -27,7 +27,7 @@ class Control:
     description: str
 
 
-#: The four controls every slot carries, in this order (TASKS.md section 3).
+#: The four controls every slot carries, in this order (docs/tasks.md section 3.3).
 TOOL_CONTROLS: tuple[Control, ...] = (
     Control("wedge_yaw", "rad", -math.pi, math.pi,
             "wedge yaw omega: a ball falling vertically onto it leaves along (sin omega, -cos omega)"),

@@ -4,7 +4,7 @@ Every tool is built once per slot when a task's model is compiled and attached t
 a mocap frame: placing a tool for a trial only moves its mocap frame (no recompilation), and tools
 that are not part of the trial's construction wait at a parking spot far from the scene.
 
-Geometry (TASKS.md section 1): the pendulum's pivot is 0.33 above its mount point, its cubic bob
+Geometry (docs/tasks.md section 1.5): the pendulum's pivot is 0.33 above its mount point, its cubic bob
 (side 0.03) hangs 0.30 below the pivot on a massless rod; the wedge is a 0.3 x 0.3 x 0.02 plate with
 a solid 45-degree incline rising towards local +y from y = -0.14 to y = +0.14 (its vertical back
 face is the back wall); the bridge is a 0.25 x 0.125 x 0.05 deck with low side rails on two stands,

@@ -11,10 +11,10 @@ from phyplan_envs.builder import annulus_sector_pieces
 from phyplan_envs.task import Control, Goal, MovingObject, Slot, Task, polar_goal
 
 LAUNCH_TABLE_RADIUS = 0.25
-# The bridge deck top is 0.31 (tool geometry). TASKS.md puts the launch table 0.01 above it and the
-# platform 0.01 below it; with that 0.02 total drop the strongest strike (about 3.7 m/s) carries the
-# puck over the gap (it clears 0.23 m in the 64 ms it takes to fall 0.02 m). Halving both steps to
-# 0.005 means a jump needs over 5 m/s, which no pendulum of the catalog can give.
+# The bridge deck top is 0.31 (tool geometry). With 0.01 steps, the launch table above it and the
+# platform below it (docs/tasks.md section 5.2), the 0.02 total drop lets the strongest strike
+# (about 3.7 m/s) carry the puck over the gap (it clears 0.23 m in the 64 ms it takes to fall
+# 0.02 m). Halving both steps to 0.005 means a jump needs over 5 m/s, which no pendulum of the catalog can give.
 LAUNCH_TABLE_TOP = 0.315
 GAP_OUTER_RADIUS = 0.50
 PLATFORM_OUTER_RADIUS = 1.50
@@ -39,7 +39,7 @@ class Bridge(Task):
     with its deck (top z = 0.31) 0.005 below the launch table (aligned with the path when ``slot2_bridge_yaw`` = alpha
     mod pi). Without a bridge on its path the puck falls into the gap: no achievable speed lets it
     jump the gap (tested). The table and platform are
-    0.005 above and below the deck (TASKS.md says 0.01; with 0.01 the strongest strike jumps the gap).
+    0.005 above and below the deck (with 0.01 the strongest strike jumps the gap: docs/tasks.md section 5.2).
 
     ## Tools
     ``MultiDiscrete([19, 19])``: slot 1 (above the puck), slot 2 (the gap floor).

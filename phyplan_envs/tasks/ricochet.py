@@ -34,16 +34,16 @@ class Ricochet(Task):
 
     ## Goal
     A flat red 0.1 x 0.1 square on the floor at g = (-d sin a, -d cos a), a ~ U(-5 pi/12, -pi/20),
-    d ~ U(0.3, 0.6) m: beside the pillar, in the quadrant x > 0, y < 0. TASKS.md has a ~ U(-pi, 0),
-    the whole x >= 0 half-plane, which a rebound off a wedge does not cover:
+    d ~ U(0.3, 0.6) m: beside the pillar, in the quadrant x > 0, y < 0. The first specification had
+    a ~ U(-pi, 0), the whole x >= 0 half-plane, which a rebound off a wedge does not cover:
 
     * *For y > 0 (a < -pi/2), and far just below the +x axis, one rebound is not enough.* The ball
       can only come back from the third quadrant, where the pendulum sends it, by reversing its
       motion on the wedge, and a 45-degree incline turns most of it upward: one rebound carries
       the ball only a short way past the pillar. An idealised rebound (any strike speed of the
       catalog, any incline height and facing, no pillar) gives R < 0.9 for every goal with y > 0
-      at d >= 0.4 (``benchmarks/ricochet_reachability.py``, ``docs/tasks.md``). Only rare shots
-      with several contacts land there, and they are so sensitive to the controls that the oracle
+      at d >= 0.4 (``benchmarks/ricochet_reachability.py``, ``docs/tasks.md`` section 5.3). Only
+      rare shots with several contacts land there, and they are so sensitive to the controls that the oracle
       certified R >= 0.9 on only 9 of 20 goals of the old region. a >= -5 pi/12 keeps pi/12 from
       the +x axis, where the bound is still R >= 0.99.
     * *Near the -y axis a pendulum alone would do.* It sends the ball along -y at psi = 0 and lands
@@ -67,7 +67,7 @@ class Ricochet(Task):
     ``gym.make("phyplan/Ricochet-v0", max_trials=5, render_mode=None, record_trials=False)``.
 
     ## Version History
-    * v0: first release. Unlike TASKS.md, goals lie in the quadrant x > 0, y < 0, pi/20 from the
+    * v0: first release. Unlike the first specification, goals lie in the quadrant x > 0, y < 0, pi/20 from the
       -y axis and pi/12 from the +x axis (see Goal).
     """
 

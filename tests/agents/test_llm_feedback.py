@@ -1,4 +1,4 @@
-"""The LLM's per-trial feedback (ALGORITHMS.md section 6) on hand-made outcomes, measured along s0 -> g."""
+"""The LLM's per-trial feedback (docs/algorithms.md section 6) on hand-made outcomes, measured along s0 -> g."""
 import math
 
 import numpy as np

@@ -1,4 +1,4 @@
-"""The physics laws of TASKS.md hold in the simulated tasks, for several tool variants."""
+"""The physics laws of docs/tasks.md section 2 hold in the simulated tasks, for several tool variants."""
 import math
 
 import numpy as np

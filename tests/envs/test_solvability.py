@@ -1,6 +1,6 @@
 """Every task is solvable with its reference construction; Bridge and Ricochet need their second tool.
 
-The full study (20 goals per task, TASKS.md section 4) is marked slow: ``python -m pytest -m slow``.
+The full study (20 goals per task, docs/tasks.md section 4) is marked slow: ``python -m pytest -m slow``.
 The default suite checks a few goals of the quick tasks.
 """
 import numpy as np

@@ -1,4 +1,4 @@
-"""The network form shared by every skill PINN (ALGORITHMS.md section 2).
+"""The network form shared by every skill PINN (docs/algorithms.md section 2).
 
 A PINN maps time ``t`` and the skill's inputs ``p`` (initial state, physical parameters) to the
 skill's state ``s(t)`` with the initial conditions built in:

@@ -1,6 +1,6 @@
 """The elementary skills: their inputs, initial conditions, governing ODEs and input domains.
 
-One :class:`SkillSpec` per skill (paper section 5, ALGORITHMS.md section 2):
+One :class:`SkillSpec` per skill (paper section 5, docs/algorithms.md section 2):
 
 ======== ======================== =========== ==========================================
 skill    inputs (besides t)       state       residual

@@ -1,6 +1,6 @@
 """Training a skill PINN: ``alpha L_phys + (1 - alpha) L_data``, full batch, Adam with step decay.
 
-Defaults follow ALGORITHMS.md section 2 (from the released models): alpha = 0.5, Adam at 5e-4
+Defaults follow docs/algorithms.md section 2 (from the released models): alpha = 0.5, Adam at 5e-4
 decayed by 0.978 every 210 steps, 20k steps, a fixed set of 2000 collocation points; latent
 parameters (Fig. 3a) have their own Adam at 2.1e-3. Both loss terms are dimensionless: the
 residual is divided by the skill's acceleration scale (g / L or g) and the data error by its state

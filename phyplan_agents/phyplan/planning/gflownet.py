@@ -1,4 +1,4 @@
-"""A GFlowNet over tool constructions (paper section 6.2, ALGORITHMS.md section 5), written in torch.
+"""A GFlowNet over tool constructions (paper section 6.2, docs/algorithms.md section 5), written in torch.
 
 A construction is built position by position in a fixed order: the tool option of each slot, then
 each material choice. With a fixed order every partial construction has exactly one parent, so the

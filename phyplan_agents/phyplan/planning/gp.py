@@ -1,4 +1,4 @@
-"""GP reward correction (ALGORITHMS.md section 3, paper section 5): ``R~ = R_proxy + mu + beta^(1/2) sigma``.
+"""GP reward correction (docs/algorithms.md section 3, paper section 5): ``R~ = R_proxy + mu + beta^(1/2) sigma``.
 
 The discrepancy ``Delta r = R_real - R_proxy`` of one construction in one context is modelled by an
 exact GP over that construction's used controls, normalised to the unit cube. :class:`RewardCorrection`

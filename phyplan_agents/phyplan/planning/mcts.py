@@ -1,4 +1,4 @@
-"""Soft-adaptive MCTS over a construction's controls (paper Algorithm 1, ALGORITHMS.md section 4).
+"""Soft-adaptive MCTS over a construction's controls (paper Algorithm 1, docs/algorithms.md section 4).
 
 :func:`search_controls` runs several searches at once (one per construction: the GFlowNet's reward
 of a batch of constructions, PhyPlan's top-k candidates) against one batched objective, so that a

@@ -1,8 +1,7 @@
 """Proxy shapes of the public scene: fixtures, placed tools and the goal box.
 
-Everything comes from the task description (fixtures, tool geometry, goal), except the goal box's
-wall size, which the description leaves out: it is the published one (TASKS.md: 0.02 m high walls,
-``phyplan_envs.scene``'s constants).
+Everything comes from the task description: fixtures, tool geometry and the goal, including the
+goal box's wall size (``Goal.wall_height``, ``Goal.wall_half_thickness``).
 """
 from __future__ import annotations
 

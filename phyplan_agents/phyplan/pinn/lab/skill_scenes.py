@@ -2,8 +2,8 @@
 
 Every lab uses the tasks' contact physics: ``phyplan_envs.contacts.PHYSICS_OPTIONS`` for the
 ``<option>`` and ``phyplan_envs.contacts.pair_attributes`` for every ``<pair>``, and the tasks'
-objects and tools (``phyplan_envs.tools`` entities, TASKS.md sizes and masses). A lab never
-builds or reads a task's scene. Datasets are plain ``.npz`` files in a cache directory::
+objects and tools (``phyplan_envs.tools`` entities; sizes and masses in docs/tasks.md section 1).
+A lab never builds or reads a task's scene. Datasets are plain ``.npz`` files in a cache directory::
 
     python -m phyplan_agents.phyplan.pinn.lab.skill_scenes --skill all --cache-dir ~/.cache/phyplan/skill_lab
 
