@@ -10,6 +10,7 @@ The public surface an agent author needs:
 
 See ``docs/leaderboard.md``.
 """
+from phyplan_envs._version import __version__
 from phyplan_envs.description import TaskDescription
 from phyplan_agents.eval.protocol import (Action, Agent, AgentCapabilities, AgentProtocolError, ConstructionControls,
                                      EnvFactory, Observation)
