@@ -50,14 +50,12 @@ class UnitControls:
     def action(self, unit: np.ndarray) -> Action:
         """The env action for normalised controls ``unit`` (clipped to [-1, 1])."""
         unit = np.clip(np.asarray(unit, dtype=float), -1.0, 1.0)
-        low, high = self.physical.low, self.physical.high
-        return self.physical.action(low + (unit + 1.0) / 2.0 * (high - low))
+        return self.physical.action(self.physical.task.layout.from_signed(unit, self.physical.indices))
 
     def unit_of(self, action: Action) -> np.ndarray:
         """The normalised used controls of a full env action (e.g. the executed one ``observe`` gets)."""
-        values = np.asarray(action["controls"], dtype=float)[list(self.physical.indices)]
-        low, high = self.physical.low, self.physical.high
-        return 2.0 * (values - low) / (high - low) - 1.0
+        indices = self.physical.indices
+        return self.physical.task.layout.to_signed(np.asarray(action["controls"], dtype=float)[list(indices)], indices)
 
     def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
         """``n`` uniform points of the cube, shape (n, dim)."""

@@ -46,9 +46,7 @@ import phyplan_envs
 from phyplan_agents import (Action, Agent, AgentCapabilities, ConstructionControls, Observation, TaskDescription,
                             context_goal)
 from phyplan_agents.eval.results import write_json_atomic
-from phyplan_envs.actions import duplicate_tool
 from phyplan_envs.catalog import ToolKind, ToolVariant, options_of_kind
-from phyplan_envs.wrappers import sample_construction
 
 #: Why the agent cannot run (the leaderboard prints it after "not run: ").
 NO_ENDPOINT_REASON = "no LLM endpoint configured"
@@ -349,13 +347,13 @@ def _reference_tools(task: TaskDescription) -> list[str]:
 
 
 def _tool_choice_section(task: TaskDescription) -> list[str]:
-    empty_slots = (0,) * len(task.slots)
-    extras = set(task.controls_used_by(empty_slots))
+    layout = task.layout
+    extras = set(layout.extra_indices)
     usage = []  # which controls a tool of each kind uses in each slot, from the description itself
     for kind in (ToolKind.WEDGE, ToolKind.PENDULUM, ToolKind.BRIDGE):
         for index, slot in enumerate(task.slots):
             construction = tuple(options_of_kind(kind)[0] if j == index else 0 for j in range(len(task.slots)))
-            names = [task.controls[i].name for i in task.controls_used_by(construction) if i not in extras]
+            names = [layout.names[i] for i in layout.used_by(construction) if i not in extras]
             usage.append(f"- a {kind.value} in {slot.name} uses {' and '.join(names)}")
     lines = ["Tool catalog (you choose one option per slot; each physical tool exists once, so a tool other "
              "than 0 may appear in only one slot):",
@@ -449,7 +447,7 @@ def parse_construction(reply: dict[str, Any], task: TaskDescription) -> tuple[in
             raise ReplyError(f"the tool of {name} must be an integer option 0..{len(task.tool_catalog) - 1}, "
                              f"got {json.dumps(option)}")
         options.append(option)
-    if (repeated := duplicate_tool(tuple(options))) is not None:
+    if (repeated := task.constructions.duplicate(options)) is not None:
         raise ReplyError(f"tool {repeated} is used in two slots, but each physical tool exists once")
     choice_names = [choice.name for choice in task.material_choices]
     if not isinstance(materials, dict) or sorted(materials) != sorted(choice_names):
@@ -599,7 +597,7 @@ class LLMAgent(Agent):
 
     def _fallback(self, record: dict[str, Any], reason: str) -> Action:
         """A uniform random action, as the Random baseline of the same kind would play, recorded with ``reason``."""
-        construction = tuple(sample_construction(self.task, self.rng).tolist()) if self.config.choose_tools else None
+        construction = tuple(self.task.constructions.sample(self.rng).tolist()) if self.config.choose_tools else None
         record["fallback"] = reason
         return ConstructionControls(self.task, construction).sample(self.rng)
 

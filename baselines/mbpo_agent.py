@@ -33,6 +33,7 @@ from baselines._control_selector import (LearnedControlSelector, RealSamples, ch
                                          context_features, default_cache_dir)
 from baselines._gp import ExactGP
 from phyplan_agents import Action, EnvFactory, Observation, TaskDescription
+from phyplan_envs.description import reward
 
 # Keeps the distance's gradient finite when a prediction lands exactly on the goal.
 _DISTANCE_EPSILON = 1e-9
@@ -119,8 +120,7 @@ def predicted_reward(model: OutcomeModel, goals: torch.Tensor, actions: torch.Te
                      start_xy: torch.Tensor) -> torch.Tensor:
     """The env's reward of the model's predicted outcomes, differentiable in ``actions``."""
     goals = goals.double()
-    miss = torch.sqrt(((model.mean(goals, actions) - goals) ** 2).sum(-1) + _DISTANCE_EPSILON)
-    return 1.0 - miss / torch.linalg.norm(start_xy.double() - goals, dim=-1)
+    return reward(model.mean(goals, actions), goals, start_xy.double(), epsilon=_DISTANCE_EPSILON)
 
 
 class Policy(nn.Module):

@@ -22,9 +22,9 @@ import numpy as np
 
 from phyplan_agents import TaskDescription
 from phyplan_agents.phyplan.agent import PhyPlanAgent, PhyPlanConfig
-from phyplan_agents.phyplan.planning import ConstructionSpace
 from phyplan_agents.phyplan.planning.gflownet import UNDECIDED
 from phyplan_agents.phyplan.planning.planner import Construction
+from phyplan_envs.description import ConstructionSpace
 
 
 @dataclasses.dataclass
@@ -54,7 +54,7 @@ class MCTSToolControlAgent(PhyPlanAgent):
         self.exploration = exploration
 
     def propose_constructions(self, task: TaskDescription) -> list[Construction]:
-        space = ConstructionSpace.of_task(task)
+        space = task.constructions
         root = _OuterNode(())
         for _ in range(self.outer_iterations):
             path = [root]

@@ -14,7 +14,6 @@ from __future__ import annotations
 import numpy as np
 
 from phyplan_agents import Action, Agent, AgentCapabilities, ConstructionControls, Observation, TaskDescription
-from phyplan_envs.wrappers import sample_construction
 
 
 class RandomAgent(Agent):
@@ -40,5 +39,5 @@ class RandomToolsAgent(Agent):
         self.task = task
 
     def act(self, obs: Observation) -> Action:
-        construction = tuple(sample_construction(self.task, self.rng).tolist())  # uniform over valid ones
+        construction = tuple(self.task.constructions.sample(self.rng).tolist())  # uniform over valid ones
         return ConstructionControls(self.task, construction).sample(self.rng)

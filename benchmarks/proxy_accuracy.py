@@ -34,6 +34,7 @@ import torch
 import phyplan_envs
 from phyplan_agents.phyplan.proxy import make_proxy
 from phyplan_envs.catalog import ToolKind, options_of_kind
+from phyplan_envs.description import reward
 
 PENDULUMS = options_of_kind(ToolKind.PENDULUM)
 WEDGES = options_of_kind(ToolKind.WEDGE)
@@ -45,12 +46,9 @@ GOAL_DRAWS = 400
 
 def sample_actions(description, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """``n`` actions of the task's sensible constructions with uniform controls."""
-    names = description.control_names
-    low = np.array([c.low for c in description.controls])
-    high = np.array([c.high for c in description.controls])
-    controls = rng.uniform(low, high, (n, len(low)))
+    layout = description.layout
+    controls = rng.uniform(layout.low, layout.high, (n, len(layout.low)))
     half = np.arange(n) < n // 2
-    column = {name: i for i, name in enumerate(names)}
     task = description.name
     if task == "Bounce":
         tools = rng.choice(WEDGES, (n, 1))
@@ -62,13 +60,13 @@ def sample_actions(description, n: int, rng: np.random.Generator) -> tuple[np.nd
         second = BRIDGES if task == "Bridge" else WEDGES
         tools = np.stack([rng.choice(PENDULUMS, n), rng.choice(second, n)], axis=1)
         # The strike goes along polar angle psi - pi/2 (mod 2 pi): put slot 2 on that path for half.
-        path_angle = controls[:, column["slot1_pendulum_plane"]] - math.pi / 2 + 2 * math.pi
+        path_angle = controls[:, layout.index("slot1_pendulum_plane")] - math.pi / 2 + 2 * math.pi
         if task == "Bridge":
             aligned = path_angle - math.pi  # slot 2 sits at polar angle slot2_angle + pi
-            controls[half, column["slot2_angle"]] = aligned[half]
-            controls[half, column["slot2_bridge_yaw"]] = aligned[half]
+            controls[half, layout.index("slot2_angle")] = aligned[half]
+            controls[half, layout.index("slot2_bridge_yaw")] = aligned[half]
         else:
-            controls[half, column["slot2_angle"]] = path_angle[half]
+            controls[half, layout.index("slot2_angle")] = path_angle[half]
     return tools.astype(int), controls
 
 
@@ -76,10 +74,6 @@ def run_real(env, tools: np.ndarray, controls: np.ndarray, goal) -> np.ndarray:
     env.reset(options={"goal": np.asarray(goal, dtype=float)})
     _, _, _, _, info = env.step({"tools": tools, "controls": controls})
     return info["outcome"]
-
-
-def reward(outcome: np.ndarray, goal: np.ndarray, start: np.ndarray) -> np.ndarray:
-    return 1.0 - np.linalg.norm(outcome - goal, axis=-1) / np.linalg.norm(start - goal, axis=-1)
 
 
 @dataclass

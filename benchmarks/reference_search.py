@@ -23,7 +23,6 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 import numpy as np
 
 import phyplan_envs
-from phyplan_envs.actions import duplicate_tool
 from phyplan_envs.analysis.oracle import ControlSearch
 
 
@@ -40,9 +39,9 @@ def choose_reference(final: dict[tuple[int, ...], float], current: tuple[int, ..
 def score(name: str, construction: tuple[int, ...], goals: int, pool: int, budget: int, seed: int) -> float:
     """Mean over sampled goals of the best reward found for ``construction`` (0 if impossible)."""
     task = phyplan_envs.TASKS[name]()
-    if duplicate_tool(construction[:len(task.slots)]) is not None:
-        return 0.0
     env = phyplan_envs.PhyPlanEnv(task)
+    if env.description.constructions.duplicate(construction) is not None:
+        return 0.0
     rng = np.random.default_rng(seed)
     search = ControlSearch(env, construction, pool_size=pool, seed=seed)
     return float(np.mean([search.best_for_goal(task.sample_goal(rng), budget=budget, target=GOOD_ENOUGH)[0] for _ in range(goals)]))
@@ -51,7 +50,7 @@ def score(name: str, construction: tuple[int, ...], goals: int, pool: int, budge
 def search_task(name: str, args) -> dict:
     started = time.time()
     task = phyplan_envs.TASKS[name]()
-    nvec = task.tool_nvec
+    nvec = phyplan_envs.PhyPlanEnv(task).description.constructions.option_counts
     best = list(task.reference_construction)
     scores: dict[tuple[int, ...], float] = {}
     # Coordinate-wise screening: slot 1, each further entry, slot 1 again.

@@ -14,8 +14,8 @@ if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
 import gymnasium as gym  # noqa: E402
 
 from phyplan_envs.catalog import TOOL_CATALOG, ToolKind, tool_variant  # noqa: E402
-from phyplan_envs.description import TaskDescription  # noqa: E402
-from phyplan_envs.env import PhyPlanEnv, reward  # noqa: E402
+from phyplan_envs.description import TaskDescription, reward  # noqa: E402
+from phyplan_envs.env import PhyPlanEnv  # noqa: E402
 from phyplan_envs.tasks import TASKS  # noqa: E402
 
 TASK_NAMES = tuple(TASKS)

@@ -1,20 +1,37 @@
-"""The public description of a task: what a perception system and a tool catalog give an agent.
+"""The agents' API: what a perception system and a tool catalog give an agent, and how to read it.
 
-It holds the scene's geometry, the slots, the tool catalog with nominal variant parameters, the
-controls (names, units, bounds), the goal's shape and distribution and the object's nominal model.
-It holds nothing an agent could not know: the contact model (how pair parameters are formed and
-calibrated), the true parameters of a trial and the MuJoCo model are not in it.
+:class:`TaskDescription` holds the scene's geometry, the slots, the tool catalog with nominal variant
+parameters, the controls (names, units, bounds), the goal's shape and distribution and the object's
+nominal model. It holds nothing an agent could not know: the contact model (how pair parameters are
+formed and calibrated), the true parameters of a trial and the MuJoCo model are not in it.
+
+Everything an agent or the env derives from it lives here, once:
+
+* :class:`ControlLayout` (``description.layout``): which entry of the controls vector is which (a
+  block per slot, then the extras), the controls a construction uses, and the linear maps between
+  physical units and the unit cube or [-1, 1];
+* :class:`ConstructionSpace` (``description.constructions``): the ``tools`` entry of an action, its
+  option counts, the rule that one tool cannot be in two slots, enumeration and sampling;
+* :func:`parse_action`: a user's action checked against the description;
+* :func:`reward`: the task reward, for numpy arrays and torch tensors alike;
+* :class:`TrialStatus`: how a trial ended (``info["event"]``).
 """
 from __future__ import annotations
 
 import dataclasses
+import enum
+import functools
+import itertools
+from collections.abc import Mapping, Sequence
 from typing import Any
+
+import numpy as np
 
 from phyplan_envs import catalog, tools
 from phyplan_envs.builder import Fixture
-from phyplan_envs.task import CONTROLS_PER_SLOT, TOOL_CONTROL_NAMES, Control, Goal, MaterialChoice, MovingObject, Slot, Task
+from phyplan_envs.task import CONTROLS_PER_SLOT, TOOL_CONTROL_READERS, Control, Goal, MaterialChoice, MovingObject, Slot, Task
 
-#: Tool geometry constants every agent may use (TASKS.md section 1).
+#: Tool geometry constants every agent may use.
 TOOL_GEOMETRY: dict[str, dict[str, float]] = {
     "pendulum": {"pivot_height": tools.PENDULUM_PIVOT_HEIGHT, "length": tools.PENDULUM_LENGTH,
                  "bob_side": 2 * tools.BOB_HALF_SIZE},
@@ -25,12 +42,297 @@ TOOL_GEOMETRY: dict[str, dict[str, float]] = {
                "deck_thickness": 2 * tools.BRIDGE_DECK_HALF_SIZE[2], "deck_top": tools.BRIDGE_DECK_TOP},
 }
 
-_CONTROLS_OF_KIND = {
-    catalog.ToolKind.EMPTY: (),
-    catalog.ToolKind.WEDGE: ("wedge_yaw",),
-    catalog.ToolKind.PENDULUM: ("pendulum_plane", "pendulum_release"),
-    catalog.ToolKind.BRIDGE: ("bridge_yaw",),
-}
+class TrialStatus(str, enum.Enum):
+    """How a trial ended (``info["event"]``). A ``str``, so ``status == "goal"`` and JSON work.
+
+    ``GOAL`` and ``FLOOR`` are the object's first contact with the goal box or the floor (airborne
+    tasks end there; the others end on the floor too), ``REST`` that it came to rest, ``TIME_CAP``
+    that the simulated time ran out. ``UNSTABLE`` and ``INVALID`` trials have no outcome: the
+    simulation diverged, or the construction put one tool in two slots and nothing was simulated.
+    Whether a trial succeeded is ``info["success"]`` (the outcome inside the goal square), which an
+    object can reach while resting or after touching the box's wall.
+    """
+
+    GOAL = "goal"
+    FLOOR = "floor"
+    REST = "rest"
+    TIME_CAP = "time_cap"
+    UNSTABLE = "unstable"
+    INVALID = "invalid"
+
+    def __str__(self) -> str:
+        return self.value
+
+    def is_invalid(self) -> bool:
+        """The action was rejected by the rules (one tool in two slots); nothing was simulated."""
+        return self is TrialStatus.INVALID
+
+    def has_outcome(self) -> bool:
+        """The trial produced an outcome the reward and the success test may use."""
+        return self not in (TrialStatus.UNSTABLE, TrialStatus.INVALID)
+
+
+def reward(outcome, goal, start, epsilon: float = 0.0):
+    """``R = 1 - ||p - g|| / ||s0 - g||`` over the last axis (xy), unclipped (negative beyond the start).
+
+    Written with operators only, so it broadcasts over numpy arrays and torch tensors alike (and
+    torch gradients flow through it); 1-D numpy inputs give a numpy float.
+
+    :param outcome: the object's final xy ``p``, shape (..., 2).
+    :param goal: the goal centre ``g``, shape (..., 2).
+    :param start: the object's start ``s0`` (its xy), shape (..., 2).
+    :param epsilon: added under the square root of the miss distance: a gradient-based optimiser
+        passes a small one, since the gradient of ``||p - g||`` is undefined at ``p = g``.
+    """
+    miss = (((outcome - goal) ** 2).sum(-1) + epsilon) ** 0.5
+    return 1.0 - miss / ((start - goal) ** 2).sum(-1) ** 0.5
+
+
+@dataclasses.dataclass(frozen=True)
+class ControlLayout:
+    """The layout of a task's ``controls`` vector and its normalisations.
+
+    The vector is one block of ``CONTROLS_PER_SLOT`` tool controls per slot (wedge yaw, pendulum
+    plane, pendulum release, bridge yaw: only the chosen tool's are read), then the task's extra
+    controls (placements, Bounce's drop height), which every construction uses.
+
+    The maps to the unit cube ``[0, 1]`` and to ``[-1, 1]`` are linear in each control's bounds.
+    They broadcast over leading axes; ``indices`` picks the controls the last axis holds (default:
+    all of them, in order), e.g. ``layout.from_unit(u, layout.used_by(construction))``.
+
+    :param controls: every entry of the vector, in order.
+    :param n_slots: the task's slots (one block each, first).
+    :param tool_kinds: the kind of each tool catalog option.
+    """
+
+    controls: tuple[Control, ...]
+    n_slots: int
+    tool_kinds: tuple[catalog.ToolKind, ...]
+
+    def __post_init__(self):
+        if len(self.controls) < CONTROLS_PER_SLOT * self.n_slots:
+            raise ValueError(f"{self.n_slots} slots need {CONTROLS_PER_SLOT * self.n_slots} tool controls, "
+                             f"got {len(self.controls)} controls")
+
+    # --- the vector's entries --------------------------------------------------------------------
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(c.name for c in self.controls)
+
+    @functools.cached_property
+    def low(self) -> np.ndarray:
+        """Lower bounds (float64, read-only)."""
+        return _read_only([c.low for c in self.controls])
+
+    @functools.cached_property
+    def high(self) -> np.ndarray:
+        """Upper bounds (float64, read-only)."""
+        return _read_only([c.high for c in self.controls])
+
+    @functools.cached_property
+    def midpoint(self) -> np.ndarray:
+        """Every control at mid-range: the value of the controls a construction ignores."""
+        return _read_only(0.5 * (self.low + self.high))
+
+    def index(self, name: str) -> int:
+        """The position of control ``name`` in the vector."""
+        try:
+            return self.names.index(name)
+        except ValueError:
+            raise ValueError(f"unknown control {name!r}; controls are {list(self.names)}") from None
+
+    def slot_block(self, slot_index: int) -> slice:
+        """The entries of slot ``slot_index``'s tool controls."""
+        if not 0 <= slot_index < self.n_slots:
+            raise ValueError(f"slot index {slot_index!r} is not in 0..{self.n_slots - 1}")
+        return slice(CONTROLS_PER_SLOT * slot_index, CONTROLS_PER_SLOT * (slot_index + 1))
+
+    @property
+    def extras_block(self) -> slice:
+        """The entries of the extra controls (after every slot's block)."""
+        return slice(CONTROLS_PER_SLOT * self.n_slots, len(self.controls))
+
+    @property
+    def extra_indices(self) -> tuple[int, ...]:
+        """The indices of the extra controls, which every construction uses."""
+        return tuple(range(len(self.controls))[self.extras_block])
+
+    def tool_controls(self, controls: np.ndarray, slot_index: int) -> tools.ToolControls:
+        """Slot ``slot_index``'s block of one controls vector, by name."""
+        return tools.ToolControls(*np.asarray(controls, dtype=float)[self.slot_block(slot_index)].tolist())
+
+    def extras(self, controls: np.ndarray) -> dict[str, float]:
+        """The extra controls of one controls vector, by name (what ``Task.slot_anchor`` reads)."""
+        block = self.extras_block
+        return dict(zip(self.names[block], np.asarray(controls, dtype=float)[block].tolist()))
+
+    def reader(self, index: int) -> tuple[int, catalog.ToolKind] | None:
+        """``(slot index, tool kind)`` of the tool that reads control ``index``; None for an extra."""
+        if not 0 <= index < len(self.controls):
+            raise ValueError(f"control index {index!r} is not in 0..{len(self.controls) - 1}")
+        if index >= CONTROLS_PER_SLOT * self.n_slots:
+            return None
+        slot_index, position = divmod(index, CONTROLS_PER_SLOT)
+        return slot_index, TOOL_CONTROL_READERS[position]
+
+    def used_by(self, construction: Sequence[int]) -> tuple[int, ...]:
+        """Indices of the controls a construction uses: its tools' and the extras, in vector order.
+
+        :param construction: tool options per slot (material choice indices after them are ignored).
+        """
+        options = tuple(int(o) for o in construction)
+        if len(options) < self.n_slots:
+            raise ValueError(f"a construction starts with {self.n_slots} tool options, got {construction!r}")
+        for option in options[:self.n_slots]:
+            if not 0 <= option < len(self.tool_kinds):
+                raise ValueError(f"unknown tool option {option!r}: options are 0..{len(self.tool_kinds) - 1}")
+        return tuple(i for i in range(len(self.controls))
+                     if (owner := self.reader(i)) is None or self.tool_kinds[options[owner[0]]] is owner[1])
+
+    def fill(self, values, indices: Sequence[int]) -> np.ndarray:
+        """Full controls vectors (..., n) with ``values`` (..., len(indices)) at ``indices`` and the
+        other controls at mid-range."""
+        values = np.asarray(values, dtype=float)
+        controls = np.broadcast_to(self.midpoint, values.shape[:-1] + self.midpoint.shape).copy()
+        controls[..., list(indices)] = values
+        return controls
+
+    # --- normalisations ----------------------------------------------------------------------------
+    def _bounds(self, indices: Sequence[int] | None) -> tuple[np.ndarray, np.ndarray]:
+        if indices is None:
+            return self.low, self.high
+        indices = list(indices)
+        return self.low[indices], self.high[indices]
+
+    def from_unit(self, unit, indices: Sequence[int] | None = None) -> np.ndarray:
+        """Physical values of unit-cube coordinates (0 is a control's lower bound, 1 its upper)."""
+        low, high = self._bounds(indices)
+        return low + np.asarray(unit, dtype=float) * (high - low)
+
+    def to_unit(self, values, indices: Sequence[int] | None = None) -> np.ndarray:
+        """Unit-cube coordinates of physical values (the inverse of :meth:`from_unit`)."""
+        low, high = self._bounds(indices)
+        return (np.asarray(values, dtype=float) - low) / (high - low)
+
+    def from_signed(self, signed, indices: Sequence[int] | None = None) -> np.ndarray:
+        """Physical values of [-1, 1] coordinates (``RescaleAction(env, -1, 1)``'s map)."""
+        low, high = self._bounds(indices)
+        return low + (np.asarray(signed, dtype=float) + 1.0) / 2.0 * (high - low)
+
+    def to_signed(self, values, indices: Sequence[int] | None = None) -> np.ndarray:
+        """[-1, 1] coordinates of physical values (the inverse of :meth:`from_signed`)."""
+        low, high = self._bounds(indices)
+        return 2.0 * (np.asarray(values, dtype=float) - low) / (high - low) - 1.0
+
+
+def _read_only(values) -> np.ndarray:
+    array = np.array(values, dtype=float)
+    array.setflags(write=False)
+    return array
+
+
+@dataclasses.dataclass(frozen=True)
+class ConstructionSpace:
+    """The ``tools`` entry of a task's actions: a tool option per slot, then each material choice.
+
+    Position ``p`` has ``option_counts[p]`` options. A tool option is one physical tool, so a
+    non-empty option (not 0) may appear in only one slot; a construction that breaks this rule is
+    in range but not valid (the env plays it as an invalid trial with R = 0).
+
+    :param option_counts: the number of options of each position.
+    :param n_slots: how many leading positions are slots (the same-tool-twice rule applies to them).
+    :param names: a name per position for error messages (default ``position<p>``).
+    """
+
+    option_counts: tuple[int, ...]
+    n_slots: int
+    names: tuple[str, ...] = ()
+
+    def __post_init__(self):
+        counts = tuple(int(n) for n in self.option_counts)
+        if not counts or min(counts) < 1:
+            raise ValueError(f"every position needs at least one option, got {self.option_counts!r}")
+        if not 0 <= self.n_slots <= len(counts):
+            raise ValueError(f"n_slots must be in 0..{len(counts)}, got {self.n_slots!r}")
+        names = tuple(self.names) or tuple(f"position{p}" for p in range(len(counts)))
+        if len(names) != len(counts):
+            raise ValueError(f"{len(counts)} positions need {len(counts)} names, got {self.names!r}")
+        object.__setattr__(self, "option_counts", counts)
+        object.__setattr__(self, "names", names)
+
+    @property
+    def n_positions(self) -> int:
+        return len(self.option_counts)
+
+    @property
+    def width(self) -> int:
+        """The most options any position has."""
+        return max(self.option_counts)
+
+    def check(self, construction, label: str = "construction") -> tuple[int, ...]:
+        """``construction`` as a tuple of ints, once each entry is an integer option of its position.
+
+        Raises ``ValueError`` naming the entry (``label[p] (name)``) otherwise. The same-tool-twice
+        rule is not checked here (see :meth:`duplicate`): such a construction is a legal action.
+        """
+        values = np.asarray(construction)
+        if values.shape != (self.n_positions,):
+            raise ValueError(f"{label} must have shape ({self.n_positions},) (a tool option per slot, then a "
+                             f"material choice index: {', '.join(self.names)}), got shape {values.shape}: "
+                             f"{construction!r}")
+        options = []
+        for p, (value, count, name) in enumerate(zip(values.tolist(), self.option_counts, self.names)):
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or \
+                    (isinstance(value, float) and not value.is_integer()):
+                raise ValueError(f"{label}[{p}] ({name}) must be an integer, got {value!r}")
+            if not 0 <= value < count:
+                raise ValueError(f"{label}[{p}] ({name}) = {int(value)} is not an option (0..{count - 1})")
+            options.append(int(value))
+        return tuple(options)
+
+    def duplicate(self, construction: Sequence[int]) -> int | None:
+        """The first non-empty tool option used in two slots (an impossible construction), else None."""
+        used = [int(o) for o in construction[:self.n_slots] if o != 0]
+        return next((o for o in used if used.count(o) > 1), None)
+
+    def has_duplicate(self, constructions) -> np.ndarray:
+        """(...,) bool: whether each of ``constructions`` (..., P) uses a non-empty tool in two slots."""
+        slots = np.asarray(constructions)[..., :self.n_slots]
+        same = (slots[..., :, None] == slots[..., None, :]) & (slots[..., :, None] != 0)
+        return (same & ~np.eye(self.n_slots, dtype=bool)).any(axis=(-2, -1))
+
+    def is_valid(self, construction: Sequence[int]) -> bool:
+        """In range and no tool in two slots."""
+        try:
+            self.check(construction)
+        except ValueError:
+            return False
+        return self.duplicate(construction) is None
+
+    def valid_options(self, partial: np.ndarray, position: int) -> np.ndarray:
+        """(N, width) bool: the options that may fill ``position`` of each partial construction (N, P),
+        whose positions before ``position`` are decided (a sequential builder's mask)."""
+        partial = np.asarray(partial)
+        valid = np.zeros((len(partial), self.width), dtype=bool)
+        valid[:, :self.option_counts[position]] = True
+        if position < self.n_slots:
+            for earlier in range(position):
+                taken = partial[:, earlier]
+                rows = np.flatnonzero(taken > 0)
+                valid[rows, taken[rows]] = False
+        return valid
+
+    def enumerate(self) -> np.ndarray:
+        """Every valid construction, (M, P) int64, in lexicographic order (every task has 343 at most)."""
+        every = np.array(list(itertools.product(*(range(n) for n in self.option_counts))), dtype=np.int64)
+        return every[~self.has_duplicate(every)]
+
+    def sample(self, rng: np.random.Generator) -> np.ndarray:
+        """A uniformly random valid construction (int64)."""
+        while True:
+            construction = np.array([rng.integers(n) for n in self.option_counts], dtype=np.int64)
+            if self.duplicate(construction) is None:
+                return construction
 
 
 @dataclasses.dataclass(frozen=True)
@@ -55,14 +357,17 @@ class TaskDescription:
     def control_names(self) -> tuple[str, ...]:
         return tuple(c.name for c in self.controls)
 
-    def controls_used_by(self, tool_options: tuple[int, ...]) -> tuple[int, ...]:
-        """Indices of the controls that matter for a construction (the chosen tools' and the extras)."""
-        used = []
-        for slot_index, option in enumerate(tool_options):
-            for name in _CONTROLS_OF_KIND[catalog.tool_variant(option).kind]:
-                used.append(CONTROLS_PER_SLOT * slot_index + TOOL_CONTROL_NAMES.index(name))
-        used += range(CONTROLS_PER_SLOT * len(self.slots), len(self.controls))
-        return tuple(used)
+    @functools.cached_property
+    def layout(self) -> ControlLayout:
+        """The layout of the controls vector."""
+        return ControlLayout(self.controls, len(self.slots), tuple(v.kind for v in self.tool_catalog))
+
+    @functools.cached_property
+    def constructions(self) -> ConstructionSpace:
+        """The ``tools`` entries of this task's actions."""
+        return ConstructionSpace((len(self.tool_catalog),) * len(self.slots) +
+                                 tuple(len(c.frictions) for c in self.material_choices), len(self.slots),
+                                 tuple(s.name for s in self.slots) + tuple(c.name for c in self.material_choices))
 
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready dict (for logs, LLM prompts, other languages)."""
@@ -77,3 +382,53 @@ def describe(task: Task, fixtures: tuple[Fixture, ...]) -> TaskDescription:
         controls=task.controls, goal=task.goal, airborne=task.airborne,
         reference_construction=task.reference_construction, tool_geometry=TOOL_GEOMETRY,
     )
+
+
+@dataclasses.dataclass(frozen=True)
+class ParsedAction:
+    """A checked action: tool options per slot, material choice indices, clipped controls."""
+
+    tool_options: tuple[int, ...]
+    material_indices: tuple[int, ...]
+    controls: np.ndarray  # float64, within bounds
+    clipped: dict[str, tuple[float, float]]  # control name -> (given, used)
+
+    @property
+    def construction(self) -> tuple[int, ...]:
+        return self.tool_options + self.material_indices
+
+
+def parse_action(description: TaskDescription, action: Any) -> ParsedAction:
+    """Check ``action`` (``{"tools": ..., "controls": ...}``) against ``description``.
+
+    Raises ``ValueError`` naming the offending entry for a missing key, a wrong shape, a
+    non-integer or unknown tool option, or a NaN/inf control. Controls outside their bounds are
+    clipped and reported in ``ParsedAction.clipped``. One tool in two slots is not an error here
+    (the env plays it as an invalid trial).
+    """
+    name = description.name
+    if not isinstance(action, Mapping) or set(action) != {"tools", "controls"}:
+        keys = sorted(action) if isinstance(action, Mapping) else type(action).__name__
+        raise ValueError(f"{name}: an action is a dict with keys 'tools' and 'controls', got {keys}")
+    try:
+        construction = description.constructions.check(action["tools"], "action['tools']")
+    except ValueError as error:
+        raise ValueError(f"{name}: {error}") from None
+    specs = description.controls
+    try:
+        controls = np.asarray(action["controls"], dtype=np.float64)
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{name}: action['controls'] is not numeric: {error}") from None
+    if controls.shape != (len(specs),):
+        raise ValueError(f"{name}: action['controls'] must have shape ({len(specs)},), got {controls.shape}")
+    bad = np.flatnonzero(~np.isfinite(controls))
+    if bad.size:
+        raise ValueError(f"{name}: action['controls'][{bad[0]}] ({specs[bad[0]].name}) is {controls[bad[0]]}")
+    layout = description.layout
+    used = np.clip(controls, layout.low, layout.high)
+    # The space's bounds are float32: a value within float32 rounding of a bound is not reported.
+    low32, high32 = layout.low.astype(np.float32).astype(float), layout.high.astype(np.float32).astype(float)
+    outside = (controls < np.minimum(low32, layout.low)) | (controls > np.maximum(high32, layout.high))
+    clipped = {specs[i].name: (float(controls[i]), float(used[i])) for i in np.flatnonzero(outside)}
+    n_slots = description.constructions.n_slots
+    return ParsedAction(construction[:n_slots], construction[n_slots:], used, clipped)

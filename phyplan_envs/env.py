@@ -10,8 +10,7 @@ import numpy as np
 from gymnasium import spaces
 
 from phyplan_envs import catalog
-from phyplan_envs.actions import ParsedAction, action_space, duplicate_tool, parse_action
-from phyplan_envs.description import TaskDescription, describe
+from phyplan_envs.description import ParsedAction, TaskDescription, TrialStatus, describe, parse_action, reward
 from phyplan_envs.physics import Trajectory, TrialResult, TrialSimulator
 from phyplan_envs.scene import build_scene
 from phyplan_envs.task import Task
@@ -23,9 +22,14 @@ OUTCOME_BOUND = 20.0
 REWARD_BOUND = 200.0  # 1 - (OUTCOME_BOUND + goal distance) / (smallest goal distance ~ 0.2 m)
 
 
-def reward(outcome: np.ndarray, goal: np.ndarray, start: np.ndarray) -> float:
-    """R = 1 - ||p - g|| / ||s0 - g|| on xy (unclipped; negative when farther than the start)."""
-    return float(1.0 - np.linalg.norm(outcome - goal) / np.linalg.norm(start - goal))
+def action_space(description: TaskDescription) -> spaces.Dict:
+    """``Dict(tools=MultiDiscrete, controls=Box)`` with the controls in physical units."""
+    layout = description.layout
+    return spaces.Dict({
+        "tools": spaces.MultiDiscrete(np.array(description.constructions.option_counts, dtype=np.int64)),
+        "controls": spaces.Box(low=layout.low.astype(np.float32), high=layout.high.astype(np.float32),
+                               dtype=np.float32),
+    })
 
 
 class PhyPlanEnv(gym.Env):
@@ -62,9 +66,9 @@ class PhyPlanEnv(gym.Env):
         self.record_trials = bool(record_trials)
         self._width, self._height = int(width), int(height)
         self._scene = build_scene(task)
-        self._simulator = TrialSimulator(self._scene)
         self.description: TaskDescription = describe(task, self._scene.fixtures)
-        self.action_space = action_space(task)
+        self._simulator = TrialSimulator(self._scene, self.description.layout)
+        self.action_space = action_space(self.description)
         self.observation_space = spaces.Dict({
             "goal": spaces.Box(-5.0, 5.0, (2,), np.float32),
             "object_start": spaces.Box(-5.0, 5.0, (3,), np.float32),
@@ -109,27 +113,26 @@ class PhyPlanEnv(gym.Env):
     def step(self, action):
         if self._episode_over:
             raise RuntimeError("the episode is over (success or trial budget spent): call reset()")
-        parsed = parse_action(self.task, action)
+        parsed = parse_action(self.description, action)
+        executed = self._executed_controls(parsed)
         frames: list[np.ndarray] = []
-        duplicate = duplicate_tool(parsed.tool_options)
+        duplicate = self.description.constructions.duplicate(parsed.tool_options)
         if duplicate is not None:
             result, invalid = None, f"tool option {duplicate} is used in two slots: one tool cannot be in two places"
-            outcome, value = self._start[:2].copy(), 0.0
         else:
-            invalid = None
-            result = self._simulate(parsed, frames)
-            outcome = result.outcome
-            value = 0.0 if result.event == "unstable" else reward(outcome, self._goal, self._start[:2])
+            result, invalid = self._simulate(parsed, executed, frames), None
+        status = TrialStatus.INVALID if result is None else result.event
+        outcome = self._start[:2].copy() if result is None else result.outcome
+        value = float(reward(outcome, self._goal, self._start[:2])) if status.has_outcome() else 0.0
         self._trials_used += 1
         self._best_reward = max(self._best_reward, value)
         self._last_outcome, self._last_reward = outcome.copy(), value
         half = self.task.goal.half_size
-        success = bool(result is not None and result.event != "unstable"
-                       and np.all(np.abs(outcome - self._goal) <= half))
+        success = status.has_outcome() and bool(np.all(np.abs(outcome - self._goal) <= half))
         terminated = success
         truncated = not success and self._trials_used >= self.max_trials
         self._episode_over = terminated or truncated
-        info = self._trial_info(parsed, result, outcome, success, invalid)
+        info = self._trial_info(parsed, executed, result, status, outcome, success, invalid)
         if self.record_trials:
             info["frames"] = frames
         return self._observation(), value, terminated, truncated, info
@@ -180,8 +183,13 @@ class PhyPlanEnv(gym.Env):
     def _material_frictions(self, parsed: ParsedAction) -> tuple[float, ...]:
         return tuple(choice.frictions[i] for choice, i in zip(self.task.material_choices, parsed.material_indices))
 
-    def _simulate(self, parsed: ParsedAction, frames: list[np.ndarray]) -> TrialResult:
-        self._simulator.set_up(self._goal, parsed.tool_options, self._material_frictions(parsed), parsed.controls)
+    def _executed_controls(self, parsed: ParsedAction) -> np.ndarray:
+        """The controls the trial simulates for the commanded (clipped) ones: the only place where
+        what the robot does may differ from what it was told (ideal actuation: they are equal)."""
+        return parsed.controls.copy()
+
+    def _simulate(self, parsed: ParsedAction, executed: np.ndarray, frames: list[np.ndarray]) -> TrialResult:
+        self._simulator.set_up(self._goal, parsed.tool_options, self._material_frictions(parsed), executed)
         self._start = self._simulator.object_position()
         if not self.record_trials:
             return self._simulator.run()
@@ -196,8 +204,8 @@ class PhyPlanEnv(gym.Env):
 
         return self._simulator.run(on_chunk=capture)
 
-    def _trial_info(self, parsed: ParsedAction, result: TrialResult | None, outcome: np.ndarray,
-                    success: bool, invalid: str | None) -> dict[str, Any]:
+    def _trial_info(self, parsed: ParsedAction, executed: np.ndarray, result: TrialResult | None,
+                    status: TrialStatus, outcome: np.ndarray, success: bool, invalid: str | None) -> dict[str, Any]:
         task = self.task
         tools = []
         for slot, option in zip(task.slots, parsed.tool_options):
@@ -216,10 +224,12 @@ class PhyPlanEnv(gym.Env):
             "success": success,
             "best_reward": self._best_reward,
             "regret": 1.0 - self._best_reward,
-            "event": "invalid" if result is None else result.event,
+            "event": status,
             "invalid": invalid,
-            "unstable": result is not None and result.event == "unstable",
             "warnings": () if result is None else result.warnings,
+            "construction": parsed.construction,
+            "commanded_controls": parsed.controls.copy(),
+            "executed_controls": executed.copy(),
             "clipped": parsed.clipped,
             "tool_params": tools,
             "material_params": materials,
@@ -231,10 +241,9 @@ class PhyPlanEnv(gym.Env):
 
     def _show_empty_scene(self) -> None:
         """Put the scene in its pre-trial state (no tools placed) for ``render`` after ``reset``."""
-        nominal_controls = np.array([0.5 * (c.low + c.high) for c in self.task.controls])
         self._simulator.set_up(self._goal, (0,) * len(self.task.slots),
                                tuple(choice.frictions[0] for choice in self.task.material_choices),
-                               nominal_controls)
+                               self.description.layout.midpoint)
 
     def _render_frame(self) -> np.ndarray:
         if self._renderer is None:

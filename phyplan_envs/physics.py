@@ -13,9 +13,9 @@ import mujoco
 import numpy as np
 
 from phyplan_envs.catalog import ToolKind
-from phyplan_envs.task import CONTROLS_PER_SLOT
+from phyplan_envs.description import ControlLayout, TrialStatus
 from phyplan_envs.scene import CompiledScene
-from phyplan_envs.tools import BOB_HALF_SIZE, ToolControls, place_as_striker, place_on_surface, yaw_quaternion
+from phyplan_envs.tools import BOB_HALF_SIZE, place_as_striker, place_on_surface, yaw_quaternion
 
 CHUNK_STEPS = 20
 TIME_CAP = 4.0
@@ -56,17 +56,22 @@ class TrialResult:
     """What happened in one trial."""
 
     outcome: np.ndarray  # object xy at the terminal event
-    event: str  # "floor", "goal", "rest", "time_cap" or "unstable"
+    event: TrialStatus  # any but INVALID (an invalid construction is never simulated)
     sim_time: float
     trajectory: Trajectory
     warnings: tuple[str, ...] = ()
 
 
 class TrialSimulator:
-    """Owns the ``MjData`` of a compiled scene and runs trials on it."""
+    """Owns the ``MjData`` of a compiled scene and runs trials on it.
 
-    def __init__(self, scene: CompiledScene):
+    :param scene: the task's compiled scene.
+    :param layout: the layout of the task's controls vector (``TaskDescription.layout``).
+    """
+
+    def __init__(self, scene: CompiledScene, layout: ControlLayout):
         self.scene = scene
+        self.layout = layout
         self.model = scene.model
         self.data = mujoco.MjData(self.model)
         task = scene.task
@@ -83,14 +88,13 @@ class TrialSimulator:
         scene, task, model, data = self.scene, self.scene.task, self.model, self.data
         mujoco.mj_resetData(model, data)  # also puts every tool back at its parking spot
         data.mocap_pos[scene.goal_mocap] = (goal[0], goal[1], task.goal.height)
-        n_tool_controls = CONTROLS_PER_SLOT * len(task.slots)
-        extras = dict(zip((c.name for c in task.extra_controls), controls[n_tool_controls:].tolist()))
+        extras = self.layout.extras(controls)
         start = task.object_start(extras)
         for slot_index, (slot, option) in enumerate(zip(task.slots, tool_options)):
             if option == 0:
                 continue
             entry = scene.tools[slot_index][option]
-            tool_controls = ToolControls(*controls[CONTROLS_PER_SLOT * slot_index:CONTROLS_PER_SLOT * (slot_index + 1)].tolist())
+            tool_controls = self.layout.tool_controls(controls, slot_index)
             if slot.kind == "striker":
                 strike_z = max(start[2], start[2] - task.object.half_height + BOB_HALF_SIZE)
                 placement = place_as_striker(entry.kind, np.array([start[0], start[1], strike_z]),
@@ -115,8 +119,8 @@ class TrialSimulator:
     def object_velocity(self) -> np.ndarray:
         return self.data.qvel[self.scene.object_dof:self.scene.object_dof + 3].copy()
 
-    def _terminal_contact(self) -> str | None:
-        """"floor" or "goal" if the object now touches a terminal geom, else None."""
+    def _terminal_contact(self) -> TrialStatus | None:
+        """FLOOR or GOAL if the object now touches a terminal geom, else None."""
         data = self.data
         n = data.ncon
         if n == 0:
@@ -128,7 +132,7 @@ class TrialSimulator:
         hits = other[touching & np.isin(other, self._terminal_geoms)]
         if hits.size == 0:
             return None
-        return "floor" if self._floor_geom in hits else "goal"
+        return TrialStatus.FLOOR if self._floor_geom in hits else TrialStatus.GOAL
 
     def _unstable(self) -> tuple[str, ...]:
         names = tuple(mujoco.mjtWarning(w).name for w in UNSTABLE_WARNINGS if self.data.warning[w].number > 0)
@@ -144,7 +148,7 @@ class TrialSimulator:
         gravity = -model.opt.gravity[2]
         start_xy = self.object_position()[:2]
         rows = [(data.time, *self.object_position())]
-        has_moved, rest_time, event = False, 0.0, "time_cap"
+        has_moved, rest_time, event = False, 0.0, TrialStatus.TIME_CAP
         while data.time < TIME_CAP - 0.5 * dt:
             position, velocity = self.object_position(), self.object_velocity()
             clearance = position[2] - self._object_extent - self._terminal_height
@@ -164,7 +168,7 @@ class TrialSimulator:
                 mujoco.mj_step(model, data, CHUNK_STEPS)
             warnings = self._unstable()
             if warnings:
-                return TrialResult(start_xy, "unstable", float(data.time), Trajectory.from_rows(rows), warnings)
+                return TrialResult(start_xy, TrialStatus.UNSTABLE, float(data.time), Trajectory.from_rows(rows), warnings)
             position = self.object_position()
             rows.append((data.time, *position))
             if on_chunk is not None:
@@ -174,7 +178,7 @@ class TrialSimulator:
             if speed < REST_SPEED and (has_moved or np.max(np.abs(data.qvel)) < REST_SPEED):
                 rest_time += self._chunk_time
                 if rest_time >= REST_DURATION - 1e-9:
-                    event = "rest"
+                    event = TrialStatus.REST
                     break
             else:
                 rest_time = 0.0

@@ -13,7 +13,7 @@ from typing import ClassVar, Literal
 import numpy as np
 
 from phyplan_envs.builder import SceneBuilder
-from phyplan_envs.catalog import NUM_TOOL_OPTIONS, Material
+from phyplan_envs.catalog import Material, ToolKind
 
 
 @dataclasses.dataclass(frozen=True)
@@ -27,7 +27,7 @@ class Control:
     description: str
 
 
-#: The four controls every slot carries, in this order (TASKS.md section 3).
+#: The four controls every slot carries, in this order.
 TOOL_CONTROLS: tuple[Control, ...] = (
     Control("wedge_yaw", "rad", -math.pi, math.pi,
             "wedge yaw omega: a ball falling vertically onto it leaves along (sin omega, -cos omega)"),
@@ -38,7 +38,8 @@ TOOL_CONTROLS: tuple[Control, ...] = (
     Control("bridge_yaw", "rad", -math.pi, math.pi,
             "bridge yaw: its deck runs along (cos yaw, sin yaw); yaw and yaw + pi are the same placement"),
 )
-TOOL_CONTROL_NAMES = tuple(c.name for c in TOOL_CONTROLS)
+#: The kind of tool that reads each of them (a slot's other controls are ignored).
+TOOL_CONTROL_READERS: tuple[ToolKind, ...] = (ToolKind.WEDGE, ToolKind.PENDULUM, ToolKind.PENDULUM, ToolKind.BRIDGE)
 CONTROLS_PER_SLOT = len(TOOL_CONTROLS)
 
 
@@ -118,16 +119,17 @@ def _format_bound(value: float) -> str:
 
 
 def action_space_table(task: "Task") -> str:
-    """The Action Space section of a task's documentation page, rendered from its controls."""
-    rows = [f"``Dict(tools=MultiDiscrete({list(task.tool_nvec)}), "
-            f"controls=Box({len(task.controls)}))``, physical units:", "",
+    """The Action Space section of a task's documentation page, rendered from its description."""
+    # The description is built from the task, so it is imported here, not at the top.
+    from phyplan_envs.description import describe
+    description = describe(task, fixtures=())
+    layout, constructions = description.layout, description.constructions
+    rows = [f"``Dict(tools=MultiDiscrete({list(constructions.option_counts)}), "
+            f"controls=Box({len(layout.controls)}))``, physical units:", "",
             "| Num | Control | Unit | Min | Max | Used by |", "|---|---|---|---|---|---|"]
-    for index, control in enumerate(task.controls):
-        slot, _, tool_control = control.name.partition("_")
-        if tool_control in TOOL_CONTROL_NAMES:
-            used_by = f"{tool_control.split('_')[0]} in {slot}"
-        else:
-            used_by = "every construction"
+    for index, control in enumerate(layout.controls):
+        reader = layout.reader(index)
+        used_by = "every construction" if reader is None else f"{reader[1].value} in {task.slots[reader[0]].name}"
         rows.append(f"| {index} | {control.name} | {control.unit} | {_format_bound(control.low)} | "
                     f"{_format_bound(control.high)} | {used_by} |")
     return "\n    ".join(rows)
@@ -167,10 +169,6 @@ class Task:
     def controls(self) -> tuple[Control, ...]:
         """Every entry of the controls vector: four per slot, then the task's extra controls."""
         return tuple(c for slot in self.slots for c in slot.controls()) + self.extra_controls
-
-    @property
-    def tool_nvec(self) -> tuple[int, ...]:
-        return tuple([NUM_TOOL_OPTIONS] * len(self.slots) + [len(c.frictions) for c in self.material_choices])
 
     def build_fixtures(self, scene: SceneBuilder) -> None:
         """Add the task's fixed bodies (pillar, tables, platform) to the scene."""

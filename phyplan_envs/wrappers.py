@@ -15,7 +15,6 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from phyplan_envs.actions import duplicate_tool
 from phyplan_envs.description import TaskDescription
 
 
@@ -23,16 +22,12 @@ def _description(env: gym.Env) -> TaskDescription:
     return env.unwrapped.description
 
 
-def _control_midpoints(description: TaskDescription) -> np.ndarray:
-    return np.array([0.5 * (c.low + c.high) for c in description.controls])
-
-
 class ReferenceTools(gym.ActionWrapper, gym.utils.RecordConstructorArgs):
     """Fix a construction (the task's reference one by default); act on its controls only.
 
     The action is a ``Box`` over the controls the construction uses (see
-    ``TaskDescription.controls_used_by``), in physical units; unused controls are set to the
-    middle of their range. ``gymnasium.wrappers.RescaleAction(env, -1, 1)`` normalises it.
+    ``ControlLayout.used_by``), in physical units; unused controls are set to the middle of their
+    range. ``gymnasium.wrappers.RescaleAction(env, -1, 1)`` normalises it.
 
     :param env: a PhyPlan environment.
     :param construction: tool options per slot, then material choice indices; default the
@@ -43,32 +38,19 @@ class ReferenceTools(gym.ActionWrapper, gym.utils.RecordConstructorArgs):
         gym.utils.RecordConstructorArgs.__init__(self, construction=construction)
         gym.ActionWrapper.__init__(self, env)
         description = _description(env)
-        construction = tuple(description.reference_construction if construction is None else construction)
+        construction = description.constructions.check(
+            description.reference_construction if construction is None else construction)
         self.construction = np.array(construction, dtype=np.int64)
-        if not env.action_space["tools"].contains(self.construction):
-            raise ValueError(f"construction {construction} is not in {env.action_space['tools']}")
-        n_slots = len(description.slots)
-        self.control_indices = np.array(description.controls_used_by(construction[:n_slots]), dtype=np.int64)
-        self.control_names = tuple(description.controls[i].name for i in self.control_indices)
-        self._defaults = _control_midpoints(description)
+        layout = description.layout
+        self.control_indices = np.array(layout.used_by(construction), dtype=np.int64)
+        self.control_names = tuple(layout.names[i] for i in self.control_indices)
+        self._layout = layout
         full = env.action_space["controls"]
         self.action_space = spaces.Box(full.low[self.control_indices], full.high[self.control_indices],
                                        dtype=np.float32)
 
     def action(self, action):
-        controls = self._defaults.copy()
-        controls[self.control_indices] = np.asarray(action, dtype=np.float64)
-        return {"tools": self.construction.copy(), "controls": controls}
-
-
-def sample_construction(description: TaskDescription, rng: np.random.Generator) -> np.ndarray:
-    """A uniformly random valid construction (no tool option in two slots)."""
-    nvec = [len(description.tool_catalog)] * len(description.slots) + \
-        [len(c.frictions) for c in description.material_choices]
-    while True:
-        construction = np.array([rng.integers(n) for n in nvec], dtype=np.int64)
-        if duplicate_tool(tuple(construction[:len(description.slots)].tolist())) is None:
-            return construction
+        return {"tools": self.construction.copy(), "controls": self._layout.fill(action, self.control_indices)}
 
 
 class DiscreteActions(gym.ActionWrapper, gym.utils.RecordConstructorArgs):
@@ -89,19 +71,17 @@ class DiscreteActions(gym.ActionWrapper, gym.utils.RecordConstructorArgs):
             raise ValueError(f"n must be >= 1, got {n}")
         description = _description(env)
         rng = np.random.default_rng(seed)
-        controls_space = env.action_space["controls"]
         if isinstance(construction, str) and construction not in ("reference", "any"):
             raise ValueError(f"construction must be 'reference', 'any' or a sequence, got {construction!r}")
         random_tools = isinstance(construction, str) and construction == "any"
-        if isinstance(construction, str):
-            construction = description.reference_construction
-        fixed = np.array(construction, dtype=np.int64)
-        if not random_tools and not env.action_space["tools"].contains(fixed):
-            raise ValueError(f"construction {tuple(construction)} is not in {env.action_space['tools']}")
+        constructions = description.constructions
+        fixed = np.array(constructions.check(description.reference_construction if isinstance(construction, str)
+                                             else construction), dtype=np.int64)
+        layout = description.layout
         self.candidates = []
         for _ in range(n):
-            tools = sample_construction(description, rng) if random_tools else fixed.copy()
-            controls = rng.uniform(controls_space.low.astype(np.float64), controls_space.high.astype(np.float64))
+            tools = constructions.sample(rng) if random_tools else fixed.copy()
+            controls = rng.uniform(layout.low, layout.high)
             self.candidates.append({"tools": tools, "controls": controls})
         self.action_space = spaces.Discrete(n)
 
@@ -121,11 +101,10 @@ class HybridBox(gym.ActionWrapper, gym.utils.RecordConstructorArgs):
     def __init__(self, env: gym.Env):
         gym.utils.RecordConstructorArgs.__init__(self)
         gym.ActionWrapper.__init__(self, env)
-        self._nvec = env.action_space["tools"].nvec.astype(np.int64)
-        controls_space = env.action_space["controls"]
-        self._low = controls_space.low.astype(np.float64)
-        self._high = controls_space.high.astype(np.float64)
-        size = len(self._nvec) + len(self._low)
+        description = _description(env)
+        self._nvec = np.array(description.constructions.option_counts, dtype=np.int64)
+        self._layout = description.layout
+        size = len(self._nvec) + len(self._layout.controls)
         self.action_space = spaces.Box(-1.0, 1.0, (size,), np.float32)
 
     def action(self, action):
@@ -138,5 +117,4 @@ class HybridBox(gym.ActionWrapper, gym.utils.RecordConstructorArgs):
         action = np.clip(action, -1.0, 1.0)
         n_tools = len(self._nvec)
         tools = np.minimum(np.floor((action[:n_tools] + 1.0) / 2.0 * self._nvec), self._nvec - 1).astype(np.int64)
-        controls = self._low + (action[n_tools:] + 1.0) / 2.0 * (self._high - self._low)
-        return {"tools": tools, "controls": controls}
+        return {"tools": tools, "controls": self._layout.from_signed(action[n_tools:])}

@@ -200,7 +200,7 @@ def _play_context(session: _AgentSession, env: gym.Env, unit: UnitSpec, index: i
     obs, _ = env.reset(options={"goal": goal})
     record: dict[str, Any] = {"index": index, "goal": goal.tolist(), "agent_seed": seed, "status": "ok",
                               "error": None, "reset_s": None, "reset_proxy_calls": None, "trials": []}
-    task = env.unwrapped.task
+    task = env.unwrapped.description
     try:
         capabilities = session.start()
         reply = session.call("reset", env.unwrapped.description, obs, seed)

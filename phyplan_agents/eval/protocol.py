@@ -22,9 +22,7 @@ from typing import Any, ClassVar
 import gymnasium as gym
 import numpy as np
 
-from phyplan_envs.actions import ParsedAction, parse_action
-from phyplan_envs.description import TaskDescription
-from phyplan_envs.task import Task
+from phyplan_envs.description import ParsedAction, TaskDescription, parse_action
 
 #: The env's observation: ``goal``, ``object_start``, ``last_outcome``, ``last_reward``, ``trials_left``.
 Observation = dict[str, np.ndarray]
@@ -108,7 +106,7 @@ def check_agent(agent: Any) -> AgentCapabilities:
     return capabilities
 
 
-def check_action(task: Task, capabilities: AgentCapabilities, action: Any) -> ParsedAction:
+def check_action(task: TaskDescription, capabilities: AgentCapabilities, action: Any) -> ParsedAction:
     """Validate an agent's action for ``task`` against the env's format and the agent's capabilities."""
     try:
         parsed = parse_action(task, action)
@@ -131,23 +129,18 @@ class ConstructionControls:
     """
 
     def __init__(self, task: TaskDescription, construction: tuple[int, ...] | None = None):
-        construction = tuple(task.reference_construction if construction is None else construction)
-        n_slots, n_materials = len(task.slots), len(task.material_choices)
-        if len(construction) != n_slots + n_materials:
-            raise ValueError(f"{task.name}: a construction has {n_slots} tool options and {n_materials} "
-                             f"material choices, got {construction!r}")
-        for choice, index in zip(task.material_choices, construction[n_slots:]):
-            if not 0 <= index < len(choice.frictions):
-                raise ValueError(f"{task.name}: {choice.name} index {index!r} is not in 0..{len(choice.frictions) - 1}")
+        try:
+            construction = task.constructions.check(task.reference_construction if construction is None
+                                                    else construction)
+        except ValueError as error:
+            raise ValueError(f"{task.name}: {error}") from None
         self.task = task
         self.construction = construction
-        self.indices = task.controls_used_by(construction[:n_slots])  # raises ValueError on unknown options
-        used = [task.controls[i] for i in self.indices]
-        self.names = tuple(c.name for c in used)
-        self.low = np.array([c.low for c in used])
-        self.high = np.array([c.high for c in used])
-        # Controls the construction ignores still need a value: their mid-range, a visible "don't care".
-        self._template = np.array([0.5 * (c.low + c.high) for c in task.controls])
+        layout = task.layout
+        self.indices = layout.used_by(construction)
+        self.names = tuple(layout.names[i] for i in self.indices)
+        self.low = layout.low[list(self.indices)]
+        self.high = layout.high[list(self.indices)]
 
     @property
     def dim(self) -> int:
@@ -159,8 +152,8 @@ class ConstructionControls:
         if values.shape != (self.dim,):
             raise ValueError(f"{self.task.name}: expected {self.dim} control values {self.names}, "
                              f"got shape {values.shape}")
-        controls = self._template.copy()
-        controls[list(self.indices)] = values
+        # Controls the construction ignores still need a value: their mid-range, a visible "don't care".
+        controls = self.task.layout.fill(values, self.indices)
         return {"tools": np.array(self.construction, dtype=np.int64), "controls": controls}
 
     def sample(self, rng: np.random.Generator) -> Action:

@@ -36,7 +36,7 @@ from collections.abc import Callable
 import numpy as np
 import torch
 
-from phyplan_agents.phyplan.planning import ConstructionGFlowNet, ConstructionSpace, GFlowNetConfig, MCTSConfig, \
+from phyplan_agents.phyplan.planning import ConstructionGFlowNet, GFlowNetConfig, MCTSConfig, \
     RewardCorrection, SearchResult, train_gflownet
 from phyplan_agents.phyplan.planning.planner import Construction, ContextPlanner
 from phyplan_agents.eval.protocol import Action, Agent, AgentCapabilities, Observation
@@ -113,7 +113,7 @@ class PhyPlanAgent(Agent):
 
     def propose_constructions(self, task: TaskDescription) -> list[Construction]:
         """The candidate constructions of this context, best first: the GFlowNet's top-k."""
-        self.gflownet = train_gflownet(ConstructionSpace.of_task(task), self.construction_reward, self.config.gflownet,
+        self.gflownet = train_gflownet(task.constructions, self.construction_reward, self.config.gflownet,
                                        seed=int(self.rng.integers(2 ** 31)), on_step=self.gflownet_callback)
         top, _ = self.gflownet.top_k(self.config.top_k)
         return [tuple(int(o) for o in c) for c in top]

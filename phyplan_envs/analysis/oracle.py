@@ -1,7 +1,7 @@
 """Search on the real simulator: certifies solvability and picks the reference constructions.
 
 This is not an agent: it spends as many real trials as it likes. It searches the controls a
-construction uses (``TaskDescription.controls_used_by``), normalised to [0, 1]:
+construction uses (``ControlLayout.used_by``), normalised to [0, 1]:
 
 1. a *pool* of uniformly random control vectors, simulated once with the goal moved out of the way
    (outcomes do not depend on the goal, except through the goal box's walls), shared by all goals;
@@ -26,7 +26,8 @@ import dataclasses
 
 import numpy as np
 
-from phyplan_envs.env import PhyPlanEnv, reward
+from phyplan_envs.description import reward
+from phyplan_envs.env import PhyPlanEnv
 
 FAR_GOAL = (4.5, 4.5)  # outside every scene: no goal box in the way of the pool's trials
 ANCHOR_OFFSET = 0.2  # half-width of a path-anchored placement's search window, as a fraction of its range
@@ -38,7 +39,7 @@ def nearest_reward(outcomes: np.ndarray, goal, start) -> float:
     the best that those outcomes offer."""
     goal = np.asarray(goal, dtype=float)
     nearest = outcomes[np.argmin(np.linalg.norm(outcomes - goal, axis=1))]
-    return reward(nearest, goal, np.asarray(start, dtype=float)[:2])
+    return float(reward(nearest, goal, np.asarray(start, dtype=float)[:2]))
 
 
 @dataclasses.dataclass
@@ -60,10 +61,8 @@ class ControlSearch:
         description = self.env.description
         self.construction = tuple(int(o) for o in self.construction)
         tools = self.construction[:len(description.slots)]
-        self.used = np.array(description.controls_used_by(tools), dtype=int)
-        self._names = [c.name for c in description.controls]
-        self._low = np.array([c.low for c in description.controls])
-        self._high = np.array([c.high for c in description.controls])
+        self._layout = description.layout
+        self.used = np.array(self._layout.used_by(tools), dtype=int)
         origin = np.zeros(2)
         self.anchored_slots = tuple(k for k, option in enumerate(tools)
                                     if option != 0 and self.env.task.placement_at(k, origin))
@@ -89,17 +88,17 @@ class ControlSearch:
 
         ``anchored`` places the anchored slots on the path, which runs a probe trial.
         """
+        layout = self._layout
         unit = np.clip(unit, 0.0, 1.0)
-        span = self._high - self._low
-        full = 0.5 * (self._low + self._high)
-        full[self.used] = self._low[self.used] + unit * span[self.used]
+        full = layout.fill(layout.from_unit(unit, self.used), self.used)
         if anchored:
             landing = self._trial(self._probe_construction, full, FAR_GOAL)
             for slot_index in self.anchored_slots:
                 for name, value in self.env.task.placement_at(slot_index, landing).items():
-                    index = self._names.index(name)
-                    offset = (unit[np.flatnonzero(self.used == index)[0]] - 0.5) * 2 * ANCHOR_OFFSET * span[index]
-                    full[index] = np.clip(value + offset, self._low[index], self._high[index])
+                    index = layout.index(name)
+                    offset = (unit[np.flatnonzero(self.used == index)[0]] - 0.5) * 2 * ANCHOR_OFFSET * \
+                        (layout.high[index] - layout.low[index])
+                    full[index] = np.clip(value + offset, layout.low[index], layout.high[index])
         return full
 
     def outcome(self, unit: np.ndarray, goal, anchored: bool = False) -> tuple[np.ndarray, np.ndarray]:
@@ -184,7 +183,8 @@ class GoalSearch:
         self.spent += 1
         outcome, controls = self.search.outcome(unit, self.goal, anchored)
         start = np.asarray(self.search.env.task.object.start)[:2]
-        return Candidate(np.clip(unit, 0.0, 1.0), anchored, outcome, controls, reward(outcome, self.goal, start))
+        return Candidate(np.clip(unit, 0.0, 1.0), anchored, outcome, controls,
+                         float(reward(outcome, self.goal, start)))
 
     def refine(self, point: Candidate) -> Candidate:
         return self.sample_around(self.gauss_newton(point))

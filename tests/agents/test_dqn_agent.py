@@ -65,7 +65,7 @@ def test_it_plays_the_reference_construction_and_is_a_declared_trainer(fitted, l
     obs = start_context(agent, env)
     for _ in range(3):
         action = agent.act(obs)
-        parsed = check_action(env.unwrapped.task, capabilities, action)  # raises on another construction
+        parsed = check_action(env.unwrapped.description, capabilities, action)  # raises on another construction
         assert parsed.clipped == {}
         obs, reward, terminated, _, info = env.step(action)
         agent.observe(action, reward, info["outcome"], obs)

@@ -1,31 +1,16 @@
 """GFlowNet over constructions: valid masks, exact log-probabilities, and sampling proportional to exp(beta R)."""
-import gymnasium as gym
 import numpy as np
 import pytest
 import torch
 
-import phyplan_envs  # noqa: F401  (registers the envs)
-from phyplan_agents.phyplan.planning import ConstructionGFlowNet, ConstructionSpace, GFlowNetConfig, train_gflownet
-from phyplan_envs.actions import duplicate_tool
+from phyplan_agents.phyplan.planning import ConstructionGFlowNet, GFlowNetConfig, train_gflownet
+from phyplan_envs.description import ConstructionSpace
 
 torch.set_num_threads(1)
 
 
-@pytest.mark.parametrize("task, size", [("Launch", 19), ("Slide", 19 * 6), ("Bridge", 19 * 19 - 18)])
-def test_the_space_of_a_task_holds_its_valid_constructions(task, size):
-    description = gym.make(f"phyplan/{task}-v0").unwrapped.description
-    space = ConstructionSpace.of_task(description)
-    constructions = space.enumerate()
-    assert len(constructions) == size
-    n_slots = len(description.slots)
-    assert all(duplicate_tool(tuple(c[:n_slots].tolist())) is None for c in constructions)
-    if n_slots == 2:  # slot 2 may take anything but slot 1's tool; "empty" may repeat
-        valid = space.valid_options(np.array([[12, -1], [0, -1]]), 1)
-        assert not valid[0, 12] and valid[0].sum() == 18 and valid[1].all()
-
-
 def test_policy_samples_valid_constructions_and_its_probabilities_sum_to_one():
-    space = ConstructionSpace([4, 4, 3], distinct=[0, 1])
+    space = ConstructionSpace((4, 4, 3), n_slots=2)
     model = ConstructionGFlowNet(space, hidden=16)
     constructions, probabilities = model.distribution()
     assert probabilities.sum() == pytest.approx(1.0, abs=1e-5)
@@ -37,7 +22,7 @@ def test_policy_samples_valid_constructions_and_its_probabilities_sum_to_one():
 
 
 def _target_and_reward(seed: int):
-    space = ConstructionSpace([5, 5, 2], distinct=[0, 1])
+    space = ConstructionSpace((5, 5, 2), n_slots=2)
     constructions = space.enumerate()
     table = dict(zip(map(tuple, constructions), np.random.default_rng(seed).random(len(constructions))))
     beta = GFlowNetConfig().beta

@@ -77,7 +77,7 @@ def test_each_trial_adapts_the_gp_and_reoptimises_the_controls(fitted, launch_en
         policy_action = agent.policy(agent.goal)[0].double()
     first = agent.act(obs)
     np.testing.assert_allclose(agent.controls.unit_of(first), policy_action.numpy(), atol=1e-6)
-    check_action(env.unwrapped.task, capabilities, first)
+    check_action(env.unwrapped.description, capabilities, first)
     obs, reward, *_, info = env.step(first)
     agent.observe(first, reward, info["outcome"], obs)
     assert [gp.num_points for gp in agent.context_model.gps] == [51, 51]

@@ -10,7 +10,6 @@ from phyplan_agents import UnitSpec, get_agent, run_unit
 from phyplan_agents.eval import results
 from phyplan_agents.phyplan.agent import PhyPlanAgent, PhyPlanConvMCTSAgent, PhyPlanNoAdaptAgent
 from phyplan_agents.eval.protocol import check_action, check_agent
-from phyplan_envs.actions import duplicate_tool
 
 torch.set_num_threads(1)
 
@@ -24,7 +23,7 @@ def _play(agent, task: str, goal, trials: int = 5, rewards=None):
     actions = []
     for trial in range(trials):
         action = agent.act(obs)
-        check_action(env.unwrapped.task, check_agent(agent), action)
+        check_action(env.unwrapped.description, check_agent(agent), action)
         obs, reward, terminated, truncated, info = env.step(action)
         actions.append(action)
         agent.observe(action, reward if rewards is None else rewards[trial], info["outcome"], obs)
@@ -45,7 +44,7 @@ def test_phyplan_plays_a_context_through_the_harness_within_the_budget(tmp_path)
     assert 1 <= len(context["trials"]) <= 5
     assert context["reset_proxy_calls"] > 0  # the GFlowNet's construction searches and the candidates' plans
     for trial in context["trials"]:
-        assert duplicate_tool(tuple(trial["tools"][:1])) is None and not trial["invalid"]
+        assert trial["event"] != "invalid" and trial["invalid"] is None
 
 
 def test_trials_go_to_the_gflownet_candidates_and_feed_their_gps():

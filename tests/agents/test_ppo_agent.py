@@ -52,7 +52,7 @@ def test_first_trial_is_the_policy_mean_then_gp_ucb_picks_among_policy_samples(f
     played = [first]
     for _ in range(3):
         action = played[-1]
-        check_action(env.unwrapped.task, capabilities, action)  # raises on another construction
+        check_action(env.unwrapped.description, capabilities, action)  # raises on another construction
         obs, reward, terminated, _, info = env.step(action)
         agent.observe(action, reward, info["outcome"], obs)
         if terminated:  # a success ends the env's episode; the agent plays on in the same context

@@ -10,7 +10,6 @@ from baselines.random_agent import RandomAgent, RandomToolsAgent
 from phyplan_agents import UnitSpec, get_agent, run_unit
 from phyplan_agents.eval import results
 from phyplan_agents.eval.protocol import check_action, check_agent
-from phyplan_envs.actions import duplicate_tool
 
 
 def play(agent, env, seed, steps=20):
@@ -22,13 +21,13 @@ def play(agent, env, seed, steps=20):
 @pytest.mark.parametrize("task", phyplan_envs.TASK_NAMES)
 def test_random_plays_uniform_controls_on_the_reference_construction(task):
     env = gym.make(f"phyplan/{task}-v0")
-    task_object = env.unwrapped.task
+    description = env.unwrapped.description
     capabilities = check_agent(RandomAgent())
     actions = play(RandomAgent(), env, seed=0, steps=200)
     for action in actions:
-        assert check_action(task_object, capabilities, action).clipped == {}
+        assert check_action(description, capabilities, action).clipped == {}
         assert env.action_space.contains({"tools": action["tools"], "controls": action["controls"].astype(np.float32)})
-    used = list(env.unwrapped.description.controls_used_by(task_object.reference_construction[:len(task_object.slots)]))
+    used = list(description.layout.used_by(description.reference_construction))
     controls = np.array([a["controls"][used] for a in actions])
     low, high = env.action_space["controls"].low[used], env.action_space["controls"].high[used]
     # Uniform: each used control's mean near mid-range and its spread near (high - low) / sqrt(12).
@@ -49,9 +48,9 @@ def test_random_tools_draws_valid_constructions_uniformly():
     assert capabilities.chooses_tools
     actions = play(RandomToolsAgent(), env, seed=1, steps=3000)
     constructions = [tuple(a["tools"].tolist()) for a in actions]
-    assert all(duplicate_tool(c) is None for c in constructions)  # never one tool in two slots
+    assert all(env.unwrapped.description.constructions.is_valid(c) for c in constructions)  # never one tool in two slots
     for action in actions[:50]:
-        check_action(env.unwrapped.task, capabilities, action)
+        check_action(env.unwrapped.description, capabilities, action)
     first_slot = collections.Counter(c[0] for c in constructions)
     assert set(first_slot) == set(range(19))
     expected = len(constructions) / 19  # every option of a slot equally likely (up to the duplicate rule)

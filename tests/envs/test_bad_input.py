@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 import phyplan_envs
+from phyplan_envs.description import TrialStatus
 from phyplan_envs.physics import TrialSimulator
 from tests.support.actions import reference_action
 
@@ -68,7 +69,7 @@ def test_same_tool_twice_is_an_invalid_trial(bridge):
     assert value == 0.0 and not terminated
     assert "used in two slots" in info["invalid"]
     assert obs["trials_left"][0] == bridge.max_trials - 1
-    assert info["event"] == "invalid"
+    assert info["event"] is TrialStatus.INVALID and info["event"] == "invalid"
 
 
 def test_empty_slots_are_valid_and_do_nothing(bridge):
@@ -105,18 +106,18 @@ def test_unstable_simulation_is_flagged_and_env_stays_usable(monkeypatch):
 
     monkeypatch.setattr(TrialSimulator, "set_up", blow_up)
     _, value, _, _, info = env.step(action)
-    assert info["unstable"] and info["event"] == "unstable" and value == 0.0
+    assert info["event"] is TrialStatus.UNSTABLE and value == 0.0
     assert "mjWARN_BADQVEL" in info["warnings"]
     monkeypatch.setattr(TrialSimulator, "set_up", original)
     _, _, _, _, info = env.step(action)
-    assert not info["unstable"]
+    assert info["event"].has_outcome()
     np.testing.assert_array_equal(info["outcome"], healthy)
 
 
 def test_wrappers_reject_bad_input():
     from phyplan_envs.wrappers import DiscreteActions, HybridBox, ReferenceTools
     env = gym.make("phyplan/Launch-v0")
-    with pytest.raises(ValueError, match="not in"):
+    with pytest.raises(ValueError, match=r"construction\[0\] \(slot1\) = 25 is not an option"):
         ReferenceTools(env, construction=(25,))
     with pytest.raises(ValueError, match="'reference', 'any'"):
         DiscreteActions(env, n=4, construction="best")

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import phyplan_envs
-from phyplan_envs.env import reward
+from phyplan_envs.description import reward
 from phyplan_envs.analysis.oracle import ControlSearch, nearest_reward
 
 SOLVED = 0.9

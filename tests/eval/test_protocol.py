@@ -61,12 +61,12 @@ def test_check_agent_rejects_broken_declarations(agent, message):
 def test_control_only_agent_must_play_the_reference_construction(bridge):
     controls = ConstructionControls(bridge.description)
     action = controls.sample(np.random.default_rng(0))
-    assert check_action(bridge.task, ControlOnly.capabilities, action).construction == \
+    assert check_action(bridge.description, ControlOnly.capabilities, action).construction == \
         tuple(bridge.task.reference_construction)
     other = dict(action, tools=np.array([7, 0]))
     with pytest.raises(AgentProtocolError, match=r"chooses_tools=False.*reference construction.*returned tools \(7, 0\)"):
-        check_action(bridge.task, ControlOnly.capabilities, other)
-    assert check_action(bridge.task, AgentCapabilities(chooses_tools=True), other).construction == (7, 0)
+        check_action(bridge.description, ControlOnly.capabilities, other)
+    assert check_action(bridge.description, AgentCapabilities(chooses_tools=True), other).construction == (7, 0)
 
 
 @pytest.mark.parametrize("action, message", [
@@ -78,13 +78,13 @@ def test_control_only_agent_must_play_the_reference_construction(bridge):
 ])
 def test_malformed_actions_are_protocol_errors(bridge, action, message):
     with pytest.raises(AgentProtocolError, match=f"malformed action: .*{message}"):
-        check_action(bridge.task, AgentCapabilities(chooses_tools=True), action)
+        check_action(bridge.description, AgentCapabilities(chooses_tools=True), action)
 
 
 def test_construction_controls_cover_exactly_the_used_controls(bridge):
     description = bridge.description
     controls = ConstructionControls(description)
-    assert controls.indices == description.controls_used_by(description.reference_construction[:2])
+    assert controls.indices == description.layout.used_by(description.reference_construction)
     assert controls.names == tuple(description.controls[i].name for i in controls.indices)
     action = controls.action(controls.high)
     assert tuple(action["tools"]) == tuple(description.reference_construction)
@@ -98,14 +98,14 @@ def test_construction_controls_cover_exactly_the_used_controls(bridge):
 
 def test_construction_controls_reject_bad_input(bridge):
     description = bridge.description
-    with pytest.raises(ValueError, match=r"2 tool options and 0 material choices, got \(12,\)"):
+    with pytest.raises(ValueError, match=r"Bridge: construction must have shape \(2,\).*slot1, slot2.*\(12,\)"):
         ConstructionControls(description, (12,))
-    with pytest.raises(ValueError, match="unknown tool option 42"):
+    with pytest.raises(ValueError, match=r"construction\[0\] \(slot1\) = 42 is not an option \(0..18\)"):
         ConstructionControls(description, (42, 0))
     with pytest.raises(ValueError, match=r"expected 4 control values"):
         ConstructionControls(description).action(np.zeros(3))
     slide = gym.make("phyplan/Slide-v0").unwrapped.description
-    with pytest.raises(ValueError, match="table_friction index 6"):
+    with pytest.raises(ValueError, match=r"\(table_friction\) = 6 is not an option \(0..5\)"):
         ConstructionControls(slide, (12, 6))
 
 

@@ -5,8 +5,8 @@ construction's controls, and the GFlowNet over constructions.
   construction) and the GP-UCB term ``mu + beta^(1/2) sigma``;
 * :mod:`~phyplan_agents.phyplan.planning.mcts`: :func:`search_controls` (Algorithm 1, batched over several
   searches) with the presets of :class:`MCTSConfig`;
-* :mod:`~phyplan_agents.phyplan.planning.gflownet`: :class:`ConstructionSpace`, :class:`ConstructionGFlowNet`
-  and :func:`train_gflownet` (trajectory balance or flow matching).
+* :mod:`~phyplan_agents.phyplan.planning.gflownet`: :class:`ConstructionGFlowNet` over a task's
+  ``ConstructionSpace`` and :func:`train_gflownet` (trajectory balance or flow matching).
 
 The agents built from them are in :mod:`phyplan_agents.phyplan.agent`; see ``docs/phyplan.md``.
 """
@@ -20,10 +20,9 @@ hide_triton_without_gpu()
 # package, so that an agent pays it when it is built, not inside its first context's reasoning time.
 import torch._dynamo  # noqa: E402, F401
 
-from phyplan_agents.phyplan.planning.gflownet import ConstructionGFlowNet, ConstructionSpace, GFlowNetConfig, \
-    train_gflownet  # noqa: E402
+from phyplan_agents.phyplan.planning.gflownet import ConstructionGFlowNet, GFlowNetConfig, train_gflownet  # noqa: E402
 from phyplan_agents.phyplan.planning.gp import RewardCorrection, ResidualGP  # noqa: E402
 from phyplan_agents.phyplan.planning.mcts import MCTSConfig, SearchResult, search_controls  # noqa: E402
 
-__all__ = ["ConstructionGFlowNet", "ConstructionSpace", "GFlowNetConfig", "MCTSConfig", "RewardCorrection",
+__all__ = ["ConstructionGFlowNet", "GFlowNetConfig", "MCTSConfig", "RewardCorrection",
            "ResidualGP", "SearchResult", "search_controls", "train_gflownet"]

@@ -16,74 +16,15 @@ Trained so that ``P(x) ~ R'(x) = exp(beta R(x))``, with
 from __future__ import annotations
 
 import dataclasses
-import itertools
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from typing import Literal
 
 import numpy as np
 import torch
 
-from phyplan_envs.description import TaskDescription
+from phyplan_envs.description import ConstructionSpace
 
 UNDECIDED = -1  # the value of a position not decided yet in a partial construction
-
-
-class ConstructionSpace:
-    """The constructions of a task as sequences of options, one per position, decided in order.
-
-    :param option_counts: how many options each position has.
-    :param distinct: positions whose non-empty options (not 0) must all differ: the slots, since a
-        tool option is one physical tool.
-    """
-
-    def __init__(self, option_counts: Sequence[int], distinct: Sequence[int] = ()):
-        self.option_counts = tuple(int(n) for n in option_counts)
-        if not self.option_counts or min(self.option_counts) < 1:
-            raise ValueError(f"every position needs at least one option, got {option_counts}")
-        self.distinct = tuple(distinct)
-        self.width = max(self.option_counts)
-        self._offsets = np.cumsum((0,) + self.option_counts[:-1])
-
-    @classmethod
-    def of_task(cls, task: TaskDescription) -> ConstructionSpace:
-        """The ``tools`` entries of ``task``'s actions: a catalog option per slot, then each material choice."""
-        counts = [len(task.tool_catalog)] * len(task.slots) + [len(c.frictions) for c in task.material_choices]
-        return cls(counts, distinct=range(len(task.slots)))
-
-    @property
-    def n_positions(self) -> int:
-        return len(self.option_counts)
-
-    @property
-    def encoding_size(self) -> int:
-        return sum(self.option_counts)
-
-    def valid_options(self, partial: np.ndarray, position: int) -> np.ndarray:
-        """(N, width) bool: the options that may fill ``position`` of each partial construction (N, P)."""
-        valid = np.zeros((len(partial), self.width), dtype=bool)
-        valid[:, :self.option_counts[position]] = True
-        if position in self.distinct:
-            for earlier in (p for p in self.distinct if p < position):
-                taken = partial[:, earlier]
-                rows = np.flatnonzero(taken > 0)
-                valid[rows, taken[rows]] = False
-        return valid
-
-    def encode(self, partial: np.ndarray) -> torch.Tensor:
-        """(N, encoding_size): one-hot of each decided position's option."""
-        encoding = torch.zeros(len(partial), self.encoding_size)
-        rows, positions = np.nonzero(partial != UNDECIDED)
-        encoding[rows, self._offsets[positions] + partial[rows, positions]] = 1.0
-        return encoding
-
-    def enumerate(self) -> np.ndarray:
-        """Every valid construction, (M, P). (Every task's space is small: 343 at most.)"""
-        every = np.array(list(itertools.product(*(range(n) for n in self.option_counts))), dtype=np.int64)
-        return every[[self.is_valid(c) for c in every]]
-
-    def is_valid(self, construction: Sequence[int]) -> bool:
-        used = [construction[p] for p in self.distinct if construction[p] > 0]
-        return len(used) == len(set(used)) and all(0 <= o < n for o, n in zip(construction, self.option_counts))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -125,25 +66,34 @@ class GFlowNetConfig:
 
 
 class ConstructionGFlowNet(torch.nn.Module):
-    """The forward policy over a :class:`ConstructionSpace` and its log partition function.
+    """The forward policy over a task's constructions and its log partition function.
 
-    :param space: the constructions.
+    :param space: the constructions (``TaskDescription.constructions``).
     :param hidden: width of the MLP's two hidden layers.
     """
 
     def __init__(self, space: ConstructionSpace, hidden: int = 64):
         super().__init__()
         self.space = space
+        self._offsets = np.cumsum((0,) + space.option_counts[:-1])  # where each position's one-hot starts
+        self._encoding_size = sum(space.option_counts)
         self.net = torch.nn.Sequential(
-            torch.nn.Linear(space.encoding_size, hidden), torch.nn.LeakyReLU(),
+            torch.nn.Linear(self._encoding_size, hidden), torch.nn.LeakyReLU(),
             torch.nn.Linear(hidden, hidden), torch.nn.LeakyReLU(),
             torch.nn.Linear(hidden, space.width))
         self.log_z = torch.nn.Parameter(torch.zeros(()))
 
+    def encode(self, partial: np.ndarray) -> torch.Tensor:
+        """(N, sum of the option counts): one-hot of each decided position's option."""
+        encoding = torch.zeros(len(partial), self._encoding_size)
+        rows, positions = np.nonzero(partial != UNDECIDED)
+        encoding[rows, self._offsets[positions] + partial[rows, positions]] = 1.0
+        return encoding
+
     def logits(self, partial: np.ndarray, position: int) -> torch.Tensor:
         """(N, width) logits of the options for ``position``; -inf where an option is not valid."""
         valid = torch.as_tensor(self.space.valid_options(partial, position))
-        return self.net(self.space.encode(partial)).masked_fill(~valid, -torch.inf)
+        return self.net(self.encode(partial)).masked_fill(~valid, -torch.inf)
 
     @torch.no_grad()
     def sample(self, n: int, rng: np.random.Generator, exploration: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
@@ -169,7 +119,7 @@ class ConstructionGFlowNet(torch.nn.Module):
         step, position = np.arange(n_positions)[:, None, None], np.arange(n_positions)[None, None, :]
         states = np.where(position >= step, UNDECIDED, constructions[None])  # states[t]: the state before step t
         valid = np.concatenate([self.space.valid_options(states[t], t) for t in range(n_positions)])
-        logits = self.net(self.space.encode(states.reshape(-1, n_positions)))
+        logits = self.net(self.encode(states.reshape(-1, n_positions)))
         return list(logits.masked_fill(~torch.as_tensor(valid), -torch.inf).split(n))
 
     def log_prob(self, constructions: np.ndarray) -> torch.Tensor:

@@ -34,7 +34,6 @@ class ContextPlanner:
                  rng: np.random.Generator):
         self.task, self.proxy, self.goal, self.correction, self.rng = task, proxy, np.asarray(goal, float), correction, rng
         self._spaces: dict[Construction, ConstructionControls] = {}
-        self._template = np.array([0.5 * (c.low + c.high) for c in task.controls])  # unused controls: mid-range
 
     def controls_of(self, construction: Construction) -> ConstructionControls:
         """The controls ``construction`` uses (cached)."""
@@ -55,13 +54,12 @@ class ContextPlanner:
     def action(self, construction: Construction, unit: np.ndarray) -> Action:
         """The env action of ``construction`` with its used controls at ``unit`` (in [0, 1])."""
         space = self.controls_of(construction)
-        return space.action(space.low + np.asarray(unit, dtype=float) * (space.high - space.low))
+        return space.action(self.task.layout.from_unit(unit, space.indices))
 
     def unit_of(self, construction: Construction, action: Action) -> np.ndarray:
         """The used controls of ``action`` mapped to [0, 1]."""
-        space = self.controls_of(construction)
-        values = np.asarray(action["controls"], dtype=float)[list(space.indices)]
-        return (values - space.low) / (space.high - space.low)
+        indices = self.controls_of(construction).indices
+        return self.task.layout.to_unit(np.asarray(action["controls"], dtype=float)[list(indices)], indices)
 
     def record_trial(self, construction: Construction, action: Action, reward: float, plan: SearchResult) -> None:
         """Add a real trial of ``construction`` (its executed ``action`` and ``reward``) to its residual GP.
@@ -84,14 +82,16 @@ class ContextPlanner:
         spaces = [self.controls_of(c) for c in constructions]
         correction = self.correction if corrected else None
 
+        layout = self.task.layout
+
         def evaluate(owner: np.ndarray, unit: np.ndarray) -> np.ndarray:
-            controls = np.tile(self._template, (len(owner), 1))
+            controls = np.tile(layout.midpoint, (len(owner), 1))  # unused controls: mid-range
             terms = np.zeros(len(owner))
             for search in np.unique(owner):
                 rows = np.flatnonzero(owner == search)
                 space = spaces[search]
                 values = unit[rows, :space.dim]
-                controls[np.ix_(rows, space.indices)] = space.low + values * (space.high - space.low)
+                controls[np.ix_(rows, space.indices)] = layout.from_unit(values, space.indices)
                 if correction is not None:
                     terms[rows] = correction.ucb_terms(constructions[search], values)
             return self.proxy.rewards(tools_of[owner], controls, self.goal) + terms

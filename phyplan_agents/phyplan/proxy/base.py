@@ -9,7 +9,7 @@ import torch
 from phyplan_agents.phyplan.proxy.geometry import DTYPE
 from phyplan_agents.phyplan.proxy.skill_set import SkillSet
 from phyplan_envs.catalog import ToolKind
-from phyplan_envs.description import TaskDescription
+from phyplan_envs.description import TaskDescription, reward
 
 GRAVITY = 9.81
 KIND_CODES = {ToolKind.EMPTY: 0, ToolKind.WEDGE: 1, ToolKind.PENDULUM: 2, ToolKind.BRIDGE: 3}
@@ -39,9 +39,8 @@ class Proxy(abc.ABC):
         self.n_tools = len(description.slots) + len(description.material_choices)
         self.n_controls = len(description.controls)
         self.start = torch.tensor(description.object.start, dtype=DTYPE)
-        self._control_index = {name: i for i, name in enumerate(description.control_names)}
-        self._control_low = torch.tensor([c.low for c in description.controls], dtype=DTYPE)
-        self._control_high = torch.tensor([c.high for c in description.controls], dtype=DTYPE)
+        self._control_low = torch.tensor(description.layout.low, dtype=DTYPE)
+        self._control_high = torch.tensor(description.layout.high, dtype=DTYPE)
         catalog = sorted(description.tool_catalog, key=lambda v: v.option)
         self.tool_kind = torch.tensor([KIND_CODES[v.kind] for v in catalog])
         self.tool_restitution = torch.tensor([v.material.restitution for v in catalog], dtype=DTYPE)
@@ -61,7 +60,8 @@ class Proxy(abc.ABC):
         goal_t = None if goal is None else torch.tensor(np.array(goal, dtype=float), dtype=DTYPE).expand(len(tools_t), 2)
         with torch.no_grad():
             predicted = self._simulate(tools_t, controls_t, goal_t)
-            predicted = torch.where(self._invalid(tools_t)[:, None], self.start[:2], predicted)
+            invalid = torch.as_tensor(self.description.constructions.has_duplicate(tools_t.numpy()))
+            predicted = torch.where(invalid[:, None], self.start[:2], predicted)
         self.calls += 1
         self.evaluated += len(tools_t)
         return predicted.numpy()
@@ -70,8 +70,7 @@ class Proxy(abc.ABC):
         """Proxy reward ``1 - ||p - g|| / ||s0 - g||`` (N,) of each candidate for the goal (2,) or (N, 2)."""
         goal = np.broadcast_to(np.asarray(goal, dtype=float), (len(tools), 2))
         predicted = self.outcomes(tools, controls, goal)
-        start = self.start[:2].numpy()
-        return 1.0 - np.linalg.norm(predicted - goal, axis=1) / np.linalg.norm(start - goal, axis=1)
+        return reward(predicted, goal, self.start[:2].numpy())
 
     def reset_counters(self) -> None:
         self.calls = 0
@@ -84,7 +83,7 @@ class Proxy(abc.ABC):
 
     def control(self, controls: torch.Tensor, name: str) -> torch.Tensor:
         """The column of control ``name`` (e.g. ``"slot1_pendulum_plane"``)."""
-        return controls[:, self._control_index[name]]
+        return controls[:, self.description.layout.index(name)]
 
     def is_kind(self, tools: torch.Tensor, slot: int, kind: ToolKind) -> torch.Tensor:
         """(N,) whether slot ``slot`` (0-based) holds a tool of ``kind``."""
@@ -128,10 +127,3 @@ class Proxy(abc.ABC):
         if not bool(torch.isfinite(controls_t).all()):
             raise ValueError(f"{self.description.name}: controls must be finite")
         return tools_t, torch.minimum(torch.maximum(controls_t, self._control_low), self._control_high)
-
-    def _invalid(self, tools: torch.Tensor) -> torch.Tensor:
-        """(N,) constructions that use the same (non-empty) tool option in two slots."""
-        slots = tools[:, :len(self.description.slots)]
-        same = (slots[:, :, None] == slots[:, None, :]) & (slots[:, :, None] > 0)
-        same &= ~torch.eye(slots.shape[1], dtype=torch.bool)
-        return same.flatten(1).any(dim=1)
