@@ -15,8 +15,8 @@ import gymnasium as gym  # noqa: E402
 
 from phyplan_envs._version import __version__  # noqa: E402
 from phyplan_envs.catalog import TOOL_CATALOG, ToolKind, tool_variant  # noqa: E402
-from phyplan_envs.description import TaskDescription  # noqa: E402
-from phyplan_envs.env import PhyPlanEnv, reward  # noqa: E402
+from phyplan_envs.description import TaskDescription, reward  # noqa: E402
+from phyplan_envs.env import PhyPlanEnv  # noqa: E402
 from phyplan_envs.tasks import TASKS  # noqa: E402
 
 TASK_NAMES = tuple(TASKS)
