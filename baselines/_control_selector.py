@@ -7,6 +7,8 @@
   (goal) per trial: the "random (context, action, reward) samples" of PHYRE's DQN.
 * :class:`GPUCB`: the GP-UCB correction of ALGORITHMS.md section 3 (PhyPlan's own
   ``RewardCorrection``) around a reward model, for controls in [-1, 1].
+* :class:`SelectorConfig`, :class:`GPUCBSelectorConfig`: the config fields (and their checks) the
+  three configs share.
 * :class:`ModelCache`: trained models on disk per (agent, task, seed, config, samples), written
   atomically, so a rerun (more contexts, ``--force``, a refit after a crash) loads instead of training.
 * :class:`LearnedControlSelector`: their common base: ``fit`` spends at most the budget (or loads
@@ -20,7 +22,6 @@ import hashlib
 import json
 import math
 import os
-import tempfile
 import warnings
 from collections.abc import Callable
 from pathlib import Path
@@ -30,6 +31,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 
+from phyplan_envs.files import atomic_path, cache_dir
 from phyplan_envs.tasks import TASKS
 from phyplan_agents import Action, Agent, AgentCapabilities, ConstructionControls, EnvFactory, Observation, \
     TaskDescription
@@ -137,12 +139,46 @@ class GPUCB:
 
 
 def default_cache_dir() -> Path | None:
-    """``$PHYPLAN_MODEL_CACHE`` (``off`` disables caching), else ``$PHYPLAN_CACHE_DIR/models``,
-    else ``~/.cache/phyplan/models``."""
+    """``$PHYPLAN_MODEL_CACHE`` (``off`` disables caching), else ``models`` in phyplan's cache folder
+    (``$PHYPLAN_CACHE_DIR``, else ``~/.cache/phyplan``)."""
     setting = os.environ.get("PHYPLAN_MODEL_CACHE")
     if setting is not None:
         return None if setting.strip().lower() in ("", "off", "0", "none") else Path(setting).expanduser()
-    return Path(os.environ.get("PHYPLAN_CACHE_DIR", Path.home() / ".cache" / "phyplan")).expanduser() / "models"
+    return cache_dir() / "models"
+
+
+@dataclasses.dataclass
+class SelectorConfig:
+    """The config fields every learned control selector has; a subclass's ``__post_init__`` calls
+    ``super().__post_init__()`` and then checks its own fields (:func:`check_numbers`)."""
+
+    cache_dir: str | Path | None = dataclasses.field(default_factory=default_cache_dir)
+    """trained models are cached here per (task, seed, config); None: no cache"""
+
+    def __post_init__(self):
+        pass  # nothing to check: any path (or None) will do
+
+
+@dataclasses.dataclass
+class GPUCBSelectorConfig(SelectorConfig):
+    """:class:`SelectorConfig` plus the in-context choice of DQN and PPO: the best of ``candidates``
+    controls by the model's reward plus the :class:`GPUCB` bonus."""
+
+    reward_floor: float = -1.0
+    """rewards are raised to at least this before the model (and the GP) see them: the far misses of some
+    tasks (rewards of -5 and below) would otherwise dominate the training loss, far from where the best
+    actions are"""
+    candidates: int = 1000
+    """controls scored per trial (the paper's best-of-1000)"""
+    ucb_beta_sqrt: float = 0.5
+    """GP-UCB exploration weight beta^(1/2) on the GP's standard deviation"""
+    gp_iterations: int = 40
+    """Adam steps of the GP's hyperparameter fit after each trial (PhyPlan's default)"""
+
+    def __post_init__(self):
+        super().__post_init__()
+        check_numbers(self, positive=("candidates",), non_negative=("ucb_beta_sqrt", "gp_iterations"))
+        check_reward_floor(self)
 
 
 class ModelCache:
@@ -168,21 +204,15 @@ class ModelCache:
     def write(path: Path | None, write_to: Callable[[Path], None]) -> None:
         """Write a model with ``write_to(temporary_path)``, then move it into place atomically, so
         a reader never sees half a file (two processes fitting the same model just race to it).
-        The cache only saves time: a folder that cannot be written is a warning, not a failed fit."""
+        The cache only saves time: a model that cannot be written (a folder that cannot be created,
+        a full disk) is a warning, not a failed fit."""
         if path is None:
             return
         try:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            descriptor, temporary = tempfile.mkstemp(dir=path.parent, prefix=path.stem + ".", suffix=path.suffix)
-            os.close(descriptor)
+            with atomic_path(path) as temporary:
+                write_to(temporary)
         except OSError as error:
             warnings.warn(f"not caching the trained model: {error}", stacklevel=2)
-            return
-        try:
-            write_to(Path(temporary))
-            os.replace(temporary, path)
-        finally:
-            Path(temporary).unlink(missing_ok=True)  # gone after a successful replace
 
 
 def fingerprint_of(config: Any, samples: int, version: int = 1, task: dict[str, Any] | None = None) -> dict[str, Any]:

@@ -14,11 +14,7 @@ import gpytorch
 import numpy as np
 import torch
 
-from phyplan_agents.phyplan.planning.gp import MaternGP
-
-# Cholesky up to this many points: gpytorch's default (800) switches to approximate conjugate
-# gradients, which are slower and noisier than an exact solve at the sizes used here (<= a few 1000).
-_MAX_CHOLESKY_SIZE = 10_000
+from phyplan_agents.phyplan.planning.gp import MaternGP, fit_map
 
 
 # Weak priors for standardised targets and inputs of order one (controls in [-1, 1]); they matter
@@ -54,21 +50,9 @@ class ExactGP:
             raise ValueError(f"iterations must be >= 0, got {iterations!r}")
         spread = float(y.std()) if len(y) > 1 else 0.0
         gp = cls(x, y, y_offset=float(y.mean()), y_scale=spread if spread > 1e-9 else 1.0)
-        gp._optimise(iterations, learning_rate)
+        fit_map(gp._model, iterations, learning_rate)
+        gp._freeze()
         return gp
-
-    def _optimise(self, iterations: int, learning_rate: float) -> None:
-        model, likelihood = self._model, self._likelihood
-        model.train()
-        objective = gpytorch.mlls.ExactMarginalLogLikelihood(likelihood, model)
-        optimiser = torch.optim.Adam(model.parameters(), lr=learning_rate)  # the likelihood's are the model's
-        with gpytorch.settings.max_cholesky_size(_MAX_CHOLESKY_SIZE):
-            for _ in range(iterations):
-                optimiser.zero_grad()
-                loss = -objective(model(*model.train_inputs), model.train_targets)
-                loss.backward()
-                optimiser.step()
-        self._freeze()
 
     def _freeze(self) -> None:
         """Fix the hyperparameters and precompute the posterior: ``K + noise I = L L^T`` and

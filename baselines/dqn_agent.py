@@ -24,13 +24,17 @@ import numpy as np
 import torch
 from torch import nn
 
-from baselines._control_selector import (GPUCB, LearnedControlSelector, check_numbers, check_reward_floor,
-                                         collect_random_samples, context_features, default_cache_dir)
+from baselines._control_selector import (GPUCB, GPUCBSelectorConfig, LearnedControlSelector, check_numbers,
+                                         collect_random_samples, context_features)
 from phyplan_agents import Action, EnvFactory, Observation, TaskDescription
 
 
 @dataclasses.dataclass
-class DQNConfig:
+class DQNConfig(GPUCBSelectorConfig):
+    """DQN's hyperparameters, after the shared ``cache_dir``, ``reward_floor``, ``candidates`` (random
+    controls scored per trial), ``ucb_beta_sqrt`` and ``gp_iterations`` (the residual GP's) of
+    :class:`GPUCBSelectorConfig`."""
+
     real_samples: int = 1000
     """random real trials (context, action, reward) Q is trained on (the paper's 1000); the fit budget caps it"""
     hidden_size: int = 256
@@ -41,23 +45,10 @@ class DQNConfig:
     """samples per Adam step"""
     learning_rate: float = 1e-3
     """Adam's learning rate"""
-    reward_floor: float = -1.0
-    """rewards are raised to at least this before Q (and the GP) see them: the far misses of some tasks
-    (rewards of -5 and below) would otherwise dominate the squared error, far from where the best actions are"""
-    candidates: int = 1000
-    """random controls scored per trial (the paper's 1000)"""
-    ucb_beta_sqrt: float = 0.5
-    """GP-UCB exploration weight beta^(1/2) (ALGORITHMS.md section 3)"""
-    gp_iterations: int = 40
-    """Adam steps of the residual GP's hyperparameter fit after each trial (PhyPlan's default)"""
-    cache_dir: str | Path | None = dataclasses.field(default_factory=default_cache_dir)
-    """trained Q networks are cached here per (task, seed, config); None: no cache"""
 
     def __post_init__(self):
-        check_numbers(self, positive=("real_samples", "hidden_size", "train_steps", "batch_size", "learning_rate",
-                                      "candidates"),
-                      non_negative=("ucb_beta_sqrt", "gp_iterations"))
-        check_reward_floor(self)
+        super().__post_init__()
+        check_numbers(self, positive=("real_samples", "hidden_size", "train_steps", "batch_size", "learning_rate"))
 
 
 class QNetwork(nn.Module):

@@ -29,8 +29,8 @@ import numpy as np
 import torch
 from torch import nn
 
-from baselines._control_selector import (LearnedControlSelector, RealSamples, check_numbers, collect_random_samples,
-                                         context_features, default_cache_dir)
+from baselines._control_selector import (LearnedControlSelector, RealSamples, SelectorConfig, check_numbers,
+                                         collect_random_samples, context_features)
 from baselines._gp import ExactGP
 from phyplan_agents import Action, EnvFactory, Observation, TaskDescription
 
@@ -39,7 +39,9 @@ _DISTANCE_EPSILON = 1e-9
 
 
 @dataclasses.dataclass
-class MBPOConfig:
+class MBPOConfig(SelectorConfig):
+    """MBPO's hyperparameters, after the shared ``cache_dir`` of :class:`SelectorConfig`."""
+
     real_samples: int = 1000
     """random real trials the outcome GP is fitted on (the paper gives no figure; DQN's 1000); the fit budget caps it"""
     gp_iterations: int = 50
@@ -59,10 +61,9 @@ class MBPOConfig:
     """Adam steps re-optimising a context's controls after each of its trials"""
     adapt_learning_rate: float = 0.05
     """Adam learning rate of that re-optimisation (on the controls' pre-tanh values)"""
-    cache_dir: str | Path | None = dataclasses.field(default_factory=default_cache_dir)
-    """trained GPs and policies are cached here per (task, seed, config); None: no cache"""
 
     def __post_init__(self):
+        super().__post_init__()
         check_numbers(self, positive=("real_samples", "gp_fit_points", "hidden_size", "policy_steps",
                                       "policy_batch_size", "policy_learning_rate", "adapt_learning_rate"),
                       non_negative=("gp_iterations", "adapt_steps"))  # zero steps: keep the initial values

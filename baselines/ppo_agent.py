@@ -27,14 +27,18 @@ import torch
 from gymnasium.wrappers import FilterObservation, FlattenObservation, RescaleAction, TransformReward
 from stable_baselines3 import PPO
 
-from baselines._control_selector import (GPUCB, LearnedControlSelector, check_numbers, check_reward_floor,
-                                         context_features, default_cache_dir)
+from baselines._control_selector import (GPUCB, GPUCBSelectorConfig, LearnedControlSelector, check_numbers,
+                                         context_features)
 from phyplan_agents import Action, EnvFactory, Observation, TaskDescription
 from phyplan_envs.wrappers import ReferenceTools
 
 
 @dataclasses.dataclass
-class PPOConfig:
+class PPOConfig(GPUCBSelectorConfig):
+    """PPO's hyperparameters, after the shared ``cache_dir``, ``reward_floor``, ``candidates`` (policy
+    samples scored per trial after the first), ``ucb_beta_sqrt`` and ``gp_iterations`` (the reward GP's)
+    of :class:`GPUCBSelectorConfig`."""
+
     total_timesteps: int = 1000
     """SB3 timesteps of training, one real trial each (the paper trains PPO "similarly to DQN": 1000);
     the fit budget caps it, and it is rounded down to whole rollouts so PPO never overruns the budget"""
@@ -48,23 +52,11 @@ class PPOConfig:
     """Adam's learning rate (SB3's default)"""
     hidden_size: int = 64
     """width of the policy's and the value function's two hidden layers (SB3's default)"""
-    reward_floor: float = -1.0
-    """rewards are raised to at least this for training and for the GP: far misses (rewards of -5 and
-    below on some tasks) would otherwise dominate the advantages"""
-    candidates: int = 1000
-    """policy samples scored per trial after the first (the paper's best-of-1000)"""
-    ucb_beta_sqrt: float = 0.5
-    """GP-UCB exploration weight beta^(1/2) (ALGORITHMS.md section 3)"""
-    gp_iterations: int = 40
-    """Adam steps of the reward GP's hyperparameter fit after each trial (PhyPlan's default)"""
-    cache_dir: str | Path | None = dataclasses.field(default_factory=default_cache_dir)
-    """trained policies are cached here per (task, seed, config); None: no cache"""
 
     def __post_init__(self):
+        super().__post_init__()
         check_numbers(self, positive=("total_timesteps", "rollout_steps", "minibatch_size", "epochs", "learning_rate",
-                                      "hidden_size", "candidates"),
-                      non_negative=("ucb_beta_sqrt", "gp_iterations"))
-        check_reward_floor(self)
+                                      "hidden_size"))
 
     @property
     def real_samples(self) -> int:

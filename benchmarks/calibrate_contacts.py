@@ -26,7 +26,6 @@ import json
 import math
 import os
 import sys
-import tempfile
 import time
 from pathlib import Path
 from types import ModuleType
@@ -35,6 +34,8 @@ from typing import Any, Callable, Sequence
 import mujoco
 import numpy as np
 from dm_control import mjcf
+
+from phyplan_envs.files import atomic_write
 
 REPO = Path(__file__).resolve().parents[1]
 JSON_PATH = REPO / "phyplan_envs" / "data" / "contact_calibration.json"
@@ -307,19 +308,6 @@ def slide_grid(pair_for: Callable[[float, float], dict[str, Any]], options: dict
             for speed in SLIDE_SPEEDS:
                 results[(restitution, friction, speed)] = rig.slide(speed)
     return results
-
-
-# --- atomic output -----------------------------------------------------------------------------------
-def write_atomically(path: Path, text: str) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(handle, "w") as stream:
-            stream.write(text)
-        os.replace(temporary, path)
-    except BaseException:
-        os.unlink(temporary)
-        raise
 
 
 def load_contacts_module() -> ModuleType:
@@ -682,7 +670,7 @@ def main() -> None:
         fit_errors.append(float(np.abs(fit_rig.restitutions(FIT_SPEEDS) - target).max()))
         dampings.append(damping)
         log(f"  e = {target:.2f}: damping {damping:8.2f}, max error {fit_errors[-1]:.3f}")
-    write_atomically(JSON_PATH, calibration_json(dampings, fit_errors))
+    atomic_write(JSON_PATH, calibration_json(dampings, fit_errors))
     log(f"wrote {JSON_PATH.relative_to(REPO)}")
 
     contacts = load_contacts_module()
@@ -741,8 +729,8 @@ def main() -> None:
             f"lift {1000 * r.max_lift:.2f} mm, creep {1000 * r.creep_speed:.3f} mm/s")
 
     runtime = time.time() - started
-    write_atomically(DOC_PATH, calibration_markdown(checks, interpolation, friction_oblique, rest, puck_rest, slides,
-                                                    study, timestep_study, integrators, friction_rows, runtime))
+    atomic_write(DOC_PATH, calibration_markdown(checks, interpolation, friction_oblique, rest, puck_rest, slides,
+                                                study, timestep_study, integrators, friction_rows, runtime))
     log(f"wrote {DOC_PATH.relative_to(REPO)} ({runtime:.0f} s)")
     failures = [c.target for c in checks if c.max_error > RESTITUTION_TOLERANCE]
     failures += [k for k, s in slides.items() if abs(s.distance_ratio - 1) > SLIDE_TOLERANCE]

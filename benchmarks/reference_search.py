@@ -25,6 +25,7 @@ import numpy as np
 import phyplan_envs
 from phyplan_envs.actions import duplicate_tool
 from phyplan_envs.analysis.oracle import ControlSearch
+from phyplan_envs.files import atomic_write
 
 
 GOOD_ENOUGH = 0.98  # a goal's search stops once it reaches this reward: it cannot rank constructions further
@@ -113,23 +114,16 @@ def write_report(results: list[dict], path: str) -> None:
             final = result["final"].get(construction)
             lines.append(f"| `{construction}` | {describe_construction(task, construction)} | {value:.3f} | "
                          f"{'' if final is None else f'{final:.3f}'} |")
-    tmp = f"{path}.tmp"
-    with open(tmp, "w") as handle:
-        handle.write("\n".join(lines) + "\n")
-    os.replace(tmp, path)
+    atomic_write(path, "\n".join(lines) + "\n")
 
 
 def save_result(result: dict, directory: str) -> None:
     """One task's search result as JSON, written atomically, so an interrupted search keeps it."""
-    os.makedirs(directory, exist_ok=True)
     encoded = {"task": result["task"], "reference": list(result["reference"]),
                "final": [[list(k), v] for k, v in result["final"].items()],
                "screen": [[list(k), v] for k, v in result["screen"].items()], "seconds": result["seconds"],
                "settings": result["settings"]}
-    path = os.path.join(directory, f"{result['task']}.json")
-    with open(f"{path}.tmp", "w") as handle:
-        json.dump(encoded, handle)
-    os.replace(f"{path}.tmp", path)
+    atomic_write(os.path.join(directory, f"{result['task']}.json"), json.dumps(encoded))
 
 
 def load_results(directory: str) -> list[dict]:

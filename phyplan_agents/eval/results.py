@@ -8,7 +8,7 @@ While a unit runs, every finished context is written at once to
 ``<root>/<split>/<agent>/<task>/seed<k>.partial/context<i>.json`` (and the fit runs to
 ``fits.json`` there), so an interrupted run resumes at the next context. When all contexts are done
 they are assembled into the unit file and the partial folder is removed. Every file is written
-atomically (a temporary file, then ``os.replace``): a reader never sees half a file.
+atomically (:func:`phyplan_envs.files.atomic_write`): a reader never sees half a file.
 """
 from __future__ import annotations
 
@@ -16,11 +16,12 @@ import json
 import math
 import os
 import shutil
-import tempfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from phyplan_envs.files import atomic_write
 
 #: Bump when the layout of a result file changes.
 SCHEMA_VERSION = 1
@@ -54,17 +55,7 @@ def _to_json(value: Any) -> Any:
 
 def write_json_atomic(path: Path, data: Any) -> None:
     """Write ``data`` as JSON to ``path`` so that the file is either the old one or the whole new one."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    descriptor, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(descriptor, "w") as file:
-            json.dump(data, file, indent=1, default=_to_json, allow_nan=True)
-            file.flush()
-            os.fsync(file.fileno())
-        os.replace(temporary, path)
-    except BaseException:
-        os.unlink(temporary)
-        raise
+    atomic_write(path, json.dumps(data, indent=1, default=_to_json, allow_nan=True))
 
 
 def read_json(path: Path) -> Any:

@@ -21,6 +21,9 @@ import torch
 
 #: Smallest residual scale: below it a residual is within the reward's numerical noise.
 MIN_RESIDUAL_SCALE = 1e-2
+# Cholesky up to this many points: gpytorch's default (800) switches to approximate conjugate
+# gradients, which are slower and noisier than an exact solve at the sizes used (<= a few 1000).
+_MAX_CHOLESKY_SIZE = 10_000
 
 
 class MaternGP(gpytorch.models.ExactGP):
@@ -42,6 +45,22 @@ class MaternGP(gpytorch.models.ExactGP):
 
     def forward(self, x: torch.Tensor) -> gpytorch.distributions.MultivariateNormal:
         return gpytorch.distributions.MultivariateNormal(self.mean_module(x), self.covar_module(x))
+
+
+def fit_map(model: gpytorch.models.ExactGP, iterations: int, learning_rate: float) -> None:
+    """Fit an exact GP's hyperparameters (its likelihood's included) to its training data by
+    ``iterations`` Adam steps on the log posterior (marginal likelihood plus the priors), then put it
+    in evaluation mode."""
+    model.train()
+    objective = gpytorch.mlls.ExactMarginalLogLikelihood(model.likelihood, model)
+    optimiser = torch.optim.Adam(model.parameters(), lr=learning_rate)  # the likelihood is a submodule
+    with gpytorch.settings.max_cholesky_size(_MAX_CHOLESKY_SIZE):
+        for _ in range(iterations):
+            optimiser.zero_grad()
+            loss = -objective(model(*model.train_inputs), model.train_targets)
+            loss.backward()
+            optimiser.step()
+    model.eval()
 
 
 # Residuals on the unit cube: a lengthscale of ~0.1-0.2 of a control's range (rewards are sensitive:
@@ -71,19 +90,7 @@ class ResidualGP:
             noise_prior=gpytorch.priors.GammaPrior(1.1, 20.0), noise_constraint=gpytorch.constraints.GreaterThan(1e-5))
         self._model = MaternGP(x_t, (y_t - self.offset) / self.scale, self._likelihood,
                                RESIDUAL_LENGTHSCALE_PRIOR, RESIDUAL_OUTPUTSCALE_PRIOR).double()
-        self._optimise(iterations, learning_rate)
-
-    def _optimise(self, iterations: int, learning_rate: float) -> None:
-        model = self._model
-        model.train()
-        objective = gpytorch.mlls.ExactMarginalLogLikelihood(self._likelihood, model)
-        optimiser = torch.optim.Adam(model.parameters(), lr=learning_rate)  # the likelihood is a submodule
-        for _ in range(iterations):
-            optimiser.zero_grad()
-            loss = -objective(model(*model.train_inputs), model.train_targets)
-            loss.backward()
-            optimiser.step()
-        model.eval()
+        fit_map(self._model, iterations, learning_rate)
 
     def predict(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Posterior mean and standard deviation of the residual (not of a noisy observation) at ``x`` (m, d)."""

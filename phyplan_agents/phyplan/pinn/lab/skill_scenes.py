@@ -23,8 +23,8 @@ strike    a pendulum bob striking a ball on a frictionless pillar / a puck on a 
 from __future__ import annotations
 
 import argparse
+import io
 import math
-import os
 from collections.abc import Callable
 from pathlib import Path
 
@@ -33,7 +33,7 @@ import numpy as np
 from dm_control import mjcf
 
 from phyplan_agents.phyplan.pinn.skill_models import slide_spec, swing_spec, throw_spec
-from phyplan_envs import catalog, contacts
+from phyplan_envs import catalog, contacts, files
 from phyplan_envs.catalog import Material
 from phyplan_envs.tasks import TASKS
 from phyplan_envs.tools import (BOB_HALF_SIZE, PENDULUM_LENGTH, ToolControls, add_geom, build_tool, place_as_striker,
@@ -42,7 +42,6 @@ from phyplan_envs.tools import (BOB_HALF_SIZE, PENDULUM_LENGTH, ToolControls, ad
 BALL = TASKS["Launch"].object
 PUCK = TASKS["Slide"].object
 SAMPLE_PERIOD = 0.005  # s between recorded samples of a trajectory
-DEFAULT_CACHE_DIR = Path(os.environ.get("PHYPLAN_CACHE_DIR", Path.home() / ".cache" / "phyplan")) / "skill_lab"
 
 
 class Lab:
@@ -364,13 +363,19 @@ RECORDERS: dict[str, Callable[[], dict[str, np.ndarray]]] = {
 }
 
 
-def load_dataset(name: str, cache_dir: Path = DEFAULT_CACHE_DIR, refresh: bool = False) -> dict[str, np.ndarray]:
-    """The dataset ``name`` from the cache, recording it first if it is missing (or ``refresh``)."""
-    path = Path(cache_dir) / f"{name}.npz"
+def default_cache_dir() -> Path:
+    """Where the skill-lab datasets are kept: ``skill_lab`` in phyplan's cache folder."""
+    return files.cache_dir() / "skill_lab"
+
+
+def load_dataset(name: str, cache_dir: Path | None = None, refresh: bool = False) -> dict[str, np.ndarray]:
+    """The dataset ``name`` from the cache (default: :func:`default_cache_dir`), recording it first if it
+    is missing (or ``refresh``)."""
+    path = Path(cache_dir or default_cache_dir()) / f"{name}.npz"
     if refresh or not path.exists():
-        data = RECORDERS[name]()
-        path.parent.mkdir(parents=True, exist_ok=True)
-        np.savez(path, **data)
+        archive = io.BytesIO()
+        np.savez(archive, **RECORDERS[name]())
+        files.atomic_write(path, archive.getvalue())  # an interrupted recording leaves no truncated archive
     with np.load(path) as archive:
         return dict(archive)
 
@@ -378,7 +383,7 @@ def load_dataset(name: str, cache_dir: Path = DEFAULT_CACHE_DIR, refresh: bool =
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--skill", choices=[*RECORDERS, "all"], default="all")
-    parser.add_argument("--cache-dir", type=Path, default=DEFAULT_CACHE_DIR)
+    parser.add_argument("--cache-dir", type=Path, default=default_cache_dir())
     args = parser.parse_args(argv)
     for name in RECORDERS if args.skill == "all" else [args.skill]:
         data = load_dataset(name, args.cache_dir, refresh=True)

@@ -69,7 +69,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--skill", choices=[*PINN_SKILLS, "collision", "all"], default="all")
     parser.add_argument("--steps", type=int, default=TrainingConfig.steps, help="optimisation steps per PINN")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--cache-dir", type=Path, default=skill_scenes.DEFAULT_CACHE_DIR,
+    parser.add_argument("--cache-dir", type=Path, default=skill_scenes.default_cache_dir(),
                         help="skill-lab datasets (recorded there when missing)")
     parser.add_argument("--out-dir", type=Path, default=WEIGHTS_DIR, help="where the weights are written")
     parser.add_argument("--threads", type=int, default=1, help="torch CPU threads")
