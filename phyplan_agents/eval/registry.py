@@ -75,12 +75,12 @@ register("random", "baselines.random_agent:RandomAgent", paper_name="Random",
          summary="uniform random controls on the task's reference construction")
 register("random-tools", "baselines.random_agent:RandomToolsAgent",
          summary="a uniformly random valid construction and uniform random controls each trial")
-register("llm", "baselines.llm_agent:LLMAgent", paper_name="LLM", requires=("openai",),
-         availability="baselines.llm_agent:endpoint_availability",
+register("llm", "baselines.llm.agent:LLMAgent", paper_name="LLM", requires=("openai",),
+         availability="baselines.llm.config:endpoint_availability",
          summary="an OpenAI-compatible chat model proposes the controls of the reference construction "
                  "from the task description and per-trial miss feedback")
-register("llm-tools", "baselines.llm_agent:LLMToolsAgent", requires=("openai",),
-         availability="baselines.llm_agent:endpoint_availability",
+register("llm-tools", "baselines.llm.agent:LLMToolsAgent", requires=("openai",),
+         availability="baselines.llm.config:endpoint_availability",
          summary="the LLM baseline that also chooses the construction (tools per slot, material choices)")
 # The learning control selectors train on random real trials. Their configs default to the paper's
 # 1000 real samples; the registry's budget of 200 keeps the quick leaderboard to a few minutes

@@ -5,13 +5,17 @@ plays real Launch trials. Nothing leaves the machine.
 """
 import json
 import math
+import socket
 import time
 
 import gymnasium as gym
 import numpy as np
 import pytest
 
-from baselines.llm_agent import LLMAgent, LLMConfig, LLMEndpointError, LLMToolsAgent, miss_report
+from baselines.llm.agent import LLMAgent, LLMToolsAgent
+from baselines.llm.client import LLMEndpointError
+from baselines.llm.config import LLMConfig
+from baselines.llm.prompt import miss_report
 from tests.support.fake_chat_server import FakeChatServer, http_error, raw, reply, slow
 from phyplan_agents import UnitSpec, run_unit
 from phyplan_agents.eval.harness import agent_seed
@@ -163,23 +167,93 @@ def test_slow_reply_times_out_and_is_retried(launch_env, tmp_path):
     assert transcript(agent)["trials"][0]["requests"][0]["error"] == "timed out after 0.3 s"
 
 
-def test_endpoint_that_keeps_failing_falls_back(launch_env, tmp_path):
-    with FakeChatServer(default=lambda body: http_error(500)) as server:
-        agent = LLMAgent(test_config(server, tmp_path, max_retries=1))
-        (action, reward, _), = play(agent, launch_env, trials=1)
-    assert len(server.requests) == 2  # the first try and one retry
-    assert action["tools"].tolist() == [12] and math.isfinite(reward)
-    assert transcript(agent)["trials"][0]["fallback"] == \
-        "the endpoint failed 2 time(s) in a row; last: HTTP 500: scripted HTTP 500"
-
-
 def test_trial_deadline_bounds_a_hanging_endpoint(launch_env, tmp_path):
-    with FakeChatServer(default=lambda body: slow(3.0, GOOD.content)) as server:
+    with FakeChatServer([GOOD], default=lambda body: slow(3.0, GOOD.content)) as server:
         agent = LLMAgent(test_config(server, tmp_path, timeout=5.0, act_deadline_s=0.4))
         started = time.monotonic()
+        play(agent, launch_env, trials=2)  # the first trial is answered, the second hangs
+    assert time.monotonic() - started < 2.5  # without the deadline: 3 requests of 3 s
+    assert "timed out after 0.4 s" in transcript(agent)["trials"][1]["fallback"]
+
+
+def test_a_context_whose_every_request_fails_is_a_failed_context(launch_env, tmp_path):
+    with FakeChatServer(default=lambda body: http_error(500)) as server:
+        agent = LLMAgent(test_config(server, tmp_path, max_retries=1))
+        with pytest.raises(LLMEndpointError, match=f"every request to the LLM endpoint {server.url} failed in this "
+                                                   r"context \(2 of 2; .*last: HTTP 500: scripted HTTP 500\)"):
+            play(agent, launch_env, trials=1)
+    assert len(server.requests) == 2  # the first try and one retry, then no random action is played
+    assert agent.diagnostics() == {"fallbacks": 0, "requests": 2, "failed_requests": 2, "reply_errors": 0,
+                                   "transcript": str(agent.transcript_path)}
+    record = transcript(agent)["trials"][0]
+    assert record["fallback"] is None and "every request" in record["error"]
+
+
+def test_fallbacks_after_the_endpoint_answered_are_counted(launch_env, tmp_path):
+    with FakeChatServer([GOOD], default=lambda body: http_error(503)) as server:
+        agent = LLMAgent(test_config(server, tmp_path, max_retries=1))
+        (first, _, _), (second, reward, _) = play(agent, launch_env, trials=2)
+    np.testing.assert_allclose(first["controls"][[1, 2]], [-0.99, 0.9])
+    assert second["tools"].tolist() == [12] and math.isfinite(reward)  # the random fallback was played
+    assert agent.diagnostics() == {"fallbacks": 1, "requests": 3, "failed_requests": 2, "reply_errors": 0,
+                                   "transcript": str(agent.transcript_path)}
+    assert transcript(agent)["trials"][1]["fallback"] == \
+        "the endpoint failed 2 time(s) in a row; last: HTTP 503: scripted HTTP 503"
+
+
+def test_diagnostics_are_per_context(launch_env, tmp_path):
+    with FakeChatServer([reply("no JSON here"), GOOD, GOOD]) as server:
+        agent = LLMAgent(test_config(server, tmp_path))
         play(agent, launch_env, trials=1)
-    assert time.monotonic() - started < 2.0
-    assert "timed out after 0.4 s" in transcript(agent)["trials"][0]["fallback"]
+        first = agent.diagnostics()
+        play(agent, launch_env, trials=1, seed=SEED + 1)
+    assert (first["reply_errors"], first["requests"]) == (1, 2)
+    assert agent.diagnostics() == {"fallbacks": 0, "requests": 1, "failed_requests": 0, "reply_errors": 0,
+                                   "transcript": str(tmp_path / "llm" / "Launch" / f"{SEED + 1}.json")}
+
+
+def dead_port_url() -> str:
+    """The base URL of a loopback port nothing listens on (bound, then released)."""
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    return f"http://127.0.0.1:{port}/v1"
+
+
+def test_a_dead_port_fails_the_context_naming_the_endpoint(launch_env, tmp_path):
+    url = dead_port_url()
+    agent = LLMAgent(LLMConfig(model="test-model", base_url=url, max_retries=1, retry_backoff_s=0.01))
+    with pytest.raises(LLMEndpointError, match=f"every request to the LLM endpoint {url} failed.*connection "
+                                               "failed: .*[Cc]onnection refused"):
+        play(agent, launch_env, trials=1)
+    assert agent.diagnostics()["failed_requests"] == agent.diagnostics()["requests"] == 2
+
+
+def test_the_harness_records_a_dead_endpoint_as_failed_contexts(tmp_path, monkeypatch):
+    """The reported bug: with OPENAI_BASE_URL at a dead port every trial fell back to random and the unit
+    reported no failure, with random's regret."""
+    url = dead_port_url()
+    monkeypatch.setenv("OPENAI_BASE_URL", url)
+    monkeypatch.setenv("PHYPLAN_LLM_MODEL", "test-model")
+    monkeypatch.setenv("PHYPLAN_LLM_RETRY_BACKOFF_S", "0.01")
+    unit = UnitSpec(agent="llm", entry_point="baselines.llm.agent:LLMAgent", task="Launch", contexts=2, trials=2,
+                    trial_timeout_s=30.0, fit_timeout_s=60.0, results_root=str(tmp_path / "results"))
+    result = json.loads(run_unit(unit).read_text())
+    assert [context["status"] for context in result["contexts"]] == ["failed", "failed"]
+    for context in result["contexts"]:
+        assert f"every request to the LLM endpoint {url} failed" in context["error"]
+        assert context["trials"] == []  # no random action was played in the LLM's name
+
+
+def test_transcripts_are_only_written_where_asked(launch_env, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    with FakeChatServer(default=lambda body: GOOD) as server:
+        unsaved = LLMAgent(test_config(server, tmp_path, transcript_dir=""))
+        play(unsaved, launch_env, trials=1)
+        saved = LLMAgent(test_config(server, tmp_path, transcript_dir=""), transcript_dir=tmp_path / "unit")
+        play(saved, launch_env, trials=1)
+    assert unsaved.transcript_path is None and unsaved.diagnostics()["transcript"] is None
+    assert [p.relative_to(tmp_path).as_posix() for p in tmp_path.rglob("*.json")] == [f"unit/llm/Launch/{SEED}.json"]
 
 
 @pytest.mark.parametrize("failure, drop_v1, message", [
@@ -244,7 +318,7 @@ def test_harness_runs_the_agent_from_the_environment(tmp_path, monkeypatch):
         monkeypatch.setenv("PHYPLAN_LLM_MODEL", "test-model")
         monkeypatch.setenv("PHYPLAN_LLM_RETRY_BACKOFF_S", "0.01")
         monkeypatch.setenv("PHYPLAN_LLM_TRANSCRIPT_DIR", str(tmp_path / "transcripts"))
-        unit = UnitSpec(agent="llm", entry_point="baselines.llm_agent:LLMAgent", task="Launch", contexts=2, trials=2,
+        unit = UnitSpec(agent="llm", entry_point="baselines.llm.agent:LLMAgent", task="Launch", contexts=2, trials=2,
                         trial_timeout_s=30.0, fit_timeout_s=60.0, results_root=str(tmp_path / "results"))
         result = json.loads(run_unit(unit).read_text())
     assert [context["status"] for context in result["contexts"]] == ["ok", "ok"]

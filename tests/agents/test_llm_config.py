@@ -1,8 +1,8 @@
 """LLM configuration: environment variables, validation with clear errors, availability for the leaderboard."""
 import pytest
 
-from baselines.llm_agent import (NO_ENDPOINT_REASON, LLMAgent, LLMConfig, LLMToolsAgent, endpoint_availability,
-                                 make_llm_agent)
+from baselines.llm.agent import LLMAgent, LLMToolsAgent, make_llm_agent
+from baselines.llm.config import NO_ENDPOINT_REASON, LLMConfig, endpoint_availability
 from phyplan_agents.eval.leaderboard import collect
 from phyplan_agents.eval.registry import AgentSpec
 
@@ -51,8 +51,8 @@ def test_unconfigured(environ, monkeypatch):
 
 def test_leaderboard_row_says_why_it_is_not_run(tmp_path, monkeypatch):
     # The agent's registry entry; the leaderboard writes "not run: <reason>" for an unavailable agent.
-    spec = AgentSpec("llm", "baselines.llm_agent:LLMAgent", "LLM", paper_name="LLM", requires=("openai",),
-                     availability="baselines.llm_agent:endpoint_availability")
+    spec = AgentSpec("llm", "baselines.llm.agent:LLMAgent", "LLM", paper_name="LLM", requires=("openai",),
+                     availability="baselines.llm.config:endpoint_availability")
     row, = collect(tmp_path, "test", [spec], ["Launch"], seeds=[0], contexts=1, paper_only_rows=False)
     assert row.status == row.cells["Launch"].status == "not run: no LLM endpoint configured"
     monkeypatch.setenv("OPENAI_BASE_URL", "http://127.0.0.1:9/v1")

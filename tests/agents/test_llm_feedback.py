@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from baselines.llm_agent import MissReport, miss_report
+from baselines.llm.prompt import MissReport, miss_report
 
 HALF_SIZE = 0.05
 SOUTH = (np.zeros(2), np.array([0.0, -1.0]))  # start at the origin, goal 1 m towards -y

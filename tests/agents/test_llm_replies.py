@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 import phyplan_envs
-from baselines.llm_agent import ReplyError, last_json_object, parse_construction, parse_controls, task_prompt
+from baselines.llm.prompt import task_prompt
+from baselines.llm.replies import ReplyError, last_json_object, parse_construction, parse_controls
 from phyplan_agents import ConstructionControls, TaskDescription
 
 

@@ -14,7 +14,7 @@ from phyplan_agents.eval.cli import add_run_arguments, units_for
 from phyplan_agents.eval.registry import AgentSpec
 
 CONTEXTS = 3
-NO_ENDPOINT = AgentSpec("llm", "baselines.llm_agent:LLMAgent", "an LLM", paper_name="LLM",
+NO_ENDPOINT = AgentSpec("llm", "baselines.llm.agent:LLMAgent", "an LLM", paper_name="LLM",
                         availability=lambda: (False, "no LLM endpoint configured"))
 
 
