@@ -45,8 +45,7 @@ class LLMConfig:
     """seconds one trial's requests may take in all before the random fallback; keep it under
     phyplan-eval's --trial-timeout (120 s), past which the harness kills the agent and fails the context"""
     transcript_dir: str = ""
-    """where every context's conversation is saved, as <dir>/<llm|llm-tools>/<task>/<context seed>.json
-    (empty: not saved); the harness passes a folder under its results"""
+    """folder the conversations are saved to, as <dir>/<llm|llm-tools>/<task>/<context seed>.json (empty: none)"""
     choose_tools: bool = False
     """the model also chooses the construction (llm-tools); otherwise it plays the reference construction"""
 
