@@ -9,14 +9,16 @@ import warnings
 
 import gymnasium as gym
 
+from phyplan_envs._version import __version__
+
 with warnings.catch_warnings():
     # dm_control (imported for MJCF) probes GLFW at import and, with no display and no MUJOCO_GL,
     # warns that X11 is missing. Nothing renders through dm_control; our renderer picks its own
     # backend when the first frame is drawn (phyplan_envs.rendering).
     warnings.filterwarnings("ignore", message=".*DISPLAY environment variable is missing")
     from phyplan_envs.catalog import TOOL_CATALOG, ToolKind, tool_variant
-    from phyplan_envs.description import TaskDescription
-    from phyplan_envs.env import PhyPlanEnv, reward
+    from phyplan_envs.description import TaskDescription, reward
+    from phyplan_envs.env import PhyPlanEnv
     from phyplan_envs.tasks import TASKS
 
 TASK_NAMES = tuple(TASKS)
