@@ -5,16 +5,15 @@ Separate processes give three guarantees a thread cannot: a hung agent is killed
 (whatever it is stuck in), a crashing agent (even a segfault) only loses its context, and the agent
 never holds a reference to the env the harness scores.
 
-Real trials are counted at the source. The agent's process wraps ``PhyPlanEnv.step`` itself, so
-every real trial run there is counted, however the agent built the env (the ``make_env`` handed to
-``fit``, ``gym.make``, an SB3 ``DummyVecEnv``). Each counted trial appends one byte to a counter
-file, so trials run in child processes count too: forked children inherit the wrapper, and
-``make_env`` installs it in any process that calls it. The harness reads the file's size.
+Real trials are counted by the envs the agent gets: the ``make_env`` handed to ``fit`` wraps each
+env it builds in a :class:`TrialCounter`. Each counted trial appends one byte to a counter file,
+so trials run in child processes count too (the factory is picklable, e.g. for SB3's subprocess
+vector envs); the harness reads the file's size. The protocol allows real trials only through
+``make_env``: an env the agent makes itself with ``gym.make`` is outside the harness's count.
 """
 from __future__ import annotations
 
 import dataclasses
-import functools
 import importlib
 import multiprocessing
 import os
@@ -45,26 +44,22 @@ def load_entry_point(entry_point: EntryPoint) -> Callable[[], Agent]:
 
 
 # --- counting real trials --------------------------------------------------------------------------
-_counter_path: str | None = None
+class TrialCounter(gym.Wrapper):
+    """Appends one byte to the file at ``counter_path`` for every trial (``step``) the env runs.
 
+    :param env: the env whose trials are counted.
+    :param counter_path: the counter file, shared by every env of one agent (and its child processes).
+    """
 
-def install_trial_counter(path: str) -> None:
-    """Count every ``PhyPlanEnv.step`` of this process (and of its forks) in the file at ``path``."""
-    global _counter_path
-    from phyplan_envs.env import PhyPlanEnv
+    def __init__(self, env: gym.Env, counter_path: str):
+        super().__init__(env)
+        self.counter_path = counter_path
 
-    if _counter_path is None:
-        original_step = PhyPlanEnv.step
-
-        @functools.wraps(original_step)
-        def counted_step(self, action):
-            result = original_step(self, action)  # count trials that ran, not rejected actions
-            with open(_counter_path, "ab") as counter:
-                counter.write(b".")
-            return result
-
-        PhyPlanEnv.step = counted_step
-    _counter_path = path
+    def step(self, action):
+        result = self.env.step(action)  # count trials that ran, not rejected actions
+        with open(self.counter_path, "ab") as counter:
+            counter.write(b".")
+        return result
 
 
 def count_real_trials(path: str) -> int:
@@ -74,18 +69,16 @@ def count_real_trials(path: str) -> int:
 
 @dataclasses.dataclass(frozen=True)
 class CountedEnvFactory:
-    """The ``make_env`` handed to ``fit``: ``gym.make(env_id, **kwargs)`` with real trials counted.
+    """The ``make_env`` handed to ``fit``: ``gym.make(env_id, **kwargs)`` in a :class:`TrialCounter`.
 
-    It is picklable, so an agent may pass it to subprocess vector envs; calling it in a fresh
-    process installs the counter there.
+    It is picklable, so an agent may pass it to subprocess vector envs; their trials are counted too.
     """
 
     env_id: str
     counter_path: str
 
     def __call__(self, **kwargs: Any) -> gym.Env:
-        install_trial_counter(self.counter_path)
-        return gym.make(self.env_id, **kwargs)
+        return TrialCounter(gym.make(self.env_id, **kwargs), self.counter_path)
 
 
 # --- the agent's process ---------------------------------------------------------------------------
@@ -103,7 +96,7 @@ class CallResult:
     real_trials: int  # real trials the agent ran during the call
 
 
-def _serve(connection: Connection, entry_point: EntryPoint, counter_path: str, environment: dict[str, str],
+def _serve(connection: Connection, entry_point: EntryPoint, environment: dict[str, str],
            working_directory: str, import_path: list[str]) -> None:
     """The agent process's loop: build the agent, then answer calls until ``close`` or EOF."""
     # A fork server's child inherits the server's state from when it started, not the harness's now.
@@ -112,7 +105,6 @@ def _serve(connection: Connection, entry_point: EntryPoint, counter_path: str, e
     os.chdir(working_directory)
     sys.path[:] = import_path
     setup_runtime(torch_threads=1)  # before the agent imports torch; parallel units share the cores
-    install_trial_counter(counter_path)
     agent: Agent | None = None
     try:
         while True:
@@ -168,7 +160,7 @@ class AgentProcess:
     they are when it starts.
 
     :param entry_point: builds the agent inside the new process.
-    :param counter_path: the file that counts real trials (see :func:`install_trial_counter`).
+    :param counter_path: the file that counts real trials (see :class:`TrialCounter`).
     """
 
     def __init__(self, entry_point: EntryPoint, counter_path: str):
@@ -177,7 +169,7 @@ class AgentProcess:
         self._counter_path = counter_path
         self._proxy_calls_reported = 0  # the agent's proxy_calls counter after the previous call
         self._process = context.Process(target=_serve, name="phyplan-agent",
-                                        args=(child_end, entry_point, counter_path, dict(os.environ), os.getcwd(),
+                                        args=(child_end, entry_point, dict(os.environ), os.getcwd(),
                                               list(sys.path)))
         self._process.start()
         child_end.close()

@@ -12,7 +12,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from phyplan_agents.eval import results
+from phyplan_agents.eval import provenance, results
 from phyplan_agents.eval.paper import PAPER_REGRET, PAPER_TOOLS
 from phyplan_agents.eval.registry import AgentSpec
 
@@ -44,6 +44,8 @@ class CellResult:
     fits_trained: int = 0
     fits_from_cache: int = 0  # fits that loaded a cached model: no real trials, and no training time
     tools: str = "?"  # "chooses" or "reference", from the declared capabilities
+    fallbacks: int | None = None  # replies the agent had to replace (its diagnostics' "fallbacks"), if it reports them
+    software: set[str] = dataclasses.field(default_factory=set)  # provenance.describe_versions of each file
 
     @property
     def has_results(self) -> bool:
@@ -69,6 +71,9 @@ def summarize_units(agent: str, task: str, units: Sequence[dict], contexts: int)
     regrets: dict[int, list[float]] = {}
     curves, times, reasoning, successes, proxy_calls = [], [], [], [], []
     for unit in units:
+        versions = unit.get("run", {}).get("software")
+        if versions:
+            cell.software.add(provenance.describe_versions(versions))
         capabilities = unit.get("capabilities")
         if capabilities is not None:
             cell.tools = "chooses" if capabilities["chooses_tools"] else "reference"
@@ -76,6 +81,9 @@ def summarize_units(agent: str, task: str, units: Sequence[dict], contexts: int)
             if context["index"] >= contexts:
                 continue
             cell.runs += 1
+            fallbacks = (context.get("diagnostics") or {}).get("fallbacks")
+            if fallbacks is not None:
+                cell.fallbacks = (cell.fallbacks or 0) + int(fallbacks)
             if context["status"] != "ok":
                 cell.failed += 1
                 cell.errors.append(f"context {context['index']} (seed {unit['header']['seed']}): {context['error']}")

@@ -12,6 +12,7 @@ deadline, dies, returns a malformed action or breaks its declared capabilities f
 """
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import datetime
 import math
@@ -28,10 +29,10 @@ import numpy as np
 from tqdm.auto import tqdm
 
 import phyplan_envs
-from phyplan_agents.eval import results
+from phyplan_agents.eval import provenance, results
 from phyplan_agents.eval.agent_process import AgentFailure, AgentProcess, CallResult, CountedEnvFactory, EntryPoint
 from phyplan_agents.eval.executors import InProcessExecutor
-from phyplan_agents.eval.protocol import AgentCapabilities, AgentProtocolError, check_action
+from phyplan_agents.eval.protocol import AgentCapabilities, AgentProtocolError, check_action, check_diagnostics
 
 #: Entropy shared by every context of the benchmark: changing it changes the benchmark.
 CONTEXT_SEED = 2026
@@ -106,6 +107,10 @@ class UnitSpec:
     def env_id(self) -> str:
         return phyplan_envs.TASKS[self.task]().env_id
 
+    def make_env(self) -> gym.Env:
+        """The env the unit's contexts are played on."""
+        return gym.make(self.env_id, max_trials=self.trials)
+
     @property
     def path(self) -> Path:
         return results.unit_path(self.results_root, self.split, self.agent, self.task, self.seed)
@@ -179,6 +184,12 @@ class _AgentSession:
                                      "real trials come only from the harness's budget (return an action)")
         return reply
 
+    def diagnostics(self) -> dict[str, int | float] | None:
+        """The agent's ``diagnostics()`` for the context just played; ``None`` when it has no process."""
+        if self._process is None:
+            return None
+        return check_diagnostics(self.call("diagnostics").value)
+
     def _call(self, method: str, *args: Any, timeout_s: float) -> CallResult:
         try:
             return self._process.call(method, *args, timeout_s=timeout_s)
@@ -199,34 +210,42 @@ def _play_context(session: _AgentSession, env: gym.Env, unit: UnitSpec, index: i
     seed = agent_seed(unit.seed, unit.task, unit.split, index)
     obs, _ = env.reset(options={"goal": goal})
     record: dict[str, Any] = {"index": index, "goal": goal.tolist(), "agent_seed": seed, "status": "ok",
-                              "error": None, "reset_s": None, "reset_proxy_calls": None, "trials": []}
-    task = env.unwrapped.description
+                              "error": None, "reset_s": None, "reset_proxy_calls": None, "diagnostics": None,
+                              "trials": []}
+    description = env.unwrapped.description
     try:
         capabilities = session.start()
-        reply = session.call("reset", env.unwrapped.description, obs, seed)
+        reply = session.call("reset", description, obs, seed)
         record.update(reset_s=reply.wall_s, reset_proxy_calls=reply.proxy_calls)
         best_reward = -math.inf
         for number in range(1, unit.trials + 1):
             reply = session.call("act", obs)
-            parsed = check_action(task, capabilities, reply.value)
+            check_action(description, capabilities, reply.value)
             act_s, act_proxy_calls = reply.wall_s, reply.proxy_calls
             try:
                 obs, reward, terminated, truncated, info = env.step(reply.value)
             except Exception as error:
                 raise AgentFailure(f"env.step raised {type(error).__name__}: {error}") from None
             best_reward = max(best_reward, reward)
-            executed = {"tools": np.array(parsed.construction, dtype=np.int64), "controls": parsed.controls}
-            trial = {"trial": number, "tools": list(parsed.construction), "controls": parsed.controls.tolist(),
+            # The agent learns what it commanded (after clipping), never what the env executed.
+            commanded = {"tools": np.array(info["construction"], dtype=np.int64),
+                         "controls": info["commanded_controls"].copy()}
+            trial = {"trial": number, "tools": list(info["construction"]),
+                     "controls": info["commanded_controls"].tolist(),
+                     "executed_controls": info["executed_controls"].tolist(),
                      "reward": float(reward), "regret": 1.0 - best_reward, "success": bool(info["success"]),
-                     "outcome": info["outcome"].tolist(), "event": info["event"], "invalid": info["invalid"],
-                     "clipped": parsed.clipped, "act_s": act_s, "observe_s": None, "proxy_calls": None}
+                     "outcome": info["outcome"].tolist(), "event": str(info["event"]), "invalid": info["invalid"],
+                     "clipped": info["clipped"], "act_s": act_s, "observe_s": None, "proxy_calls": None}
             record["trials"].append(trial)
-            reply = session.call("observe", executed, float(reward), info["outcome"].copy(), obs)
+            reply = session.call("observe", commanded, float(reward), info["outcome"].copy(), obs)
             trial.update(observe_s=reply.wall_s, proxy_calls=act_proxy_calls + reply.proxy_calls)
             if terminated or truncated:
                 break
+        record["diagnostics"] = session.diagnostics()
     except (AgentFailure, AgentProtocolError) as failure:
         record.update(status="failed", error=str(failure))
+        with contextlib.suppress(AgentFailure, AgentProtocolError):  # the context records its first error
+            record["diagnostics"] = session.diagnostics()
     return record
 
 
@@ -293,7 +312,7 @@ def run_unit(unit: UnitSpec, force: bool = False, progress: bool = False) -> Pat
     partial = results.partial_dir(path)
     results.write_json_atomic(partial / "header.json", unit.header())
     started = _now()
-    env = gym.make(unit.env_id, max_trials=unit.trials)
+    env = unit.make_env()
     counter_descriptor, counter_path = tempfile.mkstemp(prefix="phyplan-real-trials-")
     os.close(counter_descriptor)
     session = _AgentSession(unit, counter_path, fits=list(stored.fits))
@@ -312,7 +331,7 @@ def run_unit(unit: UnitSpec, force: bool = False, progress: bool = False) -> Pat
     results.write_json_atomic(path, {
         "header": unit.header(),
         "run": {"started": started, "finished": _now(), "host": platform.node(),
-                "agent_entry_point": str(unit.entry_point)},
+                "agent_entry_point": str(unit.entry_point), "software": provenance.software_versions()},
         "capabilities": stored.capabilities,
         "fits": session.fits,
         "contexts": [stored.contexts[index] for index in sorted(stored.contexts)],

@@ -4,8 +4,11 @@ An agent plays one context (goal) at a time:
 
 1. ``reset(task, obs, seed)`` when a new context starts;
 2. ``act(obs) -> action`` before each real trial;
-3. ``observe(action, reward, outcome_xy, obs)`` after it, with the executed action, the reward and
-   the outcome xy, never the env's ``info`` (which holds the true physical parameters).
+3. ``observe(action, reward, outcome_xy, obs)`` after it, with the commanded action (its controls
+   clipped to their bounds), the reward and the outcome xy, never the env's ``info`` (which holds
+   the true physical parameters and the controls as executed);
+4. optionally ``diagnostics() -> {name: number}`` once the context is over (e.g. ``fallbacks``,
+   replies an LLM agent had to replace); the harness records it with the context.
 
 Training agents also implement ``fit(task_id, budget, seed, make_env)``, run once before the
 evaluation. Capabilities are declared as data (:class:`AgentCapabilities`), in the style of
@@ -86,8 +89,27 @@ class Agent(abc.ABC):
         """The action of the next real trial."""
 
     def observe(self, action: Action, reward: float, outcome_xy: np.ndarray, obs: Observation) -> None:
-        """Feedback after a real trial: the action as executed (controls clipped to their bounds),
+        """Feedback after a real trial: the action as commanded (controls clipped to their bounds),
         its reward, the outcome xy and the next observation. The default ignores it."""
+
+    def diagnostics(self) -> dict[str, int | float]:
+        """Figures about the context just played (since the last ``reset``), e.g. ``{"fallbacks": 2}``.
+
+        Called once at the end of each context; the harness records them in the result file and
+        the leaderboard shows ``fallbacks``. The default reports nothing.
+        """
+        return {}
+
+
+def check_diagnostics(value: Any) -> dict[str, int | float]:
+    """Check what ``diagnostics()`` returned: a dict of names to finite numbers."""
+    if not isinstance(value, dict) or not all(isinstance(key, str) for key in value):
+        raise AgentProtocolError(f"diagnostics() must return a dict of str to numbers, got {value!r}")
+    for key, number in value.items():
+        if isinstance(number, bool) or not isinstance(number, (int, float, np.integer, np.floating)) \
+                or not np.isfinite(number):
+            raise AgentProtocolError(f"diagnostics()[{key!r}] must be a finite number, got {number!r}")
+    return {key: number.item() if isinstance(number, np.generic) else number for key, number in value.items()}
 
 
 def check_agent(agent: Any) -> AgentCapabilities:

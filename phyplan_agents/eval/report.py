@@ -53,15 +53,21 @@ def render_markdown(rows: Sequence[AgentRow], tasks: Sequence[str], split: str, 
                     seeds: Sequence[int], command: str) -> str:
     """The leaderboard as Markdown."""
     budget = next((cell.budget for row in rows for cell in row.cells.values() if cell.budget), 5)
+    software = sorted({line for row in rows for cell in row.cells.values() for line in cell.software})
     lines = [f"# PhyPlan leaderboard ({split} split)", "",
              f"{contexts} contexts per task, seed(s) {', '.join(map(str, seeds))}, {budget} real trials per "
              f"context. Produced by `{command}` on {datetime.date.today().isoformat()}.", "",
+             *(["Results from " + ("; ".join(software) if len(software) == 1 else
+                                   f"{len(software)} software versions: " + "; ".join(software)) + ".", ""]
+               if software else []),
              f"## Regret after {budget} trials (mean ± SE over contexts; lower is better)", "",
              "Regret = 1 - best reward so far. In brackets: the paper's Table 1 figure for the same agent "
              "and task (Isaac Gym scenes; the paper's own contexts). \"tools\": *chooses* = the agent picks "
              "the construction, *reference* = it gets the task's reference construction and picks controls only.",
              ""]
-    header = ["agent", "tools", *tasks, "mean", "notes"]
+    # Agents that report replaced replies (an LLM's fallbacks) get them counted in a column of their own.
+    fallbacks = any(cell.fallbacks is not None for row in rows for cell in row.cells.values())
+    header = ["agent", "tools", *tasks, "mean", *(["fallbacks"] if fallbacks else []), "notes"]
     table = []
     for row in rows:
         paper = PAPER_REGRET.get(row.paper_name, {})
@@ -72,8 +78,8 @@ def render_markdown(rows: Sequence[AgentRow], tasks: Sequence[str], split: str, 
             mean_text += f" [{np.mean(paper_mean):.2f}]"
         notes = row.status if row.status != "ok" else \
             "; ".join(sorted({c.status for c in row.cells.values() if c.status != "ok"}))
-        table.append([row.name, row.tools, *(_regret_text(row.cells[t], paper.get(t)) for t in tasks),
-                      mean_text, notes])
+        table.append([row.name, row.tools, *(_regret_text(row.cells[t], paper.get(t)) for t in tasks), mean_text,
+                      *([_fallbacks_text(row, tasks)] if fallbacks else []), notes])
     lines += _table(header, table)
     ran = [row for row in rows if any(cell.has_results for cell in row.cells.values())]
     lines += ["", f"## Success rate (goal reached within {budget} trials)", ""]
@@ -124,6 +130,11 @@ def render_markdown(rows: Sequence[AgentRow], tasks: Sequence[str], split: str, 
     return "\n".join(lines).rstrip() + "\n"
 
 
+def _fallbacks_text(row: AgentRow, tasks: Sequence[str]) -> str:
+    reported = [row.cells[t].fallbacks for t in tasks if row.cells[t].fallbacks is not None]
+    return str(sum(reported)) if reported else "–"
+
+
 def _fit_text(row: AgentRow, tasks: Sequence[str], field: str, form: str) -> str:
     values = [getattr(row.cells[t], field) for t in tasks if math.isfinite(getattr(row.cells[t], field))]
     return form.format(np.mean(values)) if values else "–"
@@ -137,7 +148,7 @@ def _cached_fits_text(row: AgentRow, tasks: Sequence[str]) -> str:
 
 CSV_FIELDS = ("split", "agent", "paper_name", "task", "status", "tools", "budget", "runs", "failed", "contexts_ok",
               "regret_mean", "regret_se", "success_rate", "median_reasoning_s", "proxy_calls_per_context", "fit_wall_s",
-              "fit_real_trials", "fits_trained", "fits_from_cache",
+              "fit_real_trials", "fits_trained", "fits_from_cache", "fallbacks",
               "paper_regret", "paper_regret_se")
 
 
@@ -158,5 +169,6 @@ def write_csv(path: Path, rows: Sequence[AgentRow], tasks: Sequence[str], split:
                     "median_reasoning_s": cell.median_reasoning_s,
                     "proxy_calls_per_context": cell.proxy_calls_per_context, "fit_wall_s": cell.fit_wall_s,
                     "fit_real_trials": cell.fit_real_trials, "fits_trained": cell.fits_trained,
-                    "fits_from_cache": cell.fits_from_cache, "paper_regret": paper[0], "paper_regret_se": paper[1],
+                    "fits_from_cache": cell.fits_from_cache, "fallbacks": "" if cell.fallbacks is None else cell.fallbacks,
+                    "paper_regret": paper[0], "paper_regret_se": paper[1],
                 })

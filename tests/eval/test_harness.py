@@ -118,7 +118,7 @@ def test_budget_is_enforced_and_every_trial_recorded(tmp_path):
     data = results.read_json(path)
     assert data["header"]["trials"] == 3
     assert data["capabilities"] == {"chooses_tools": False, "trains": False}
-    reference = list(gym.make("phyplan/Launch-v0").unwrapped.task.reference_construction)
+    reference = list(gym.make("phyplan/Launch-v0").unwrapped.description.reference_construction)
     for index, context in enumerate(data["contexts"]):
         assert context["status"] == "ok" and context["index"] == index
         assert context["goal"] == context_goal("Launch", "test", index).tolist()

@@ -6,7 +6,6 @@ import os
 import time
 from pathlib import Path
 
-import gymnasium as gym
 import numpy as np
 import pytest
 
@@ -70,10 +69,15 @@ class PicksOtherTools(MidRange):
 
 
 class StepsTheRealEnvInAct(MidRange):
-    """Tries to rehearse on a real env of its own before committing an action."""
+    """Keeps fit's make_env and rehearses on a real env of its own before committing an action."""
+
+    capabilities = AgentCapabilities(chooses_tools=False, trains=True)
+
+    def fit(self, task_id, budget, seed, make_env):
+        self.make_env = make_env
 
     def act(self, obs):
-        env = gym.make("phyplan/Launch-v0")
+        env = self.make_env()
         env.reset()
         env.step(super().act(obs))
         return super().act(obs)
