@@ -8,7 +8,7 @@ from concurrent.futures import Executor
 
 import phyplan_envs
 from phyplan_agents.eval import provenance, results
-from phyplan_agents.eval.executors import EXECUTORS
+from phyplan_agents.eval.executors import EXECUTORS, RayExecutor
 from phyplan_agents.eval.harness import DEFAULT_TRIALS, SweepError, UnitSpec, run_sweep
 from phyplan_agents.eval.registry import AgentSpec, agent_names
 
@@ -68,7 +68,7 @@ def add_run_arguments(parser: argparse.ArgumentParser, contexts: int) -> None:
                         help="units run in parallel (default: 1, in this process)")
     parser.add_argument("--executor", choices=EXECUTORS, default="process",
                         help="'process' (a local process pool) or 'ray' (the cluster in RAY_ADDRESS, "
-                             "else a local Ray with --workers CPUs)")
+                             "else a private local Ray with --workers CPUs)")
     parser.add_argument("--results", default=str(results.DEFAULT_ROOT), help="results folder (default: results)")
     parser.add_argument("--force", action="store_true", help="redo units that already have results")
     parser.add_argument("--fit-budget", type=non_negative_int, default=None, metavar="N",
@@ -94,6 +94,8 @@ def units_for(args: argparse.Namespace, agents: Sequence[AgentSpec], tasks: Sequ
 
 def run_units(args: argparse.Namespace, units: list[UnitSpec], executor: Executor) -> list[str]:
     """Run ``units`` on ``executor``; return the errors of units that could not run."""
+    if isinstance(executor, RayExecutor):
+        print(f"running {len(units)} unit(s) on {executor.where}", file=sys.stderr)
     try:
         run_sweep(units, executor, force=args.force, progress=not args.no_progress)
     except SweepError as error:

@@ -23,9 +23,9 @@ class InProcessExecutor(Executor):
 
 
 class RayExecutor(Executor):
-    """Submits each call as a Ray task; connects to the cluster named by ``RAY_ADDRESS`` (or starts
-    a local Ray when it is unset). Every node needs the package installed and the results folder on
-    a shared filesystem.
+    """Submits each call as a Ray task; connects to the cluster named by ``RAY_ADDRESS``, or starts a
+    private local Ray instance when it is unset. Every node needs the package installed and the
+    results folder on a shared filesystem.
 
     :param num_cpus: CPUs of a local Ray instance (ignored when connecting to a cluster).
     :param ray_init_kwargs: more keyword arguments for ``ray.init`` (e.g. ``runtime_env``).
@@ -34,11 +34,20 @@ class RayExecutor(Executor):
     def __init__(self, num_cpus: int | None = None, **ray_init_kwargs):
         import ray
 
-        if not ray.is_initialized():
+        if ray.is_initialized():
+            where = "the Ray instance this process already started"
+        else:
             address = os.environ.get("RAY_ADDRESS")
-            if address is None and num_cpus is not None:
-                ray_init_kwargs["num_cpus"] = num_cpus
+            if address is None:
+                # "local" starts a fresh instance. With no address ray.init would join the last cluster
+                # started on this machine, whose record in Ray's temp folder outlives it: a stale one fails.
+                address = "local"
+                if num_cpus is not None:
+                    ray_init_kwargs["num_cpus"] = num_cpus
             ray.init(address=address, **ray_init_kwargs)
+            where = "a private local Ray instance" if address == "local" else f"the Ray cluster at {address}"
+        #: Which Ray the sweep runs on, for the CLIs to say.
+        self.where = f"{where} ({ray.cluster_resources().get('CPU', 0):g} CPUs)"
         self._ray = ray
         self._remote_functions: dict[Callable, object] = {}
 

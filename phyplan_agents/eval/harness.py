@@ -317,7 +317,7 @@ def run_unit(unit: UnitSpec, force: bool = False, progress: bool = False) -> Pat
     os.close(counter_descriptor)
     session = _AgentSession(unit, counter_path, fits=list(stored.fits))
     try:
-        for index in tqdm(missing, desc=f"{unit.agent}/{unit.task}/seed{unit.seed}", disable=not progress,
+        for index in tqdm(missing, desc=f"{unit.agent}/{unit.task}/seed{unit.seed}", disable=_bar_off(progress),
                           leave=False):
             stored.contexts[index] = _play_context(session, env, unit, index)
             results.write_json_atomic(results.context_file(path, index), stored.contexts[index])
@@ -338,6 +338,11 @@ def run_unit(unit: UnitSpec, force: bool = False, progress: bool = False) -> Pat
     })
     results.remove_partials(path)
     return path
+
+
+def _bar_off(progress: bool) -> bool | None:
+    # tqdm's None: drawn on a terminal only, so a log file gets no carriage-return redraws.
+    return None if progress else True
 
 
 def _now() -> str:
@@ -367,7 +372,7 @@ def run_sweep(units: Iterable[UnitSpec], executor: Executor | None = None, force
     # Worker processes drawing their own bars would garble the terminal: only in-process units do.
     context_bars = progress and isinstance(executor, InProcessExecutor)
     failures: dict[UnitSpec, BaseException] = {}
-    with tqdm(total=len(units), desc="units", disable=not progress or len(units) < 2) as bar:
+    with tqdm(total=len(units), desc="units", disable=_bar_off(progress and len(units) > 1)) as bar:
         futures = {}
         for unit in units:  # an in-process executor runs the unit right here, inside submit
             future = executor.submit(run_unit, unit, force, context_bars)

@@ -15,7 +15,6 @@ Writes to the output folder (default ``results/leaderboard/``):
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -24,6 +23,7 @@ from phyplan_agents.eval.aggregate import AgentRow, collect
 from phyplan_agents.eval.cli import add_run_arguments, add_selection_arguments, parse_tasks, run_units, units_for
 from phyplan_agents.eval.executors import make_executor
 from phyplan_agents.eval.plots import plot_regret_vs_time, plot_regret_vs_trial
+from phyplan_agents.eval.provenance import is_installed
 from phyplan_agents.eval.registry import get_agent, registered_agents
 from phyplan_agents.eval.report import render_markdown, write_csv
 from phyplan_agents.runtime import setup_runtime
@@ -36,7 +36,7 @@ matplotlib) into the output folder."""
 EXAMPLES = """examples:
   phyplan-leaderboard                                   quick default: 5 contexts per task, seed 0
   phyplan-leaderboard --agents random phyplan --tasks launch bridge --contexts 20
-  phyplan-leaderboard --collect                          tabulate what is on disk, run nothing
+  phyplan-leaderboard --collect                         tabulate what is on disk, run nothing
   phyplan-leaderboard --agents mypackage.agents:MyAgent --tasks phyplan/Launch-v0
 """
 
@@ -48,7 +48,7 @@ def write_leaderboard(out: Path, rows: Sequence[AgentRow], tasks: Sequence[str],
     paths = [out / "leaderboard.md", out / "leaderboard.csv"]
     paths[0].write_text(render_markdown(rows, tasks, split, contexts, seeds, command))
     write_csv(paths[1], rows, tasks, split)
-    if importlib.util.find_spec("matplotlib") is None:
+    if not is_installed("matplotlib"):
         print("matplotlib is not installed: plots skipped (pip install 'phyplan[agents]' adds it)", file=sys.stderr)
         return paths
     paths += [out / "regret_vs_trial.png", out / "regret_vs_time.png"]

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import functools
 import importlib.metadata
+import importlib.util
 import platform
 import subprocess
 from pathlib import Path
@@ -40,6 +41,14 @@ def git_commit() -> str | None:
     except (OSError, subprocess.SubprocessError):  # no git, or not a checkout (an installed wheel)
         return None
     return commit + ("+dirty" if dirty else "")
+
+
+def is_installed(module: str) -> bool:
+    """Whether ``module`` can be imported here, without importing it."""
+    try:
+        return importlib.util.find_spec(module) is not None
+    except (ImportError, ValueError):  # e.g. a parent package that cannot be imported
+        return False
 
 
 def _installed_version(distribution: str) -> str | None:

@@ -12,13 +12,13 @@ from __future__ import annotations
 
 import dataclasses
 import importlib.metadata
-import importlib.util
 import re
 from collections.abc import Callable
 from typing import Any
 
 from phyplan_agents.eval.agent_process import EntryPoint, load_entry_point
 from phyplan_agents.eval.protocol import Agent
+from phyplan_agents.eval.provenance import is_installed
 
 #: The entry-point group agents register in.
 ENTRY_POINT_GROUP = "phyplan.agents"
@@ -60,7 +60,7 @@ class AgentSpec:
 
     def check_available(self) -> tuple[bool, str]:
         """``(True, "")`` if the agent can run here, else ``(False, why not)``."""
-        missing = [package for package in self.requires if importlib.util.find_spec(package) is None]
+        missing = [package for package in self.requires if not is_installed(package)]
         if missing:
             hint = f"; install it with: pip install 'phyplan[{self.extra}]'" if self.extra else ""
             return False, f"needs the Python package(s) {', '.join(missing)}{hint}"

@@ -11,6 +11,7 @@ import numpy as np
 
 from phyplan_agents.eval.aggregate import AgentRow, CellResult, paired_wilcoxon
 from phyplan_agents.eval.paper import PAPER_REGRET
+from phyplan_agents.eval.provenance import is_installed
 
 
 def _number(value: float, digits: int = 2) -> str:
@@ -106,9 +107,12 @@ def render_markdown(rows: Sequence[AgentRow], tasks: Sequence[str], split: str, 
               "paired over the contexts both completed (every agent plays the same contexts; seeds are "
               f"averaged per context). With n pairs the smallest possible p is 2^-n (n = {contexts}: "
               f"{2.0 ** -contexts:.3g}). – : no pair differs.", ""]
+    can_test = is_installed("scipy")
     if len(ran) < 2:
         lines.append("(fewer than two agents with results: nothing to compare)")
-    for task in tasks:
+    elif not can_test:
+        lines.append("(scipy is not installed, so no tests: pip install 'phyplan[agents]' adds it)")
+    for task in tasks if len(ran) >= 2 and can_test else ():
         lines += [f"**{task}**", ""]
         matrix = []
         for row in ran:
