@@ -24,7 +24,6 @@ import dataclasses
 import importlib.util
 import json
 import math
-import os
 import sys
 import time
 from pathlib import Path

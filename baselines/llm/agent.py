@@ -34,7 +34,6 @@ from baselines.llm.prompt import describe_action, miss_report, reply_format, tas
 from baselines.llm.replies import ReplyError, action_from_reply
 from phyplan_agents import Action, Agent, AgentCapabilities, ConstructionControls, Observation, TaskDescription
 from phyplan_agents.eval.results import write_json_atomic
-from phyplan_envs.wrappers import sample_construction
 
 
 class LLMAgent(Agent):
@@ -156,7 +155,7 @@ class LLMAgent(Agent):
 
     def _fallback(self, record: dict[str, Any], reason: str) -> Action:
         """A uniform random action, as the Random baseline of the same kind would play, recorded with ``reason``."""
-        construction = tuple(sample_construction(self.task, self.rng).tolist()) if self.config.choose_tools else None
+        construction = tuple(self.task.constructions.sample(self.rng).tolist()) if self.config.choose_tools else None
         record["fallback"] = reason
         return ConstructionControls(self.task, construction).sample(self.rng)
 

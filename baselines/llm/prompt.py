@@ -143,13 +143,13 @@ def _reference_tools(task: TaskDescription) -> list[str]:
 
 
 def _tool_choice_section(task: TaskDescription) -> list[str]:
-    empty_slots = (0,) * len(task.slots)
-    extras = set(task.controls_used_by(empty_slots))
+    layout = task.layout
+    extras = set(layout.extra_indices)
     usage = []  # which controls a tool of each kind uses in each slot, from the description itself
     for kind in (ToolKind.WEDGE, ToolKind.PENDULUM, ToolKind.BRIDGE):
         for index, slot in enumerate(task.slots):
             construction = tuple(options_of_kind(kind)[0] if j == index else 0 for j in range(len(task.slots)))
-            names = [task.controls[i].name for i in task.controls_used_by(construction) if i not in extras]
+            names = [layout.names[i] for i in layout.used_by(construction) if i not in extras]
             usage.append(f"- a {kind.value} in {slot.name} uses {' and '.join(names)}")
     lines = ["Tool catalog (you choose one option per slot; each physical tool exists once, so a tool other "
              "than 0 may appear in only one slot):",

@@ -13,7 +13,6 @@ from typing import Any
 import numpy as np
 
 from phyplan_agents import Action, ConstructionControls, TaskDescription
-from phyplan_envs.actions import duplicate_tool
 
 #: A value this close outside its bounds is a rounding of the bound (1.5708 for pi/2): clipped, not re-asked.
 BOUND_TOLERANCE = 1e-3
@@ -75,7 +74,7 @@ def parse_construction(reply: dict[str, Any], task: TaskDescription) -> tuple[in
             raise ReplyError(f"the tool of {name} must be an integer option 0..{len(task.tool_catalog) - 1}, "
                              f"got {json.dumps(option)}")
         options.append(option)
-    if (repeated := duplicate_tool(tuple(options))) is not None:
+    if (repeated := task.constructions.duplicate(options)) is not None:
         raise ReplyError(f"tool {repeated} is used in two slots, but each physical tool exists once")
     choice_names = [choice.name for choice in task.material_choices]
     if not isinstance(materials, dict) or sorted(materials) != sorted(choice_names):

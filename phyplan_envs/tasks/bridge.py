@@ -6,7 +6,6 @@ import math
 import numpy as np
 
 from phyplan_envs import catalog
-from phyplan_envs.catalog import Material
 from phyplan_envs.builder import annulus_sector_pieces
 from phyplan_envs.task import Control, Goal, MovingObject, Slot, Task, polar_goal
 
