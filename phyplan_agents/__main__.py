@@ -17,9 +17,9 @@ def main() -> None:
     """Print the registered agents, whether each can run here, and how to run them."""
     print(f"phyplan_agents {phyplan_agents.__version__}: the agent protocol, the harness, the leaderboard, PhyPlan\n")
     print("Registered agents:")
-    for name, spec in sorted(phyplan_agents.AGENTS.items()):
+    for spec in phyplan_agents.registered_agents():
         available, reason = spec.check_available()
-        print(f"  {name:<18} {spec.summary}" + ("" if available else f"  [not available: {reason}]"))
+        print(f"  {spec.name:<18} {spec.summary}" + ("" if available else f"  [not available: {reason}]"))
     print()
     print(NEXT_STEPS)
 

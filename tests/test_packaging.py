@@ -38,5 +38,5 @@ def test_python_dash_m_prints_the_way_in(package, capsys):
     if package == "phyplan_envs":
         assert all(env_id in printed for env_id in phyplan_envs.ENV_IDS)
     else:
-        assert all(name in printed for name in phyplan_agents.AGENTS)
+        assert all(name in printed for name in phyplan_agents.agent_names())
     assert "docs/" in printed

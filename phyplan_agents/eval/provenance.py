@@ -12,21 +12,10 @@ import platform
 import subprocess
 from pathlib import Path
 
+from phyplan_envs import __version__
+
 #: Distributions whose versions a result depends on (``None`` where one is not installed).
 RECORDED_DISTRIBUTIONS = {"mujoco": "mujoco", "gymnasium": "gymnasium", "torch": "torch"}
-
-
-def package_version() -> str:
-    """``phyplan_envs.__version__`` when the package defines it, else the installed metadata's."""
-    import phyplan_envs
-
-    version = getattr(phyplan_envs, "__version__", None)
-    if version is not None:
-        return version
-    try:
-        return importlib.metadata.version("phyplan")
-    except importlib.metadata.PackageNotFoundError:
-        return "unknown"
 
 
 @functools.cache
@@ -60,7 +49,7 @@ def _installed_version(distribution: str) -> str | None:
 
 def software_versions() -> dict[str, str | None]:
     """``phyplan``, ``git_commit``, ``python`` and the versions of :data:`RECORDED_DISTRIBUTIONS`."""
-    return {"phyplan": package_version(), "git_commit": git_commit(), "python": platform.python_version(),
+    return {"phyplan": __version__, "git_commit": git_commit(), "python": platform.python_version(),
             **{key: _installed_version(name) for key, name in RECORDED_DISTRIBUTIONS.items()}}
 
 
