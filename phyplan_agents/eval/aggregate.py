@@ -82,7 +82,7 @@ def summarize_units(agent: str, task: str, units: Sequence[dict], contexts: int)
                 continue
             cell.runs += 1
             fallbacks = (context.get("diagnostics") or {}).get("fallbacks")
-            if fallbacks is not None:
+            if isinstance(fallbacks, (int, float)):
                 cell.fallbacks = (cell.fallbacks or 0) + int(fallbacks)
             if context["status"] != "ok":
                 cell.failed += 1

@@ -32,7 +32,7 @@ import phyplan_envs
 from phyplan_agents.eval import provenance, results
 from phyplan_agents.eval.agent_process import AgentFailure, AgentProcess, CallResult, CountedEnvFactory, EntryPoint
 from phyplan_agents.eval.executors import InProcessExecutor
-from phyplan_agents.eval.protocol import AgentCapabilities, AgentProtocolError, check_action, check_diagnostics
+from phyplan_agents.eval.protocol import AgentCapabilities, AgentProtocolError, Diagnostic, check_action, check_diagnostics
 
 #: Entropy shared by every context of the benchmark: changing it changes the benchmark.
 CONTEXT_SEED = 2026
@@ -184,7 +184,7 @@ class _AgentSession:
                                      "real trials come only from the harness's budget (return an action)")
         return reply
 
-    def diagnostics(self) -> dict[str, int | float] | None:
+    def diagnostics(self) -> dict[str, Diagnostic] | None:
         """The agent's ``diagnostics()`` for the context just played; ``None`` when it has no process."""
         if self._process is None:
             return None

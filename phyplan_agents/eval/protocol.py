@@ -7,7 +7,7 @@ An agent plays one context (goal) at a time:
 3. ``observe(action, reward, outcome_xy, obs)`` after it, with the commanded action (its controls
    clipped to their bounds), the reward and the outcome xy, never the env's ``info`` (which holds
    the true physical parameters and the controls as executed);
-4. optionally ``diagnostics() -> {name: number}`` once the context is over (e.g. ``fallbacks``,
+4. optionally ``diagnostics() -> {name: number or text}`` once the context is over (e.g. ``fallbacks``,
    replies an LLM agent had to replace); the harness records it with the context.
 
 Training agents also implement ``fit(task_id, budget, seed, make_env)``, run once before the
@@ -31,6 +31,8 @@ from phyplan_envs.description import ParsedAction, TaskDescription, parse_action
 Observation = dict[str, np.ndarray]
 #: The env's action: ``{"tools": int array, "controls": float array in physical units}``.
 Action = dict[str, np.ndarray]
+#: One figure of :meth:`Agent.diagnostics`: a number, or a short text (a file path) or None.
+Diagnostic = int | float | str | None
 #: Builds a real environment of the task being fitted (keyword arguments go to ``gym.make``).
 EnvFactory = Callable[..., gym.Env]
 
@@ -92,24 +94,30 @@ class Agent(abc.ABC):
         """Feedback after a real trial: the action as commanded (controls clipped to their bounds),
         its reward, the outcome xy and the next observation. The default ignores it."""
 
-    def diagnostics(self) -> dict[str, int | float]:
+    def diagnostics(self) -> dict[str, Diagnostic]:
         """Figures about the context just played (since the last ``reset``), e.g. ``{"fallbacks": 2}``.
 
         Called once at the end of each context; the harness records them in the result file and
-        the leaderboard shows ``fallbacks``. The default reports nothing.
+        the leaderboard shows ``fallbacks``. Values are numbers, or short texts (a transcript's
+        path) and ``None``. The default reports nothing.
         """
         return {}
 
 
-def check_diagnostics(value: Any) -> dict[str, int | float]:
-    """Check what ``diagnostics()`` returned: a dict of names to finite numbers."""
+def check_diagnostics(value: Any) -> dict[str, Diagnostic]:
+    """Check what ``diagnostics()`` returned: a dict of names to finite numbers, texts or ``None``."""
     if not isinstance(value, dict) or not all(isinstance(key, str) for key in value):
-        raise AgentProtocolError(f"diagnostics() must return a dict of str to numbers, got {value!r}")
-    for key, number in value.items():
-        if isinstance(number, bool) or not isinstance(number, (int, float, np.integer, np.floating)) \
-                or not np.isfinite(number):
-            raise AgentProtocolError(f"diagnostics()[{key!r}] must be a finite number, got {number!r}")
-    return {key: number.item() if isinstance(number, np.generic) else number for key, number in value.items()}
+        raise AgentProtocolError(f"diagnostics() must return a dict with str keys, got {value!r}")
+    checked: dict[str, Diagnostic] = {}
+    for key, item in value.items():
+        if isinstance(item, np.generic):
+            item = item.item()
+        if isinstance(item, (int, float)) and not isinstance(item, bool) and not np.isfinite(item):
+            raise AgentProtocolError(f"diagnostics()[{key!r}] must be a finite number, got {item!r}")
+        if not (item is None or isinstance(item, (int, float, str))):
+            raise AgentProtocolError(f"diagnostics()[{key!r}] must be a number, a str or None, got {item!r}")
+        checked[key] = item
+    return checked
 
 
 def check_agent(agent: Any) -> AgentCapabilities:

@@ -25,12 +25,12 @@ class OverTheTop(Agent):
         self.observed.append(float(action["controls"][self.controls.indices[0]]))
 
     def diagnostics(self):
-        return {"fallbacks": len(self.observed), "first_observed_control": self.observed[0]}
+        return {"fallbacks": len(self.observed), "first_observed_control": self.observed[0], "transcript": None}
 
 
 class BadDiagnostics(OverTheTop):
     def diagnostics(self):
-        return {"fallbacks": float("nan")}
+        return {"fallbacks": float("nan"), "transcript": ["not", "a", "figure"]}
 
 
 def unit(tmp_path, entry_point, **options) -> UnitSpec:
