@@ -29,7 +29,8 @@ import numpy as np
 
 from phyplan_envs import catalog, tools
 from phyplan_envs.builder import Fixture
-from phyplan_envs.task import CONTROLS_PER_SLOT, TOOL_CONTROL_READERS, Control, Goal, MaterialChoice, MovingObject, Slot, Task
+from phyplan_envs.task import (CONTROLS_PER_SLOT, TOOL_CONTROL_READERS, Control, Goal, MaterialChoice, MovingObject,
+                               Slot, Task)
 
 #: Tool geometry constants every agent may use.
 TOOL_GEOMETRY: dict[str, dict[str, float]] = {
@@ -115,7 +116,7 @@ class ControlLayout:
                              f"got {len(self.controls)} controls")
 
     # --- the vector's entries --------------------------------------------------------------------
-    @property
+    @functools.cached_property
     def names(self) -> tuple[str, ...]:
         return tuple(c.name for c in self.controls)
 

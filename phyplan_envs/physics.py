@@ -168,7 +168,8 @@ class TrialSimulator:
                 mujoco.mj_step(model, data, CHUNK_STEPS)
             warnings = self._unstable()
             if warnings:
-                return TrialResult(start_xy, TrialStatus.UNSTABLE, float(data.time), Trajectory.from_rows(rows), warnings)
+                return TrialResult(start_xy, TrialStatus.UNSTABLE, float(data.time), Trajectory.from_rows(rows),
+                                   warnings)
             position = self.object_position()
             rows.append((data.time, *position))
             if on_chunk is not None:

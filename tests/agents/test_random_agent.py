@@ -48,7 +48,7 @@ def test_random_tools_draws_valid_constructions_uniformly():
     assert capabilities.chooses_tools
     actions = play(RandomToolsAgent(), env, seed=1, steps=3000)
     constructions = [tuple(a["tools"].tolist()) for a in actions]
-    assert all(env.unwrapped.description.constructions.is_valid(c) for c in constructions)  # never one tool in two slots
+    assert all(env.unwrapped.description.constructions.is_valid(c) for c in constructions)  # one tool, one slot
     for action in actions[:50]:
         check_action(env.unwrapped.description, capabilities, action)
     first_slot = collections.Counter(c[0] for c in constructions)
