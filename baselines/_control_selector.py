@@ -5,7 +5,7 @@
   SB3 policies all work in one normalised space.
 * :func:`collect_random_samples`: uniform random trials through ``make_env``, one fresh context
   (goal) per trial: the "random (context, action, reward) samples" of PHYRE's DQN.
-* :class:`GPUCB`: the GP-UCB correction of ALGORITHMS.md section 3 (PhyPlan's own
+* :class:`GPUCB`: the GP-UCB correction of docs/algorithms.md section 3 (PhyPlan's own
   ``RewardCorrection``) around a reward model, for controls in [-1, 1].
 * :class:`SelectorConfig`, :class:`GPUCBSelectorConfig`: the config fields (and their checks) the
   three configs share.
@@ -171,7 +171,7 @@ class GPUCBSelectorConfig(SelectorConfig):
     candidates: int = 1000
     """controls scored per trial (the paper's best-of-1000)"""
     ucb_beta_sqrt: float = 0.5
-    """GP-UCB exploration weight beta^(1/2) on the GP's standard deviation"""
+    """GP-UCB exploration weight beta^(1/2) on the GP's standard deviation (docs/algorithms.md section 3)"""
     gp_iterations: int = 40
     """Adam steps of the GP's hyperparameter fit after each trial (PhyPlan's default)"""
 

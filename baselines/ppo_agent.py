@@ -2,7 +2,7 @@
 trial picks among samples of the policy by GP-UCB.
 
 The paper's PPO baseline (section 7, after Schulman et al. 2017): "trained similarly to DQN and
-evaluated via best-of-1000 sampling", adapting within a context through a GP (ALGORITHMS.md section 6).
+evaluated via best-of-1000 sampling", adapting within a context through a GP (docs/algorithms.md section 6).
 It is a control selector: it plays the task's reference construction.
 
 - ``fit``: SB3 PPO on ``ReferenceTools`` + ``RescaleAction(-1, 1)`` with one trial per episode
