@@ -167,7 +167,7 @@ class GPUCBSelectorConfig(SelectorConfig):
     candidates: int = 1000
     """controls scored per trial (the paper's best-of-1000)"""
     ucb_beta_sqrt: float = 0.5
-    """GP-UCB exploration weight beta^(1/2) on the GP's standard deviation"""
+    """GP-UCB exploration weight beta^(1/2) on the GP's standard deviation (docs/algorithms.md section 3)"""
     gp_iterations: int = 40
     """Adam steps of the GP's hyperparameter fit after each trial (PhyPlan's default)"""
 
