@@ -3,7 +3,7 @@
 Light on purpose: listing the agents imports this module, not the agents (nor torch, nor an LLM
 client). Each spec's ``entry_point`` is the class the harness builds in the agent's process.
 """
-from phyplan_agents.eval.registry import AgentSpec
+from phyplan_agents.eval.registry import DEFAULT_FIT_BUDGET, AgentSpec
 
 RANDOM = AgentSpec("random", "baselines.random_agent:RandomAgent", paper_name="Random",
                    summary="uniform random controls on the task's reference construction")
@@ -17,16 +17,16 @@ LLM_TOOLS = AgentSpec("llm-tools", "baselines.llm.agent:LLMToolsAgent", requires
                       availability="baselines.llm.config:endpoint_availability",
                       summary="the LLM baseline that also chooses the construction (tools per slot, material choices)")
 # The learning control selectors train on random real trials. Their configs default to the paper's
-# 1000 real samples; a budget of 200 keeps the quick leaderboard to a few minutes
+# 1000 real samples; the default budget (200) keeps the quick leaderboard to a few minutes
 # (docs/baselines.md); `--fit-budget 1000` (or a UnitSpec with fit_budget=1000) runs the paper's setting.
-DQN = AgentSpec("dqn", "baselines.dqn_agent:DQNAgent", paper_name="DQN", fit_budget=200,
+DQN = AgentSpec("dqn", "baselines.dqn_agent:DQNAgent", paper_name="DQN", fit_budget=DEFAULT_FIT_BUDGET,
                 requires=("torch", "gpytorch"), extra="agents",
                 summary="PHYRE-style Q(goal, controls) network on random real trials; best of 1000 random controls "
                         "by Q + GP-UCB")
-PPO = AgentSpec("ppo", "baselines.ppo_agent:PPOAgent", paper_name="PPO", fit_budget=200,
+PPO = AgentSpec("ppo", "baselines.ppo_agent:PPOAgent", paper_name="PPO", fit_budget=DEFAULT_FIT_BUDGET,
                 requires=("torch", "gpytorch", "stable_baselines3"), extra="agents",
                 summary="stable-baselines3 PPO on the reference construction; best of 1000 policy samples by GP-UCB")
-MBPO = AgentSpec("mbpo", "baselines.mbpo_agent:MBPOAgent", paper_name="MBPO", fit_budget=200,
+MBPO = AgentSpec("mbpo", "baselines.mbpo_agent:MBPOAgent", paper_name="MBPO", fit_budget=DEFAULT_FIT_BUDGET,
                  requires=("torch", "gpytorch"), extra="agents",
                  summary="PILCO-style policy trained through a GP outcome model of random real trials; GP adaptation "
                          "in each context")

@@ -4,7 +4,8 @@
 * :mod:`.registry`: the ``phyplan.agents`` entry points, and ``module:Class`` paths;
 * :mod:`.aggregate`, :mod:`.report`, :mod:`.plots`, :mod:`.paper`: from result files to the leaderboard;
 * :mod:`.provenance`: the versions every result file records;
-* :mod:`.evaluate` (``phyplan-eval``), :mod:`.leaderboard` (``phyplan-leaderboard``), :mod:`.cli` (their shared options).
+* :mod:`.evaluate` (``phyplan-eval``), :mod:`.leaderboard` (``phyplan-leaderboard``), :mod:`.cli` (their
+  shared options).
 
 It depends on ``phyplan_envs`` only; it names no agent.
 """

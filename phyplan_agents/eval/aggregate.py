@@ -146,7 +146,8 @@ class AgentRow:
 
 
 def collect(root: str | os.PathLike, split: str, agents: Sequence[AgentSpec], tasks: Sequence[str],
-            seeds: Sequence[int], contexts: int, paper_only_rows: bool = True, unregistered: bool = False) -> list[AgentRow]:
+            seeds: Sequence[int], contexts: int, paper_only_rows: bool = True,
+            unregistered: bool = False) -> list[AgentRow]:
     """Read every (agent, task, seed) result under ``root`` into leaderboard rows.
 
     Unavailable agents get a row that says why; with ``paper_only_rows``, the paper's agents that

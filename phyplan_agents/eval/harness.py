@@ -32,7 +32,8 @@ import phyplan_envs
 from phyplan_agents.eval import provenance, results
 from phyplan_agents.eval.agent_process import AgentFailure, AgentProcess, CallResult, CountedEnvFactory, EntryPoint
 from phyplan_agents.eval.executors import InProcessExecutor
-from phyplan_agents.eval.protocol import AgentCapabilities, AgentProtocolError, Diagnostic, check_action, check_diagnostics
+from phyplan_agents.eval.protocol import (AgentCapabilities, AgentProtocolError, Diagnostic, check_action,
+                                          check_diagnostics)
 
 #: Entropy shared by every context of the benchmark: changing it changes the benchmark.
 CONTEXT_SEED = 2026

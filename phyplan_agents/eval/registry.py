@@ -6,7 +6,9 @@ in ``setup.cfg``); see ``docs/leaderboard.md``. An entry point names either an :
 without torch or an LLM client) or the agent class itself. This module names no agent.
 
 Entry points are read from the installed package metadata. In a source checkout that metadata is
-the ``phyplan.egg-info`` folder that ``pip install -e .`` or ``python setup.py egg_info`` writes.
+the ``phyplan.egg-info`` folder that ``pip install -e .`` writes (or, without installing,
+``python -c "from setuptools import setup; setup()" egg_info``); it is read when the checkout is on
+``sys.path``, and is stale until rewritten after ``setup.cfg`` changes.
 """
 from __future__ import annotations
 
@@ -22,7 +24,8 @@ from phyplan_agents.eval.provenance import is_installed
 
 #: The entry-point group agents register in.
 ENTRY_POINT_GROUP = "phyplan.agents"
-#: Real trials a training agent given as ``module:Class`` may spend in ``fit`` (``--fit-budget`` overrides).
+#: Real trials a training agent may spend in ``fit`` unless its spec or ``--fit-budget`` says otherwise:
+#: enough for a quick leaderboard of a few minutes (the paper's setting is 1000).
 DEFAULT_FIT_BUDGET = 200
 #: Says whether an agent can run on this machine: ``(True, "")`` or ``(False, reason)``.
 AvailabilityCheck = Callable[[], tuple[bool, str]]
@@ -132,7 +135,7 @@ def get_agent(name: str) -> AgentSpec:
     else:
         known = agent_names()
         hint = "" if known else (f" (no '{ENTRY_POINT_GROUP}' entry points were found: install the package with "
-                                 "`pip install -e .`, or run `python setup.py egg_info` in a source checkout)")
+                                 "`pip install -e .`; see phyplan_agents.eval.registry)")
         raise ValueError(f"unknown agent {name!r}; registered agents are {known}, or give module:Class{hint}")
     try:
         target = entry_point.load() if entry_point is not None else load_entry_point(value)

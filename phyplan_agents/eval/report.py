@@ -173,6 +173,7 @@ def write_csv(path: Path, rows: Sequence[AgentRow], tasks: Sequence[str], split:
                     "median_reasoning_s": cell.median_reasoning_s,
                     "proxy_calls_per_context": cell.proxy_calls_per_context, "fit_wall_s": cell.fit_wall_s,
                     "fit_real_trials": cell.fit_real_trials, "fits_trained": cell.fits_trained,
-                    "fits_from_cache": cell.fits_from_cache, "fallbacks": "" if cell.fallbacks is None else cell.fallbacks,
+                    "fits_from_cache": cell.fits_from_cache,
+                    "fallbacks": "" if cell.fallbacks is None else cell.fallbacks,
                     "paper_regret": paper[0], "paper_regret_se": paper[1],
                 })

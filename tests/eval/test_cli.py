@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from phyplan_agents import Agent, AgentCapabilities, UnitSpec, run_unit
+from phyplan_agents import Agent, AgentCapabilities, ConstructionControls, UnitSpec, run_unit
 from phyplan_agents.eval import evaluate, leaderboard
 from phyplan_agents.eval.cli import parse_tasks
 from phyplan_agents.eval.executors import RayExecutor
@@ -95,7 +95,6 @@ class MidRange(Agent):
     capabilities = AgentCapabilities(chooses_tools=False)
 
     def reset(self, task, obs, seed):
-        from phyplan_agents import ConstructionControls
         self.controls = ConstructionControls(task)
 
     def act(self, obs):
@@ -108,7 +107,8 @@ def test_summaries_of_a_failed_unit_and_of_a_one_context_unit(tmp_path):
     run_unit(failed)
     text = evaluate.unit_summary(failed)
     assert "every context failed (1/1)" in text and "no endpoint answered" in text and "regret" not in text
-    single = UnitSpec(agent="mid", entry_point=MidRange, task="Launch", contexts=1, trials=1, results_root=str(tmp_path))
+    single = UnitSpec(agent="mid", entry_point=MidRange, task="Launch", contexts=1, trials=1,
+                      results_root=str(tmp_path))
     run_unit(single)
     text = evaluate.unit_summary(single)
     assert "regret after 1 trials" in text and "nan" not in text and "+-" not in text

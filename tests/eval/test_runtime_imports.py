@@ -46,7 +46,8 @@ def test_importing_the_agent_packages_changes_no_process_state():
         import os, sys
         import torch, torch._dynamo, gymnasium, mujoco, dm_control.mjcf, gpytorch, stable_baselines3
         before = dict(os.environ), torch.get_num_threads()  # what third parties did at import is theirs
-        import phyplan_agents, phyplan_agents.phyplan.planning, phyplan_agents.phyplan.pinn, phyplan_agents.phyplan.agent
+        import phyplan_agents, phyplan_agents.phyplan.planning, phyplan_agents.phyplan.pinn
+        import phyplan_agents.phyplan.agent
         import baselines.dqn_agent
         assert sys.modules.get("triton", "untouched") is not None, "an import hid triton"
         assert (dict(os.environ), torch.get_num_threads()) == before, set(os.environ.items()) ^ set(before[0].items())
