@@ -13,6 +13,7 @@ from phyplan_envs import catalog
 from phyplan_envs.actions import ParsedAction, action_space, duplicate_tool, parse_action
 from phyplan_envs.description import TaskDescription, describe
 from phyplan_envs.physics import Trajectory, TrialResult, TrialSimulator
+from phyplan_envs.realism import Actuation, ContextSeeds, RealismConfig, ScenePhysics, draw_physics, nominal_physics, resolve_setting
 from phyplan_envs.scene import build_scene
 from phyplan_envs.task import Task
 from phyplan_envs.tasks import TASKS
@@ -40,12 +41,23 @@ class PhyPlanEnv(gym.Env):
     :param record_trials: render every trial at ``render_fps`` into ``info["frames"]``.
     :param width: rendered image width in pixels.
     :param height: rendered image height in pixels.
+    :param setting: ``"ideal"`` (exact perception, exact execution, catalog physics) or
+        ``"realistic"`` (the paper's: camera perception, actuation noise and per-context physics at
+        their default magnitudes); see ``docs/realistic.md``.
+    :param perception: ``"exact"`` or ``"camera"``; ``None`` takes the setting's.
+    :param actuation_noise: scale of the execution error (0 off, 1 default); ``None``: the setting's.
+    :param physics_variation: scale of the per-context draw of the true materials and bob masses
+        around the catalog's (0 off, 1 default); ``None``: the setting's.
+    :param terminate_on_success: end the episode at the first trial that reaches the goal (the
+        RL convention); ``False`` plays all ``max_trials`` trials, as the paper's evaluation does.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
 
     def __init__(self, task: str | Task = "Launch", max_trials: int = 5, render_mode: str | None = None,
-                 record_trials: bool = False, width: int = 480, height: int = 360):
+                 record_trials: bool = False, width: int = 480, height: int = 360, setting: str = "ideal",
+                 perception: str | None = None, actuation_noise: float | None = None,
+                 physics_variation: float | None = None, terminate_on_success: bool = True):
         if isinstance(task, str):
             if task not in TASKS:
                 raise ValueError(f"unknown task {task!r}; tasks are {sorted(TASKS)}")
@@ -54,8 +66,14 @@ class PhyPlanEnv(gym.Env):
             raise ValueError(f"max_trials must be a positive integer, got {max_trials!r}")
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        if not isinstance(terminate_on_success, (bool, np.bool_)):
+            raise ValueError(f"terminate_on_success must be True or False, got {terminate_on_success!r}")
+        self.realism: RealismConfig = resolve_setting(setting, perception, actuation_noise, physics_variation)
+        self.terminate_on_success = bool(terminate_on_success)
         self._init_kwargs = dict(task=task, max_trials=int(max_trials), render_mode=render_mode,
-                                 record_trials=record_trials, width=width, height=height)
+                                 record_trials=record_trials, width=width, height=height, setting=setting,
+                                 perception=perception, actuation_noise=actuation_noise,
+                                 physics_variation=physics_variation, terminate_on_success=terminate_on_success)
         self.task = task
         self.max_trials = int(max_trials)
         self.render_mode = render_mode
@@ -83,6 +101,12 @@ class PhyPlanEnv(gym.Env):
         self._last_outcome = np.zeros(2)
         self._last_reward = 0.0
         self._episode_over = True
+        self._first_success_trial: int | None = None
+        # The realistic setting's per-context state (see _draw_context).
+        self._context_root: np.random.SeedSequence | None = None
+        self._context: ContextSeeds | None = None
+        self._physics: ScenePhysics = nominal_physics(self._scene)
+        self._actuation: Actuation | None = None
 
     # --- Gymnasium API ----------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
@@ -103,6 +127,9 @@ class PhyPlanEnv(gym.Env):
         self._last_outcome = np.zeros(2)
         self._last_reward = 0.0
         self._episode_over = False
+        self._first_success_trial = None
+        if not self.realism.ideal:
+            self._draw_context(seed)
         self._show_empty_scene()
         return self._observation(), {"goal": self._goal.copy()}
 
@@ -112,12 +139,15 @@ class PhyPlanEnv(gym.Env):
         parsed = parse_action(self.task, action)
         frames: list[np.ndarray] = []
         duplicate = duplicate_tool(parsed.tool_options)
+        executed, placement_offsets = parsed.controls, None
         if duplicate is not None:
             result, invalid = None, f"tool option {duplicate} is used in two slots: one tool cannot be in two places"
             outcome, value = self._start[:2].copy(), 0.0
         else:
             invalid = None
-            result = self._simulate(parsed, frames)
+            if self._actuation is not None:
+                executed, placement_offsets = self._actuation.execute(parsed.controls, self._trials_used)
+            result = self._simulate(parsed, executed, placement_offsets, frames)
             outcome = result.outcome
             value = 0.0 if result.event == "unstable" else reward(outcome, self._goal, self._start[:2])
         self._trials_used += 1
@@ -126,10 +156,16 @@ class PhyPlanEnv(gym.Env):
         half = self.task.goal.half_size
         success = bool(result is not None and result.event != "unstable"
                        and np.all(np.abs(outcome - self._goal) <= half))
-        terminated = success
-        truncated = not success and self._trials_used >= self.max_trials
+        if success and self._first_success_trial is None:
+            self._first_success_trial = self._trials_used
+        terminated = success and self.terminate_on_success
+        truncated = not terminated and self._trials_used >= self.max_trials
         self._episode_over = terminated or truncated
         info = self._trial_info(parsed, result, outcome, success, invalid)
+        info["commanded_controls"] = parsed.controls.copy()
+        info["executed_controls"] = np.array(executed, dtype=float)
+        info["placement_offsets"] = (np.zeros((len(self.task.slots), 2)) if placement_offsets is None
+                                     else placement_offsets.copy())
         if self.record_trials:
             info["frames"] = frames
         return self._observation(), value, terminated, truncated, info
@@ -148,7 +184,7 @@ class PhyPlanEnv(gym.Env):
     def __getstate__(self):
         state = {name: getattr(self, name) for name in
                  ("_goal", "_start", "_trials_used", "_best_reward", "_last_outcome", "_last_reward",
-                  "_episode_over")}
+                  "_episode_over", "_first_success_trial", "_context_root", "_context")}
         return {"init_kwargs": self._init_kwargs, "episode": state,
                 "rng": None if self._np_random is None else self._np_random.bit_generator.state,
                 "seed": self._np_random_seed}
@@ -161,6 +197,8 @@ class PhyPlanEnv(gym.Env):
             self._np_random, _ = gym.utils.seeding.np_random()
             self._np_random.bit_generator.state = state["rng"]
             self._np_random_seed = state["seed"]
+        if self._context is not None:
+            self._apply_context()
 
     # --- internals --------------------------------------------------------------------------------
     @property
@@ -177,11 +215,34 @@ class PhyPlanEnv(gym.Env):
             "trials_left": np.array([self.max_trials - self._trials_used], dtype=np.float32),
         }
 
-    def _material_frictions(self, parsed: ParsedAction) -> tuple[float, ...]:
-        return tuple(choice.frictions[i] for choice, i in zip(self.task.material_choices, parsed.material_indices))
+    def _draw_context(self, seed: int | None) -> None:
+        """Split the context's seed into its streams and draw what stays fixed within the context.
 
-    def _simulate(self, parsed: ParsedAction, frames: list[np.ndarray]) -> TrialResult:
-        self._simulator.set_up(self._goal, parsed.tool_options, self._material_frictions(parsed), parsed.controls)
+        ``reset(seed=s)`` restarts the sequence of context seeds at ``s``; each later ``reset()``
+        takes the next one. The draws never touch ``np_random``, so the goals are the ideal
+        setting's.
+        """
+        if seed is not None or self._context_root is None:
+            self._context_root = ContextSeeds.root(seed, self.task.name)
+        self._context = ContextSeeds(self._context_root.spawn(1)[0])
+        self._apply_context()
+
+    def _apply_context(self) -> None:
+        """The context's true physics (set on the model) and its actuation offsets."""
+        realism, seeds = self.realism, self._context
+        if realism.physics_variation > 0:
+            self._physics = draw_physics(self._scene, seeds.physics(), realism.physics_variation)
+            self._simulator.set_physics(self._physics)
+        if realism.actuation_noise > 0:
+            self._actuation = Actuation(self._scene, seeds, realism.actuation_noise)
+
+    def _material_frictions(self, parsed: ParsedAction) -> tuple[float, ...]:
+        return tuple(frictions[i] for frictions, i in zip(self._physics.choice_frictions, parsed.material_indices))
+
+    def _simulate(self, parsed: ParsedAction, controls: np.ndarray, placement_offsets: np.ndarray | None,
+                  frames: list[np.ndarray]) -> TrialResult:
+        self._simulator.set_up(self._goal, parsed.tool_options, self._material_frictions(parsed), controls,
+                               placement_offsets)
         self._start = self._simulator.object_position()
         if not self.record_trials:
             return self._simulator.run()
@@ -198,17 +259,19 @@ class PhyPlanEnv(gym.Env):
 
     def _trial_info(self, parsed: ParsedAction, result: TrialResult | None, outcome: np.ndarray,
                     success: bool, invalid: str | None) -> dict[str, Any]:
-        task = self.task
+        task, physics = self.task, self._physics
         tools = []
         for slot, option in zip(task.slots, parsed.tool_options):
             variant = catalog.tool_variant(option)
-            entry = {"slot": slot.name, "option": option, "tool": variant.name, **variant.parameters()}
+            entry = {"slot": slot.name, "option": option, "tool": variant.name}
             if variant.kind is not catalog.ToolKind.EMPTY:
-                entry["pair_friction"] = 0.5 * (variant.material.friction + task.object.material.friction)
-                entry["pair_restitution"] = 0.5 * (variant.material.restitution + task.object.material.restitution)
+                material = physics.tool(option)
+                entry.update(friction=material.friction, restitution=material.restitution)
+                if variant.kind is catalog.ToolKind.PENDULUM:
+                    entry["bob_mass"] = physics.bob_masses[option]
+                entry["pair_friction"], entry["pair_restitution"] = physics.pair(material)
             tools.append(entry)
-        materials = {choice.name: choice.frictions[i]
-                     for choice, i in zip(task.material_choices, parsed.material_indices)}
+        materials = dict(zip((choice.name for choice in task.material_choices), self._material_frictions(parsed)))
         return {
             "trial": self._trials_used,
             "goal": self._goal.copy(),
@@ -223,8 +286,9 @@ class PhyPlanEnv(gym.Env):
             "clipped": parsed.clipped,
             "tool_params": tools,
             "material_params": materials,
-            "object_params": {"mass": task.object.mass, "friction": task.object.material.friction,
-                              "restitution": task.object.material.restitution},
+            "first_success_trial": self._first_success_trial,
+            "object_params": {"mass": task.object.mass, "friction": physics.object.friction,
+                              "restitution": physics.object.restitution},
             "trajectory": Trajectory.from_rows([]) if result is None else result.trajectory,
             "sim_time": 0.0 if result is None else result.sim_time,
         }

@@ -12,7 +12,9 @@ from typing import Callable
 import mujoco
 import numpy as np
 
+from phyplan_envs import catalog, contacts
 from phyplan_envs.catalog import ToolKind
+from phyplan_envs.realism import ScenePhysics
 from phyplan_envs.task import CONTROLS_PER_SLOT
 from phyplan_envs.scene import CompiledScene
 from phyplan_envs.tools import BOB_HALF_SIZE, ToolControls, place_as_striker, place_on_surface, yaw_quaternion
@@ -75,11 +77,19 @@ class TrialSimulator:
         self._chunk_time = CHUNK_STEPS * self.model.opt.timestep
         self._terminal_geoms = np.array(sorted(scene.terminal_geoms))
         self._floor_geom = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
+        # What set_physics scales from, so that contexts never compound.
+        self._object_friction = task.object.material.friction
+        self._nominal_body_mass = self.model.body_mass.copy()
+        self._nominal_body_inertia = self.model.body_inertia.copy()
 
     # --- set-up -----------------------------------------------------------------------------------
     def set_up(self, goal: np.ndarray, tool_options: tuple[int, ...], material_choices: tuple[float, ...],
-               controls: np.ndarray) -> None:
-        """Reset the data and place goal, tools and object for a trial (controls already validated)."""
+               controls: np.ndarray, placement_offsets: np.ndarray | None = None) -> None:
+        """Reset the data and place goal, tools and object for a trial (controls already validated).
+
+        ``placement_offsets`` (n_slots, 2), if given, moves each slot's tool in x and y: the robot's
+        placement error in the realistic setting.
+        """
         scene, task, model, data = self.scene, self.scene.task, self.model, self.data
         mujoco.mj_resetData(model, data)  # also puts every tool back at its parking spot
         data.mocap_pos[scene.goal_mocap] = (goal[0], goal[1], task.goal.height)
@@ -97,16 +107,43 @@ class TrialSimulator:
                                              task.object.radius, tool_controls)
             else:
                 placement = place_on_surface(entry.kind, task.slot_anchor(slot_index, extras), tool_controls)
-            data.mocap_pos[entry.mocap_id] = placement.position
+            position = placement.position
+            if placement_offsets is not None:
+                position = position + np.array([*placement_offsets[slot_index], 0.0])
+            data.mocap_pos[entry.mocap_id] = position
             data.mocap_quat[entry.mocap_id] = yaw_quaternion(placement.yaw)
             if entry.kind is ToolKind.PENDULUM:
                 data.qpos[entry.hinge_qpos] = placement.hinge_angle
         for pair_ids, friction in zip(scene.material_choice_pairs, material_choices):
-            pair_friction = 0.5 * (task.object.material.friction + friction)
+            pair_friction = 0.5 * (self._object_friction + friction)
             model.pair_friction[pair_ids, 0:2] = pair_friction
         data.qpos[scene.object_qpos:scene.object_qpos + 3] = start
         data.qpos[scene.object_qpos + 3:scene.object_qpos + 7] = (1.0, 0.0, 0.0, 0.0)
         mujoco.mj_forward(model, data)
+
+    def set_physics(self, physics: ScenePhysics) -> None:
+        """Give every contact pair and pendulum bob a context's true values (no recompilation).
+
+        Pair friction and restitution (through its calibrated damping) are recomputed from the
+        true materials; a material choice's pairs are re-frictioned per trial by ``set_up`` with the
+        true object friction kept here. A bob's arm body (the bob and a 0.1 g rod) has its mass and
+        inertia scaled by the true-to-nominal bob mass ratio.
+        """
+        model, scene = self.model, self.scene
+        for pair_id, source in enumerate(scene.pair_sources):
+            friction, restitution = physics.pair(physics.surfaces[source])
+            model.pair_friction[pair_id, 0:2] = friction
+            model.pair_solref[pair_id] = contacts.solref_for_restitution(restitution)
+        self._object_friction = physics.object.friction
+        for entries in scene.tools:
+            for option, entry in entries.items():
+                if entry.hinge_dof is None:
+                    continue
+                body = model.dof_bodyid[entry.hinge_dof]
+                ratio = physics.bob_masses[option] / catalog.tool_variant(option).bob_mass
+                model.body_mass[body] = self._nominal_body_mass[body] * ratio
+                model.body_inertia[body] = self._nominal_body_inertia[body] * ratio
+        mujoco.mj_setConst(model, self.data)  # the constants that depend on the masses
 
     # --- queries ----------------------------------------------------------------------------------
     def object_position(self) -> np.ndarray:

@@ -50,6 +50,8 @@ class CompiledScene:
     terminal_geoms: frozenset[int]
     tools: list[dict[int, ToolSlotEntry]]  # per slot: option -> entry
     material_choice_pairs: list[list[int]]  # per material choice: the pair ids it re-frictions
+    pair_sources: tuple[str, ...]  # per pair id: the fixture, or the tool variant, the object touches
+    surface_materials: dict[str, catalog.Material]  # source -> its nominal material
 
 
 def _add_floor(scene: SceneBuilder) -> None:
@@ -132,13 +134,19 @@ def build_scene(task: Task) -> CompiledScene:
     object_body, object_geom, strike_face = _add_object(scene, task)
     tools = _add_tools(scene, task)
 
-    pair_fixtures = []
+    # A tool's geoms name their variant (one physical tool, whichever slot holds it).
+    tool_variants = {id(geom): entity.variant.name for entries in tools for entity, _, _ in entries.values()
+                     for geom in entity.collision_geoms}
+    pair_fixtures, pair_sources, surface_materials = [], [], {}
     for index, touch in enumerate(scene.contact_geoms):
         attrs = contacts.pair_attributes(task.object.material.friction, task.object.material.restitution,
                                          touch.material.friction, touch.material.restitution)
         scene.arena.contact.add("pair", name=f"pair_{index}", geom1=strike_face if touch.strikes else object_geom,
                                 geom2=touch.geom, **attrs)
         pair_fixtures.append(touch.fixture)
+        source = touch.fixture if touch.fixture is not None else tool_variants[id(touch.geom)]
+        pair_sources.append(source)
+        surface_materials.setdefault(source, touch.material)
 
     model = mujoco.MjModel.from_xml_string(scene.arena.to_xml_string(), scene.arena.get_assets())
 
@@ -179,4 +187,6 @@ def build_scene(task: Task) -> CompiledScene:
         terminal_geoms=terminal,
         tools=tool_index,
         material_choice_pairs=choice_pairs,
+        pair_sources=tuple(pair_sources),
+        surface_materials=surface_materials,
     )
