@@ -10,8 +10,7 @@ import numpy as np
 from gymnasium import spaces
 
 from phyplan_envs import catalog
-from phyplan_envs.actions import ParsedAction, action_space, duplicate_tool, parse_action
-from phyplan_envs.description import TaskDescription, describe
+from phyplan_envs.description import ParsedAction, TaskDescription, TrialStatus, describe, parse_action, reward
 from phyplan_envs.physics import Trajectory, TrialResult, TrialSimulator
 from phyplan_envs.realism import Actuation, ContextSeeds, RealismConfig, ScenePhysics, draw_physics, nominal_physics, resolve_setting
 from phyplan_envs.scene import build_scene
@@ -24,9 +23,14 @@ OUTCOME_BOUND = 20.0
 REWARD_BOUND = 200.0  # 1 - (OUTCOME_BOUND + goal distance) / (smallest goal distance ~ 0.2 m)
 
 
-def reward(outcome: np.ndarray, goal: np.ndarray, start: np.ndarray) -> float:
-    """R = 1 - ||p - g|| / ||s0 - g|| on xy (unclipped; negative when farther than the start)."""
-    return float(1.0 - np.linalg.norm(outcome - goal) / np.linalg.norm(start - goal))
+def action_space(description: TaskDescription) -> spaces.Dict:
+    """``Dict(tools=MultiDiscrete, controls=Box)`` with the controls in physical units."""
+    layout = description.layout
+    return spaces.Dict({
+        "tools": spaces.MultiDiscrete(np.array(description.constructions.option_counts, dtype=np.int64)),
+        "controls": spaces.Box(low=layout.low.astype(np.float32), high=layout.high.astype(np.float32),
+                               dtype=np.float32),
+    })
 
 
 class PhyPlanEnv(gym.Env):
@@ -80,9 +84,9 @@ class PhyPlanEnv(gym.Env):
         self.record_trials = bool(record_trials)
         self._width, self._height = int(width), int(height)
         self._scene = build_scene(task)
-        self._simulator = TrialSimulator(self._scene)
         self.description: TaskDescription = describe(task, self._scene.fixtures)
-        self.action_space = action_space(task)
+        self._simulator = TrialSimulator(self._scene, self.description.layout)
+        self.action_space = action_space(self.description)
         self.observation_space = spaces.Dict({
             "goal": spaces.Box(-5.0, 5.0, (2,), np.float32),
             "object_start": spaces.Box(-5.0, 5.0, (3,), np.float32),
@@ -136,34 +140,28 @@ class PhyPlanEnv(gym.Env):
     def step(self, action):
         if self._episode_over:
             raise RuntimeError("the episode is over (success or trial budget spent): call reset()")
-        parsed = parse_action(self.task, action)
+        parsed = parse_action(self.description, action)
+        executed, placement_offsets = self._execute(parsed)
         frames: list[np.ndarray] = []
-        duplicate = duplicate_tool(parsed.tool_options)
-        executed, placement_offsets = parsed.controls, None
+        duplicate = self.description.constructions.duplicate(parsed.tool_options)
         if duplicate is not None:
             result, invalid = None, f"tool option {duplicate} is used in two slots: one tool cannot be in two places"
-            outcome, value = self._start[:2].copy(), 0.0
         else:
-            invalid = None
-            if self._actuation is not None:
-                executed, placement_offsets = self._actuation.execute(parsed.controls, self._trials_used)
-            result = self._simulate(parsed, executed, placement_offsets, frames)
-            outcome = result.outcome
-            value = 0.0 if result.event == "unstable" else reward(outcome, self._goal, self._start[:2])
+            result, invalid = self._simulate(parsed, executed, placement_offsets, frames), None
+        status = TrialStatus.INVALID if result is None else result.event
+        outcome = self._start[:2].copy() if result is None else result.outcome
+        value = float(reward(outcome, self._goal, self._start[:2])) if status.has_outcome() else 0.0
         self._trials_used += 1
         self._best_reward = max(self._best_reward, value)
         self._last_outcome, self._last_reward = outcome.copy(), value
         half = self.task.goal.half_size
-        success = bool(result is not None and result.event != "unstable"
-                       and np.all(np.abs(outcome - self._goal) <= half))
+        success = status.has_outcome() and bool(np.all(np.abs(outcome - self._goal) <= half))
         if success and self._first_success_trial is None:
             self._first_success_trial = self._trials_used
         terminated = success and self.terminate_on_success
         truncated = not terminated and self._trials_used >= self.max_trials
         self._episode_over = terminated or truncated
-        info = self._trial_info(parsed, result, outcome, success, invalid)
-        info["commanded_controls"] = parsed.controls.copy()
-        info["executed_controls"] = np.array(executed, dtype=float)
+        info = self._trial_info(parsed, executed, result, status, outcome, success, invalid)
         info["placement_offsets"] = (np.zeros((len(self.task.slots), 2)) if placement_offsets is None
                                      else placement_offsets.copy())
         if self.record_trials:
@@ -234,14 +232,21 @@ class PhyPlanEnv(gym.Env):
             self._physics = draw_physics(self._scene, seeds.physics(), realism.physics_variation)
             self._simulator.set_physics(self._physics)
         if realism.actuation_noise > 0:
-            self._actuation = Actuation(self._scene, seeds, realism.actuation_noise)
+            self._actuation = Actuation(self._scene, self.description.layout, seeds, realism.actuation_noise)
 
     def _material_frictions(self, parsed: ParsedAction) -> tuple[float, ...]:
         return tuple(frictions[i] for frictions, i in zip(self._physics.choice_frictions, parsed.material_indices))
 
-    def _simulate(self, parsed: ParsedAction, controls: np.ndarray, placement_offsets: np.ndarray | None,
+    def _execute(self, parsed: ParsedAction) -> tuple[np.ndarray, np.ndarray | None]:
+        """(executed controls, placement offsets or None) for the commanded (clipped) controls: the
+        only place where what the robot does may differ from what it was told (ideal: they are equal)."""
+        if self._actuation is None:
+            return parsed.controls.copy(), None
+        return self._actuation.execute(parsed.controls, self._trials_used)
+
+    def _simulate(self, parsed: ParsedAction, executed: np.ndarray, placement_offsets: np.ndarray | None,
                   frames: list[np.ndarray]) -> TrialResult:
-        self._simulator.set_up(self._goal, parsed.tool_options, self._material_frictions(parsed), controls,
+        self._simulator.set_up(self._goal, parsed.tool_options, self._material_frictions(parsed), executed,
                                placement_offsets)
         self._start = self._simulator.object_position()
         if not self.record_trials:
@@ -257,8 +262,8 @@ class PhyPlanEnv(gym.Env):
 
         return self._simulator.run(on_chunk=capture)
 
-    def _trial_info(self, parsed: ParsedAction, result: TrialResult | None, outcome: np.ndarray,
-                    success: bool, invalid: str | None) -> dict[str, Any]:
+    def _trial_info(self, parsed: ParsedAction, executed: np.ndarray, result: TrialResult | None,
+                    status: TrialStatus, outcome: np.ndarray, success: bool, invalid: str | None) -> dict[str, Any]:
         task, physics = self.task, self._physics
         tools = []
         for slot, option in zip(task.slots, parsed.tool_options):
@@ -279,10 +284,12 @@ class PhyPlanEnv(gym.Env):
             "success": success,
             "best_reward": self._best_reward,
             "regret": 1.0 - self._best_reward,
-            "event": "invalid" if result is None else result.event,
+            "event": status,
             "invalid": invalid,
-            "unstable": result is not None and result.event == "unstable",
             "warnings": () if result is None else result.warnings,
+            "construction": parsed.construction,
+            "commanded_controls": parsed.controls.copy(),
+            "executed_controls": executed.copy(),
             "clipped": parsed.clipped,
             "tool_params": tools,
             "material_params": materials,
@@ -295,10 +302,9 @@ class PhyPlanEnv(gym.Env):
 
     def _show_empty_scene(self) -> None:
         """Put the scene in its pre-trial state (no tools placed) for ``render`` after ``reset``."""
-        nominal_controls = np.array([0.5 * (c.low + c.high) for c in self.task.controls])
         self._simulator.set_up(self._goal, (0,) * len(self.task.slots),
                                tuple(choice.frictions[0] for choice in self.task.material_choices),
-                               nominal_controls)
+                               self.description.layout.midpoint)
 
     def _render_frame(self) -> np.ndarray:
         if self._renderer is None:

@@ -23,6 +23,7 @@ from phyplan_envs import catalog, contacts
 from phyplan_envs.catalog import Material, ToolKind
 
 if TYPE_CHECKING:  # the scene module compiles MuJoCo models; only its type is needed here
+    from phyplan_envs.description import ControlLayout
     from phyplan_envs.scene import CompiledScene
 
 PERCEPTIONS = ("exact", "camera")
@@ -227,29 +228,29 @@ class Actuation:
     into their bounds.
     """
 
-    def __init__(self, scene: CompiledScene, seeds: ContextSeeds, scale: float):
+    def __init__(self, scene: CompiledScene, layout: ControlLayout, seeds: ContextSeeds, scale: float):
         task = scene.task
-        self._task, self._scale, self._seeds = task, scale, seeds
-        self._kinds, spreads = zip(*(_control_error(c.name) for c in task.controls))
+        self._task, self._layout, self._scale, self._seeds = task, layout, scale, seeds
+        kinds, spreads = zip(*(_control_error(name) for name in layout.names))
         self._systematic = np.array([s.systematic for s in spreads])
         self._per_trial = np.array([s.per_trial for s in spreads])
-        self._low = np.array([c.low for c in task.controls])
-        self._high = np.array([c.high for c in task.controls])
+        self._low, self._high = layout.low, layout.high
         self._wraps = np.isclose(self._high - self._low, 2 * math.pi)
+        slot_names = [slot.name for slot in task.slots]
+        # Slot-angle controls ("slot2_angle") and the slot whose distance scales their error.
+        self._angle_slots = {index: slot_names.index(name.split("_")[0])
+                             for index, (name, kind) in enumerate(zip(layout.names, kinds)) if kind == "angle"}
         self._fixed_place = np.array([not task.placement_at(i, np.ones(2)) for i in range(len(task.slots))])
         rng = seeds.offsets()
-        self.control_offsets = rng.standard_normal(len(task.controls))
+        self.control_offsets = rng.standard_normal(len(layout.names))
         self.placement_offsets = rng.standard_normal((len(task.slots), 2))
 
     def _angle_radius(self, commanded: np.ndarray) -> np.ndarray:
         """Per control: the distance that turns a slot angle's position error into radians (else 1)."""
-        extras = dict(zip((c.name for c in self._task.extra_controls),
-                          commanded[len(commanded) - len(self._task.extra_controls):].tolist()))
+        extras = self._layout.extras(commanded)
         radius = np.ones(len(commanded))
-        for index, (control, kind) in enumerate(zip(self._task.controls, self._kinds)):
-            if kind == "angle":
-                slot = [s.name for s in self._task.slots].index(control.name.split("_")[0])
-                radius[index] = float(np.linalg.norm(self._task.slot_anchor(slot, extras)[:2]))
+        for index, slot in self._angle_slots.items():
+            radius[index] = float(np.linalg.norm(self._task.slot_anchor(slot, extras)[:2]))
         return radius
 
     def execute(self, commanded: np.ndarray, trial: int) -> tuple[np.ndarray, np.ndarray]:

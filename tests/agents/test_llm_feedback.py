@@ -1,10 +1,10 @@
-"""The LLM's per-trial feedback (ALGORITHMS.md section 6) on hand-made outcomes, measured along s0 -> g."""
+"""The LLM's per-trial feedback (docs/algorithms.md section 6) on hand-made outcomes, measured along s0 -> g."""
 import math
 
 import numpy as np
 import pytest
 
-from baselines.llm_agent import MissReport, miss_report
+from baselines.llm.prompt import MissReport, miss_report
 
 HALF_SIZE = 0.05
 SOUTH = (np.zeros(2), np.array([0.0, -1.0]))  # start at the origin, goal 1 m towards -y

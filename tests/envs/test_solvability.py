@@ -1,13 +1,13 @@
 """Every task is solvable with its reference construction; Bridge and Ricochet need their second tool.
 
-The full study (20 goals per task, TASKS.md section 4) is marked slow: ``python -m pytest -m slow``.
+The full study (20 goals per task, docs/tasks.md section 4) is marked slow: ``python -m pytest -m slow``.
 The default suite checks a few goals of the quick tasks.
 """
 import numpy as np
 import pytest
 
 import phyplan_envs
-from phyplan_envs.env import reward
+from phyplan_envs.description import reward
 from phyplan_envs.analysis.oracle import ControlSearch, nearest_reward
 
 SOLVED = 0.9
