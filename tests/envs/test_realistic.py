@@ -134,31 +134,34 @@ def test_trial_noise_and_physics_do_not_depend_on_earlier_actions():
 def test_contexts_differ_across_seeds_tasks_and_trials_and_goals_match_the_ideal_setting():
     def executed(task, seed):
         env = _realistic(task)
-        obs, _ = env.reset(seed=seed)
+        goal = env.reset(seed=seed)[1]["goal"]  # the true goal (the observation's is the camera's)
         info = env.step(reference_action(env))[4]
-        return obs["goal"], info["executed_controls"][:4], info["object_params"]
+        return goal, info["executed_controls"][:4], info["object_params"]
 
     goal, controls, physics = executed("Launch", 1)
     other_goal, other_controls, other_physics = executed("Launch", 2)
     assert not np.array_equal(controls, other_controls) and physics != other_physics
     assert not np.array_equal(controls, executed("Slide", 1)[1][:4])  # same seed, another task
     ideal = PhyPlanEnv("Launch")
-    np.testing.assert_array_equal(ideal.reset(seed=1)[0]["goal"], goal)  # the draws leave np_random alone
+    np.testing.assert_array_equal(ideal.reset(seed=1)[1]["goal"], goal)  # the draws leave np_random alone
 
 
 def test_true_values_stay_out_of_the_observation_and_the_description():
+    """Physics and execution: the camera's estimates of the goal and start are tested with it."""
     ideal, real = PhyPlanEnv("Bridge"), _realistic("Bridge")
-    assert real.description == ideal.description
     obs, _ = real.reset(seed=0)
     assert set(obs) == set(ideal.observation_space.spaces)
-    np.testing.assert_array_equal(obs["object_start"], np.asarray(real.task.object.start, dtype=np.float32))
     obs, _, _, _, info = real.step(reference_action(real))
     np.testing.assert_array_equal(obs["last_outcome"], info["outcome"].astype(np.float32))
     assert not np.array_equal(info["executed_controls"], info["commanded_controls"])
     bridge = info["tool_params"][1]
     assert bridge["friction"] != catalog.tool_variant(bridge["option"]).material.friction  # info: the truth
-    assert real.description.tool_catalog == catalog.TOOL_CATALOG  # the catalog: nominal
-    assert real.description == ideal.description
+    assert info["object_params"]["friction"] != real.task.object.material.friction
+    described, nominal = real.description, ideal.description  # the description and catalog: nominal
+    assert described.tool_catalog == catalog.TOOL_CATALOG
+    assert (described.object.material, described.object.mass) == (nominal.object.material, nominal.object.mass)
+    assert [f.material for f in described.fixtures] == [f.material for f in nominal.fixtures]
+    assert described.material_choices == nominal.material_choices
 
 
 def test_each_part_can_be_turned_on_alone():
