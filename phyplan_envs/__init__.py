@@ -17,9 +17,11 @@ from phyplan_envs._version import __version__  # noqa: E402
 from phyplan_envs.catalog import TOOL_CATALOG, ToolKind, tool_variant  # noqa: E402
 from phyplan_envs.description import TaskDescription, reward  # noqa: E402
 from phyplan_envs.env import PhyPlanEnv  # noqa: E402
+from phyplan_envs.realism import SETTINGS, RealismConfig  # noqa: E402
 from phyplan_envs.tasks import TASKS  # noqa: E402
 
 TASK_NAMES = tuple(TASKS)
+SETTING_NAMES = tuple(SETTINGS)  # the env's ``setting`` argument: "ideal", "realistic"
 ENV_IDS = tuple(f"phyplan/{name}-v{cls.version}" for name, cls in TASKS.items())
 
 for _name, _cls in TASKS.items():
@@ -27,5 +29,5 @@ for _name, _cls in TASKS.items():
     if _env_id not in gym.registry:
         gym.register(id=_env_id, entry_point="phyplan_envs.env:PhyPlanEnv", kwargs={"task": _name})
 
-__all__ = ["ENV_IDS", "TASKS", "TASK_NAMES", "TOOL_CATALOG", "PhyPlanEnv", "TaskDescription", "ToolKind",
-           "reward", "tool_variant"]
+__all__ = ["ENV_IDS", "SETTING_NAMES", "TASKS", "TASK_NAMES", "TOOL_CATALOG", "PhyPlanEnv", "RealismConfig",
+           "TaskDescription", "ToolKind", "reward", "tool_variant"]
