@@ -12,6 +12,7 @@ from typing import ClassVar, Literal
 
 import numpy as np
 
+from phyplan_envs import docs_tables
 from phyplan_envs.builder import SceneBuilder
 from phyplan_envs.catalog import NUM_TOOL_OPTIONS, Material
 
@@ -144,6 +145,7 @@ class Task:
         super().__init_subclass__(**kwargs)
         if cls.__doc__ and ACTION_TABLE_MARKER in cls.__doc__:
             cls.__doc__ = cls.__doc__.replace(ACTION_TABLE_MARKER, action_space_table(cls()))
+        cls.__doc__ = docs_tables.render_page(cls.__doc__, cls())
 
     name: ClassVar[str]
     version: ClassVar[int] = 0

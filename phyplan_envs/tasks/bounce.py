@@ -32,8 +32,12 @@ class Bounce(Task):
     until |gx| > 0.15 and |gy| > 0.15.
 
     ## Observation Space
-    As every task. ``object_start`` is (0, 0, 1.9): the ball held above the origin at the middle of
-    the drop-height range (the drop height itself is a control).
+    {observation_space_table}
+
+    ``object_start`` is (0, 0, 1.9): the ball held above the origin at the middle of the
+    drop-height range (the drop height itself is a control).
+    No friction, restitution or mass: the description holds their nominal values, ``info`` the
+    true ones.
 
     ## Rewards
     R = 1 - ||p - g|| / ||s0 - g||, s0 = (0, 0); unclipped.
@@ -45,8 +49,11 @@ class Bounce(Task):
     First contact of the ball with the floor or the goal box, rest, or 4 s. Terminated on success,
     truncated after ``max_trials``.
 
+    ## Info
+    {info_table}
+
     ## Arguments
-    ``gym.make("phyplan/Bounce-v0", max_trials=5, render_mode=None, record_trials=False)``.
+    {arguments_table}
 
     ## Version History
     * v0: first release.

@@ -52,7 +52,11 @@ class Bridge(Task):
     d ~ U(0.65, 1.35) m.
 
     ## Observation Space
-    As every task; no hidden physics.
+    {observation_space_table}
+
+    ``object_start`` is the puck on the launch table, (0, 0, 0.325).
+    No friction, restitution or mass: the description holds their nominal values, ``info`` the
+    true ones.
 
     ## Rewards
     R = 1 - ||p - g|| / ||s0 - g||, s0 = (0, 0); unclipped.
@@ -64,8 +68,11 @@ class Bridge(Task):
     The puck at rest (after moving), its first contact with the floor (it fell into the gap or off
     the platform), or 4 s. Terminated on success, truncated after ``max_trials``.
 
+    ## Info
+    {info_table}
+
     ## Arguments
-    ``gym.make("phyplan/Bridge-v0", max_trials=5, render_mode=None, record_trials=False)``.
+    {arguments_table}
 
     ## Version History
     * v0: first release. Unlike the original scene the gap cannot be jumped: a bridge is necessary.

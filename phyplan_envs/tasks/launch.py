@@ -40,10 +40,11 @@ class Launch(Task):
     a ~ U(0, pi/2) and d ~ U(0.3, 0.6) m. Success: the outcome lies inside the goal square.
 
     ## Observation Space
-    ``Dict`` of float32 boxes: ``goal`` (x, y), ``object_start`` (x, y, z) of the ball at rest,
-    ``last_outcome`` (x, y) and ``last_reward`` of the previous trial (zeros before the first),
-    ``trials_left``. No friction, restitution or mass: those are in the task description (nominal)
-    and, true, in ``info``.
+    {observation_space_table}
+
+    ``object_start`` is the ball on the pillar, (0, 0, 0.33).
+    No friction, restitution or mass: the description holds their nominal values, ``info`` the
+    true ones.
 
     ## Rewards
     R = 1 - ||p - g|| / ||s0 - g|| on xy, p the outcome, s0 = (0, 0) the ball at rest; unclipped.
@@ -56,9 +57,11 @@ class Launch(Task):
     then), when everything is at rest, or after 4 s. The episode (one context) terminates on success
     and truncates after ``max_trials`` trials.
 
+    ## Info
+    {info_table}
+
     ## Arguments
-    ``gym.make("phyplan/Launch-v0", max_trials=5, render_mode=None, record_trials=False)``; see
-    :class:`~phyplan_envs.env.PhyPlanEnv`.
+    {arguments_table}
 
     ## Version History
     * v0: first release (MuJoCo, calibrated contacts).

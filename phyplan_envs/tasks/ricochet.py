@@ -51,7 +51,11 @@ class Ricochet(Task):
       wedge is necessary for every goal (tested).
 
     ## Observation Space
-    As every task; no hidden physics.
+    {observation_space_table}
+
+    ``object_start`` is the ball on the pillar, (0, 0, 0.33).
+    No friction, restitution or mass: the description holds their nominal values, ``info`` the
+    true ones.
 
     ## Rewards
     R = 1 - ||p - g|| / ||s0 - g||, s0 = (0, 0); unclipped.
@@ -63,8 +67,11 @@ class Ricochet(Task):
     First contact of the ball with the floor, rest, or 4 s. Terminated on success, truncated after
     ``max_trials``.
 
+    ## Info
+    {info_table}
+
     ## Arguments
-    ``gym.make("phyplan/Ricochet-v0", max_trials=5, render_mode=None, record_trials=False)``.
+    {arguments_table}
 
     ## Version History
     * v0: first release. Unlike the first specification, goals lie in the quadrant x > 0, y < 0, pi/20 from the

@@ -37,8 +37,11 @@ class Slide(Task):
     d ~ U(0.45, 1.6) m. Success: the puck stops with its centre inside the square.
 
     ## Observation Space
-    As every task: ``goal``, ``object_start`` (puck at rest), ``last_outcome``, ``last_reward``,
-    ``trials_left``; no hidden physics.
+    {observation_space_table}
+
+    ``object_start`` is the puck on the table, (0, 0, 0.32).
+    No friction, restitution or mass: the description holds their nominal values, ``info`` the
+    true ones.
 
     ## Rewards
     R = 1 - ||p - g|| / ||s0 - g||, s0 = (0, 0); unclipped.
@@ -50,8 +53,11 @@ class Slide(Task):
     A trial ends when the puck has come to rest (planar speed < 0.01 m/s for 0.1 s after it moved),
     when it touches the floor, or after 4 s. Terminated on success, truncated after ``max_trials``.
 
+    ## Info
+    {info_table}
+
     ## Arguments
-    ``gym.make("phyplan/Slide-v0", max_trials=5, render_mode=None, record_trials=False)``.
+    {arguments_table}
 
     ## Version History
     * v0: first release.
