@@ -88,11 +88,15 @@ STEP_INFO_KEYS: tuple[InfoKey, ...] = (
     InfoKey("success", "bool", "the outcome lies in the goal square"),
     InfoKey("best_reward", "float", "the best reward of the context so far"),
     InfoKey("regret", "float", "1 - best_reward: the benchmark's score after this trial"),
-    InfoKey("event", "str", 'how the trial ended: ``"floor"`` or ``"goal"`` (first contact), ``"rest"``, '
-            '``"time_cap"`` (4 s), ``"unstable"`` (simulation blew up, R = 0), ``"invalid"`` (not simulated)'),
+    InfoKey("event", "TrialStatus (a str)", 'how the trial ended: ``"floor"`` or ``"goal"`` (first contact), '
+            '``"rest"``, ``"time_cap"`` (4 s), ``"unstable"`` (the simulation diverged, R = 0), ``"invalid"`` '
+            '(not simulated)'),
     InfoKey("invalid", "str or None", "why the construction is impossible (a tool in two slots), else None"),
-    InfoKey("unstable", "bool", 'the event is ``"unstable"``'),
-    InfoKey("warnings", "tuple[str, ...]", "MuJoCo warnings raised in the trial (set when unstable)"),
+    InfoKey("warnings", "tuple[str, ...]", 'MuJoCo warnings raised in the trial (set when ``"unstable"``)'),
+    InfoKey("construction", "tuple[int, ...]", "the tool option of each slot, then the material choices"),
+    InfoKey("commanded_controls", "ndarray", "the controls vector as commanded, after clipping to the bounds"),
+    InfoKey("executed_controls", "ndarray", "the controls the trial simulated (the commanded ones in the ideal "
+            "setting; with actuation noise, what the robot did)"),
     InfoKey("clipped", "dict", "control name -> (given, used) for every control clipped to its bounds"),
     InfoKey("tool_params", "list[dict]", "per slot: option, tool name, true friction, restitution, bob mass, "
             "and the object/tool contact pair's friction and restitution"),
