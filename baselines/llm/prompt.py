@@ -186,7 +186,7 @@ def reply_format(task: TaskDescription, choose_tools: bool) -> str:
             f" and one number per control your construction uses: {example}")
 
 
-# --- feedback after a trial --------------------------------------------------------------------------------
+# --- feedback after a trial (docs/algorithms.md section 6) --------------------------------------------------
 @dataclasses.dataclass(frozen=True)
 class MissReport:
     """How a trial's outcome p missed the goal g, measured along the line from the start s0 to g.
