@@ -13,3 +13,6 @@ PHYPLAN_NOADAPT = AgentSpec("phyplan-noadapt", "phyplan_agents.phyplan.agent:Phy
                             summary="PhyPlan without the GP correction (paper Fig. 11 ablation)")
 PHYPLAN_CONVMCTS = AgentSpec("phyplan-convmcts", "phyplan_agents.phyplan.agent:PhyPlanConvMCTSAgent", **_NEEDS,
                              summary="PhyPlan with mean-backup (conventional) MCTS (paper Fig. 12 ablation)")
+PHYPLAN_MODELADAPT = AgentSpec("phyplan-modeladapt", "phyplan_agents.phyplan.model_adaptation:PhyPlanModelAdaptAgent",
+                               **_NEEDS, summary="PhyPlan whose proxy outcomes are corrected by a GP of the landing "
+                                                 "offsets of the context's trials, instead of its reward GP")

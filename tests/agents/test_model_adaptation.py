@@ -1,0 +1,113 @@
+"""PhyPlan-ModelAdapt: the outcome correction, the corrected proxy, and an agent that aims off a bias."""
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+
+import phyplan_envs  # noqa: F401  (registers the envs)
+from phyplan_agents import get_agent
+from phyplan_agents.eval.protocol import check_action, check_agent
+from phyplan_agents.phyplan.agent import PhyPlanConfig
+from phyplan_agents.phyplan.model_adaptation import OutcomeCorrectedProxy, OutcomeCorrection, PhyPlanModelAdaptAgent
+from phyplan_agents.phyplan.proxy import make_proxy
+from phyplan_envs.description import reward
+
+torch.set_num_threads(1)
+
+
+@pytest.fixture(scope="module")
+def launch():
+    env = gym.make("phyplan/Launch-v0", max_trials=5, terminate_on_success=False)
+    yield env
+    env.close()
+
+
+def _construction_and_controls(description, rng, n):
+    """The reference construction and ``n`` random physical controls vectors for it."""
+    construction = tuple(description.reference_construction)
+    used = list(description.layout.used_by(construction))
+    unit = rng.random((n, len(used)))
+    return construction, used, unit, description.layout.fill(description.layout.from_unit(unit, used), used)
+
+
+def test_one_trial_shifts_the_whole_range_and_later_trials_shape_it(launch):
+    layout = launch.unwrapped.description.layout
+    correction = OutcomeCorrection(layout)
+    construction = (7,)
+    assert np.array_equal(correction.offsets(construction, np.full((3, 2), 0.5)), np.zeros((3, 2)))
+    correction.add(construction, np.array([0.2, 0.8]), np.array([0.03, -0.02]))
+    far = correction.offsets(construction, np.array([[0.9, 0.1], [0.2, 0.8]]))
+    np.testing.assert_allclose(far, [[0.03, -0.02]] * 2, atol=2e-3)  # a single offset holds everywhere
+    correction.add(construction, np.array([0.8, 0.2]), np.array([-0.03, 0.02]))
+    near = correction.offsets(construction, np.array([[0.2, 0.8], [0.8, 0.2]]))
+    np.testing.assert_allclose(near, [[0.03, -0.02], [-0.03, 0.02]], atol=5e-3)  # each trial's own, near it
+    assert correction.trials(construction) == 2 and correction.constructions == (construction,)
+    assert correction.trials((3,)) == 0  # an untried construction is predicted the context's mean offset
+    np.testing.assert_allclose(correction.offsets((3,), np.full((1, 2), 0.5)), [[0.0, 0.0]], atol=1e-12)
+    correction.reset()
+    assert correction.constructions == ()
+
+
+def test_a_construction_without_controls_takes_its_mean_offset_and_bad_offsets_are_refused(launch):
+    correction = OutcomeCorrection(launch.unwrapped.description.layout)
+    correction.add((0,), np.zeros(0), np.array([0.01, 0.0]))
+    correction.add((0,), np.zeros(0), np.array([0.03, 0.02]))
+    np.testing.assert_allclose(correction.offsets((0,), np.zeros((2, 0))), [[0.02, 0.01]] * 2)
+    with pytest.raises(ValueError, match="finite"):
+        correction.add((7,), np.array([0.5, 0.5]), np.array([np.nan, 0.0]))
+    with pytest.raises(ValueError, match="dx, dy"):
+        correction.add((7,), np.array([0.5, 0.5]), np.array([0.1, 0.2, 0.3]))
+
+
+def test_the_corrected_proxy_adds_each_constructions_offsets_and_the_context_mean_to_the_others(launch):
+    description = launch.unwrapped.description
+    raw = make_proxy(description)
+    correction = OutcomeCorrection(description.layout)
+    corrected = OutcomeCorrectedProxy(raw, correction)
+    rng = np.random.default_rng(0)
+    construction, used, unit, controls = _construction_and_controls(description, rng, 6)
+    other = next(tuple(int(o) for o in c) for c in description.constructions.enumerate()
+                 if tuple(c) != construction and len(description.layout.used_by(tuple(c))))
+    tools = np.array([construction] * 3 + [other] * 3)
+    goal = np.array([-0.3, -0.35])
+    np.testing.assert_allclose(corrected.outcomes(tools, controls, goal), raw.outcomes(tools, controls, goal))
+    correction.add(construction, unit[0], np.array([0.05, -0.04]))
+    before = raw.calls
+    shifted = corrected.outcomes(tools, controls, goal)
+    assert raw.calls == before + 1  # a call of the corrected proxy is one call of the raw one, counted there
+    expected = raw.outcomes(tools, controls, goal)
+    expected[:3] += correction.offsets(construction, unit[:3])
+    expected[3:] += correction.context_offset  # the untried construction: the mean of the context's trials
+    assert np.allclose(correction.context_offset, [0.05, -0.04])
+    np.testing.assert_allclose(shifted, expected)
+    np.testing.assert_allclose(corrected.rewards(tools, controls, goal),
+                               reward(expected, goal, description.object.start[:2]))
+
+
+def test_the_agent_aims_off_a_systematic_bias_after_one_trial(launch):
+    """Every real landing is fed back 6 cm off in x: the second shot aims 6 cm the other way."""
+    bias = np.array([0.06, 0.0])
+    agent = PhyPlanModelAdaptAgent()
+    goal = np.array([-0.3, -0.35])
+    obs, _ = launch.reset(options={"goal": goal})
+    description = launch.unwrapped.description
+    agent.reset(description, obs, seed=0)
+    raw = agent.raw_proxy
+    landings = []
+    for _ in range(2):
+        action = agent.act(obs)
+        check_action(description, check_agent(agent), action)
+        landings.append(raw.outcomes(action["tools"][None], action["controls"][None], goal)[0])
+        obs, _, _, _, info = launch.step(action)
+        agent.observe(action, float(reward(info["outcome"] + bias, goal, description.object.start[:2])),
+                      info["outcome"] + bias, obs)
+    assert np.linalg.norm(landings[0] - goal) < 0.02  # the first shot is the raw proxy's best
+    assert np.linalg.norm(landings[1] - (goal - bias)) < 0.02  # the second aims off by the learnt offset
+    assert sum(agent.outcome_correction.trials(c) for c in agent.outcome_correction.constructions) == 2
+
+
+def test_the_reward_gp_stays_off_and_the_agent_is_registered():
+    with pytest.raises(ValueError, match="adapt=False"):
+        PhyPlanModelAdaptAgent(PhyPlanConfig(adapt=True))
+    spec = get_agent("phyplan-modeladapt")
+    assert spec.entry_point == "phyplan_agents.phyplan.model_adaptation:PhyPlanModelAdaptAgent"
