@@ -31,7 +31,7 @@ import gymnasium as gym
 import numpy as np
 
 from phyplan_envs.files import atomic_path, cache_dir
-from phyplan_envs.tasks import TASKS
+from phyplan_envs import TASKS
 from phyplan_agents import Action, Agent, AgentCapabilities, ConstructionControls, EnvFactory, Observation, \
     TaskDescription
 from phyplan_agents.phyplan.planning import RewardCorrection

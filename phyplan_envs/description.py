@@ -29,8 +29,14 @@ import numpy as np
 
 from phyplan_envs import catalog, tools
 from phyplan_envs.builder import Fixture
+from phyplan_envs.catalog import Material, ToolKind, ToolVariant, options_of_kind
 from phyplan_envs.task import (CONTROLS_PER_SLOT, TOOL_CONTROL_READERS, Control, Goal, MaterialChoice, MovingObject,
                                Slot, Task)
+
+# The types a TaskDescription is made of are part of the agents' API: import them from here.
+__all__ = ["ConstructionSpace", "Control", "ControlLayout", "Fixture", "Goal", "Material", "MaterialChoice",
+           "MovingObject", "ParsedAction", "Slot", "TOOL_GEOMETRY", "TaskDescription", "ToolKind", "ToolVariant",
+           "TrialStatus", "options_of_kind", "parse_action", "reward"]
 
 #: Tool geometry constants every agent may use (docs/tasks.md section 1.5).
 TOOL_GEOMETRY: dict[str, dict[str, float]] = {

@@ -15,7 +15,7 @@ import numpy as np
 
 import phyplan_envs
 from phyplan_agents import Action, ConstructionControls, Observation, TaskDescription, context_goal
-from phyplan_envs.catalog import ToolKind, ToolVariant, options_of_kind
+from phyplan_envs.description import ToolKind, ToolVariant, options_of_kind
 
 
 # --- the task in words ----------------------------------------------------------------------------------------

@@ -31,7 +31,6 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from phyplan_envs import contacts
 
 
 class CollisionModel:
@@ -56,12 +55,13 @@ class CollisionModel:
 
     @classmethod
     def fit(cls, impacts: dict[str, np.ndarray], strikes: dict[str, np.ndarray] | None = None,
-            gravity: float = 9.81) -> "CollisionModel":
+            gravity: float = 9.81, source: dict | None = None) -> "CollisionModel":
         """Estimate the tables from ``skill_lab.record_impacts`` (means per cell) and the strike
         glide from ``skill_lab.record_strikes`` (least squares on the puck's extra slide distance).
 
         Strikes by bobs lighter than the puck are left out of the glide fit: they hit it several
-        times, which no single-impact law describes.
+        times, which no single-impact law describes. ``source`` records the contact parameters the
+        data was measured with (the lab's ``contact_source()``), to tell when the tables are stale.
         """
         e_grid, e_index = np.unique(impacts["restitution_nominal"], return_inverse=True)
         v_grid, v_index = np.unique(impacts["speed_set"], return_inverse=True)
@@ -82,7 +82,7 @@ class CollisionModel:
             speed = strikes["object_speed"][rows]
             extra = strikes["slide_distance"][rows] - speed ** 2 / (2 * strikes["friction"][rows] * gravity)
             glide = float((extra * speed ** 2).sum() / (speed ** 4).sum())
-        return cls(e_grid, v_grid, cell_mean("restitution"), cell_mean("duration"), glide, source=contact_source())
+        return cls(e_grid, v_grid, cell_mean("restitution"), cell_mean("duration"), glide, source=source)
 
     def restitution(self, nominal: torch.Tensor, normal_speed: torch.Tensor) -> torch.Tensor:
         """Effective restitution of impacts with these nominal pair restitutions and normal speeds."""
@@ -131,13 +131,6 @@ class CollisionModel:
         payload = json.loads(Path(path).read_text())
         return cls(payload["restitution_grid"], payload["speed_grid"], payload["restitution"], payload["duration"],
                    payload.get("strike_glide", 0.0), payload.get("source"))
-
-
-def contact_source() -> dict:
-    """The contact parameters a table is measured with (to tell when it is stale)."""
-    return {"physics_options": contacts.PHYSICS_OPTIONS,
-            "pair_0.5": {k: list(v) if isinstance(v, tuple) else v
-                         for k, v in contacts.pair_attributes(0.0, 0.5, 0.0, 0.5).items()}}
 
 
 def _bracket(grid: torch.Tensor, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:

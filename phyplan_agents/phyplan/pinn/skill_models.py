@@ -27,7 +27,7 @@ import torch
 from torch import nn
 
 from phyplan_agents.phyplan.pinn.network import HardConstrainedMLP
-from phyplan_envs.tools import PENDULUM_LENGTH
+from phyplan_envs.description import TOOL_GEOMETRY
 
 GRAVITY = 9.81
 
@@ -94,7 +94,7 @@ def _zeros(inputs: Inputs, k: int = 1) -> torch.Tensor:
     return torch.zeros(len(inputs["t"]), k, dtype=inputs["t"].dtype)
 
 
-def swing_spec(t_max: float = 0.45, length: float = PENDULUM_LENGTH) -> SkillSpec:
+def swing_spec(t_max: float = 0.45, length: float = TOOL_GEOMETRY["pendulum"]["length"]) -> SkillSpec:
     """Pendulum swinging freely from (theta0, omega0); theta the hinge angle from vertical.
 
     The default domain covers the first quarter swing of every release angle of the tasks

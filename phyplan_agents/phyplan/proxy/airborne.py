@@ -20,7 +20,7 @@ from phyplan_agents.phyplan.proxy.base import GRAVITY, Proxy
 from phyplan_agents.phyplan.proxy.flight import fly, floor
 from phyplan_agents.phyplan.proxy.geometry import DTYPE, PlacedShape
 from phyplan_agents.phyplan.proxy.shapes import bridge_deck_shape, fixture_shapes, goal_box_walls, wedge_shapes
-from phyplan_envs.catalog import ToolKind
+from phyplan_envs.description import ToolKind
 
 
 class _AirborneProxy(Proxy):

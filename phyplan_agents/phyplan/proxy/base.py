@@ -8,8 +8,7 @@ import torch
 
 from phyplan_agents.phyplan.proxy.geometry import DTYPE
 from phyplan_agents.phyplan.proxy.skill_set import SkillSet
-from phyplan_envs.catalog import ToolKind
-from phyplan_envs.description import TaskDescription, reward
+from phyplan_envs.description import TaskDescription, ToolKind, reward
 
 GRAVITY = 9.81
 KIND_CODES = {ToolKind.EMPTY: 0, ToolKind.WEDGE: 1, ToolKind.PENDULUM: 2, ToolKind.BRIDGE: 3}

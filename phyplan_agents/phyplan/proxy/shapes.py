@@ -12,8 +12,7 @@ import torch
 from scipy.spatial import ConvexHull
 
 from phyplan_agents.phyplan.proxy.geometry import DTYPE, ConvexShape, PlacedShape
-from phyplan_envs.builder import Fixture
-from phyplan_envs.task import Goal
+from phyplan_envs.description import Fixture, Goal
 
 
 @functools.lru_cache(maxsize=None)

@@ -25,7 +25,7 @@ from phyplan_agents.phyplan.proxy.base import GRAVITY, Proxy
 from phyplan_agents.phyplan.proxy.flight import fly, floor
 from phyplan_agents.phyplan.proxy.geometry import DTYPE, PlacedShape, rotate_z
 from phyplan_agents.phyplan.proxy.shapes import fixture_shapes
-from phyplan_envs.catalog import ToolKind
+from phyplan_envs.description import ToolKind
 
 DECK_ENTRY_TOLERANCE = 0.01  # m: the round table's rim may stop this short of the deck's straight end
 

@@ -208,6 +208,13 @@ def _track_contact(model: mujoco.MjModel, data: mujoco.MjData, distance: Callabl
     raise RuntimeError("the object did not touch and leave the surface in time")
 
 
+def contact_source() -> dict:
+    """The contact parameters the lab measures with, stored with the fitted tables (to tell when they are stale)."""
+    return {"physics_options": contacts.PHYSICS_OPTIONS,
+            "pair_0.5": {k: list(v) if isinstance(v, tuple) else v
+                         for k, v in contacts.pair_attributes(0.0, 0.5, 0.0, 0.5).items()}}
+
+
 def record_impacts(restitutions: tuple[float, ...] = tuple(np.round(np.arange(0.25, 0.801, 0.05), 2)),
                    speeds: tuple[float, ...] = (0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0),
                    repeats: int = 8, seed: int = 0) -> dict[str, np.ndarray]:

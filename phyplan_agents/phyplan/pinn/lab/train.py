@@ -60,7 +60,8 @@ def train_skill(name: str, config: TrainingConfig, cache_dir: Path, n_train_samp
 
 def fit_collision(cache_dir: Path) -> CollisionModel:
     """The collision model from the skill lab's head-on impacts and pendulum strikes."""
-    return CollisionModel.fit(skill_scenes.load_dataset("impact", cache_dir), skill_scenes.load_dataset("strike", cache_dir))
+    return CollisionModel.fit(skill_scenes.load_dataset("impact", cache_dir), skill_scenes.load_dataset("strike", cache_dir),
+                              source=skill_scenes.contact_source())
 
 
 def main(argv: list[str] | None = None) -> None:
