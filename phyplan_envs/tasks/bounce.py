@@ -46,8 +46,9 @@ class Bounce(Task):
     The ball at rest at (0, 0, drop_height).
 
     ## Episode End
-    First contact of the ball with the floor or the goal box, rest, or 4 s. Terminated on success,
-    truncated after ``max_trials``.
+    First contact of the ball with the floor or the goal box, rest, or 4 s. The episode (one
+    context) terminates on success (unless ``terminate_on_success=False``) and truncates after
+    ``max_trials`` trials.
 
     ## Info
     {info_table}

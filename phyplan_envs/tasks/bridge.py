@@ -65,7 +65,8 @@ class Bridge(Task):
 
     ## Episode End
     The puck at rest (after moving), its first contact with the floor (it fell into the gap or off
-    the platform), or 4 s. Terminated on success, truncated after ``max_trials``.
+    the platform), or 4 s. The episode (one context) terminates on success (unless
+    ``terminate_on_success=False``) and truncates after ``max_trials`` trials.
 
     ## Info
     {info_table}

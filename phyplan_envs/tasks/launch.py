@@ -55,7 +55,7 @@ class Launch(Task):
     ## Episode End
     A trial ends at the ball's first contact with the floor or the goal box (outcome: the ball's xy
     then), when everything is at rest, or after 4 s. The episode (one context) terminates on success
-    and truncates after ``max_trials`` trials.
+    (unless ``terminate_on_success=False``) and truncates after ``max_trials`` trials.
 
     ## Info
     {info_table}

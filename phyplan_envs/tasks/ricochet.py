@@ -64,8 +64,8 @@ class Ricochet(Task):
     Ball at rest at (0, 0, 0.33) before every trial.
 
     ## Episode End
-    First contact of the ball with the floor, rest, or 4 s. Terminated on success, truncated after
-    ``max_trials``.
+    First contact of the ball with the floor, rest, or 4 s. The episode (one context) terminates on
+    success (unless ``terminate_on_success=False``) and truncates after ``max_trials`` trials.
 
     ## Info
     {info_table}

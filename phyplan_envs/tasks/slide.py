@@ -51,7 +51,8 @@ class Slide(Task):
 
     ## Episode End
     A trial ends when the puck has come to rest (planar speed < 0.01 m/s for 0.1 s after it moved),
-    when it touches the floor, or after 4 s. Terminated on success, truncated after ``max_trials``.
+    when it touches the floor, or after 4 s. The episode (one context) terminates on success (unless
+    ``terminate_on_success=False``) and truncates after ``max_trials`` trials.
 
     ## Info
     {info_table}

@@ -5,6 +5,7 @@ constructor's signature and the info dicts, so a change to the env that is not d
 """
 from __future__ import annotations
 
+import ast
 import inspect
 import re
 
@@ -63,12 +64,10 @@ def test_arguments_table_matches_the_constructor(made):
     documented = {row[0].strip("`"): row[2] for row in rows}
     parameters = dict(inspect.signature(PhyPlanEnv.__init__).parameters)
     parameters.pop("self")
-    pending = [p for p in docs_tables.PENDING_ARGUMENTS if p in parameters]
-    assert not pending, f"the env now takes {pending}: move their rows into docs_tables.ARGUMENTS"
     assert sorted(documented) == sorted(parameters)
-    assert documented.pop("task") == repr(env.spec.kwargs["task"]).replace("'", '"')
+    assert ast.literal_eval(documented.pop("task")) == env.spec.kwargs["task"]
     for parameter, default in documented.items():
-        assert default == repr(parameters[parameter].default), parameter
+        assert ast.literal_eval(default) == parameters[parameter].default, parameter
 
 
 def test_info_table_lists_every_reset_and_step_key(made):
