@@ -27,12 +27,13 @@ budget) is PhyPlan's, except that after a trial the candidates not tried yet are
 """
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import torch
 
 from phyplan_agents.eval.protocol import Action, Observation
 from phyplan_agents.phyplan.agent import PhyPlanAgent, PhyPlanConfig
-from phyplan_agents.phyplan.planning.gp import ResidualGP
 from phyplan_agents.phyplan.planning.planner import Construction
 from phyplan_agents.phyplan.proxy import Proxy
 from phyplan_envs.description import ControlLayout, TaskDescription
@@ -40,27 +41,64 @@ from phyplan_envs.description import ControlLayout, TaskDescription
 _XY = 2
 
 
-class OutcomeCorrection:
-    """The outcome corrections of one context: per construction tried, a GP of its landing offsets.
+@dataclasses.dataclass(frozen=True)
+class OffsetPrior:
+    """The prior of a construction's landing offsets ``b + f(u) + e`` (metres; ``u`` its unit controls).
 
-    Each coordinate of the offset ``p_real - p_proxy`` is a :class:`~phyplan_agents.phyplan.planning.gp.ResidualGP`
-    over the construction's used controls in [0, 1] (its targets scaled by their root mean square,
-    at least 1 cm: a smaller offset is within the per-trial scatter of the realistic setting).
+    ``b`` is a constant shift (the context's calibration offsets and materials move every landing of
+    the construction alike), ``f`` a smooth Matern-5/2 function of the controls (what the proxy gets
+    wrong differently at different actions), ``e`` the fresh scatter of each trial.
 
-    :param layout: the task's control layout (which controls a construction uses, their bounds).
-    :param iterations: Adam steps of each refit.
+    Fixed, not fitted: five trials cannot pin a GP's hyperparameters down, and a marginal likelihood
+    without a noise floor explains every trial's scatter as signal (a few centimetres of scatter
+    between two nearby trials become a steep slope, which the search then follows).
+
+    :param shift: standard deviation of ``b``.
+    :param local: standard deviation of ``f``.
+    :param lengthscale: ``f``'s lengthscale, as a fraction of each control's range.
+    :param noise: standard deviation of ``e`` (the realistic setting's per-trial scatter is 0.7-2.5 cm
+        on Launch, Slide, Bounce and Ricochet: docs/realistic.md).
     """
 
-    def __init__(self, layout: ControlLayout, iterations: int = 40):
+    shift: float = 0.04
+    local: float = 0.02
+    lengthscale: float = 0.2
+    noise: float = 0.015
+
+    def __post_init__(self):
+        for name in ("shift", "local", "lengthscale", "noise"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and np.isfinite(value) and value > 0):
+                raise ValueError(f"OffsetPrior.{name} must be a finite number > 0, got {value!r}")
+
+    def covariance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Prior covariance (n, m) of ``b + f`` between unit controls ``a`` (n, d) and ``b`` (m, d)."""
+        r = np.sqrt(5.0) * np.linalg.norm(a[:, None, :] - b[None, :, :], axis=-1) / self.lengthscale
+        return self.shift ** 2 + self.local ** 2 * (1.0 + r + r ** 2 / 3.0) * np.exp(-r)
+
+
+class OutcomeCorrection:
+    """The outcome corrections of one context: per construction tried, the posterior mean of its
+    landing offsets ``p_real - p_proxy`` under :class:`OffsetPrior`, over its used controls in [0, 1].
+
+    Near a trial the prediction is close to that trial's offset (less its share of scatter); far from
+    every trial it is the posterior mean of the shift ``b``. A construction not tried yet is
+    predicted the shift that all the context's trials suggest (the same shrinkage, their mean).
+
+    :param layout: the task's control layout (which controls a construction uses, their bounds).
+    :param prior: the offsets' prior.
+    """
+
+    def __init__(self, layout: ControlLayout, prior: OffsetPrior = OffsetPrior()):
         self.layout = layout
-        self.iterations = iterations
+        self.prior = prior
         self._trials: dict[Construction, tuple[list[np.ndarray], list[np.ndarray]]] = {}
-        self._gps: dict[Construction, tuple[ResidualGP, ...]] = {}
+        self._weights: dict[Construction, np.ndarray] = {}  # (K + noise I)^-1 Y of each construction
 
     def reset(self) -> None:
         """Forget the previous context's trials."""
         self._trials.clear()
-        self._gps.clear()
+        self._weights.clear()
 
     @property
     def constructions(self) -> tuple[Construction, ...]:
@@ -80,26 +118,28 @@ class OutcomeCorrection:
         points, offsets = self._trials.setdefault(tuple(construction), ([], []))
         points.append(np.asarray(unit_controls, dtype=float).reshape(-1))
         offsets.append(offset)
-        if points[0].size:  # a construction without controls has one outcome: its mean offset is all there is
-            x, y = np.stack(points), np.stack(offsets)
-            self._gps[tuple(construction)] = tuple(ResidualGP(x, y[:, axis], self.iterations) for axis in range(_XY))
+        x = np.stack(points)
+        covariance = self.prior.covariance(x, x) + self.prior.noise ** 2 * np.eye(len(x))
+        self._weights[tuple(construction)] = np.linalg.solve(covariance, np.stack(offsets))
 
     @property
     def context_offset(self) -> np.ndarray:
-        """The mean offset of every trial of the context (zeros before the first): the prediction for
-        a construction not tried yet, whose landings share the context's calibration and materials."""
+        """The shift predicted for a construction not tried yet (zeros before the first trial): the
+        posterior mean of ``b`` from the mean of all the context's offsets, whose landings share the
+        context's calibration and materials (each trial's ``f`` counted as scatter)."""
         offsets = [o for _, construction_offsets in self._trials.values() for o in construction_offsets]
-        return np.mean(offsets, axis=0) if offsets else np.zeros(_XY)
+        if not offsets:
+            return np.zeros(_XY)
+        prior, n = self.prior, len(offsets)
+        return n * prior.shift ** 2 / (n * prior.shift ** 2 + prior.local ** 2 + prior.noise ** 2) * np.mean(offsets, axis=0)
 
     def offsets(self, construction: Construction, unit_controls: np.ndarray) -> np.ndarray:
         """Predicted offsets (m, 2) of ``construction`` at ``unit_controls`` (m, d)."""
         unit_controls = np.asarray(unit_controls, dtype=float)
         if construction not in self._trials:
             return np.broadcast_to(self.context_offset, (len(unit_controls), _XY)).copy()
-        gps = self._gps.get(construction)
-        if gps is None:
-            return np.broadcast_to(np.mean(self._trials[construction][1], axis=0), (len(unit_controls), _XY)).copy()
-        return np.stack([gp.predict(unit_controls)[0] for gp in gps], axis=1)
+        points = np.stack(self._trials[construction][0])
+        return self.prior.covariance(unit_controls.reshape(len(unit_controls), -1), points) @ self._weights[construction]
 
     def predict(self, tools: np.ndarray, controls: np.ndarray) -> np.ndarray:
         """Predicted offsets (N, 2) of N actions: ``tools`` (N, n_tools), ``controls`` (N, n_controls) physical."""
@@ -135,21 +175,27 @@ class PhyPlanModelAdaptAgent(PhyPlanAgent):
     """PhyPlan-ModelAdapt: PhyPlan whose plans are searched on a proxy corrected by the landing offsets
     of the context's real trials (:class:`OutcomeCorrection`), instead of its GP reward correction.
 
+    After each trial (but the last) the constructions whose predictions changed are replanned: the
+    one played and the candidates not tried yet. Each gets two searches, PhyPlan's local replan
+    (``replan_search`` within ``replan_radius`` of its plan) and a search of the whole range
+    (``control_search``), and keeps the better: an offset of several centimetres may need an aim
+    the local box does not contain.
+
     :param config: PhyPlan's settings; ``adapt`` must be False (the reward GP stays off).
-    :param outcome_iterations: Adam steps of each refit of an outcome GP.
+    :param prior: the prior of the landing offsets.
     """
 
-    def __init__(self, config: PhyPlanConfig = PhyPlanConfig(adapt=False), outcome_iterations: int = 40):
+    def __init__(self, config: PhyPlanConfig = PhyPlanConfig(adapt=False), prior: OffsetPrior = OffsetPrior()):
         if config.adapt:
             raise ValueError("PhyPlanModelAdaptAgent corrects outcomes instead of rewards: its config needs "
                              f"adapt=False, got adapt={config.adapt!r}")
         super().__init__(config)
-        self.outcome_iterations = outcome_iterations
+        self.prior = prior
 
     def reset(self, task: TaskDescription, obs: Observation, seed: int) -> None:
         # Before the first trial the corrected proxy answers as the raw one: PhyPlan's reset plans on it.
         super().reset(task, obs, seed)
-        self.outcome_correction = OutcomeCorrection(task.layout, self.outcome_iterations)
+        self.outcome_correction = OutcomeCorrection(task.layout, self.prior)
         self.raw_proxy = self.planner.proxy
         self.planner.proxy = OutcomeCorrectedProxy(self.raw_proxy, self.outcome_correction)
 
@@ -161,10 +207,9 @@ class PhyPlanModelAdaptAgent(PhyPlanAgent):
                                             self.planner.goal)[0]
         self.outcome_correction.add(construction, self.planner.unit_of(construction, action),
                                     np.asarray(outcome_xy, dtype=float) - predicted)
-        # Replan what the trial changed, around the previous plans: the construction played (its GP)
-        # and every candidate not tried yet (the context's mean offset); the other plans stand.
         replan = [c for c in self.candidates if c == construction or self.outcome_correction.trials(c) == 0]
         config = self.config
-        around = None if config.replan_radius is None else [self.plans[c].unit for c in replan]
-        results = self.planner.search(replan, config.replan_search, around=around, radius=config.replan_radius or 0.5)
-        self.plans.update(zip(replan, results))
+        local = self.planner.search(replan, config.replan_search, around=[self.plans[c].unit for c in replan],
+                                    radius=config.replan_radius or 0.5)
+        whole = self.planner.search(replan, config.control_search)
+        self.plans.update((c, max(a, b, key=lambda result: result.value)) for c, a, b in zip(replan, local, whole))

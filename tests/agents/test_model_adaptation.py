@@ -8,7 +8,8 @@ import phyplan_envs  # noqa: F401  (registers the envs)
 from phyplan_agents import get_agent
 from phyplan_agents.eval.protocol import check_action, check_agent
 from phyplan_agents.phyplan.agent import PhyPlanConfig
-from phyplan_agents.phyplan.model_adaptation import OutcomeCorrectedProxy, OutcomeCorrection, PhyPlanModelAdaptAgent
+from phyplan_agents.phyplan.model_adaptation import OffsetPrior, OutcomeCorrectedProxy, OutcomeCorrection, \
+    PhyPlanModelAdaptAgent
 from phyplan_agents.phyplan.proxy import make_proxy
 from phyplan_envs.description import reward
 
@@ -31,32 +32,49 @@ def _construction_and_controls(description, rng, n):
 
 
 def test_one_trial_shifts_the_whole_range_and_later_trials_shape_it(launch):
-    layout = launch.unwrapped.description.layout
-    correction = OutcomeCorrection(layout)
+    prior = OffsetPrior()
+    correction = OutcomeCorrection(launch.unwrapped.description.layout, prior)
     construction = (7,)
     assert np.array_equal(correction.offsets(construction, np.full((3, 2), 0.5)), np.zeros((3, 2)))
-    correction.add(construction, np.array([0.2, 0.8]), np.array([0.03, -0.02]))
-    far = correction.offsets(construction, np.array([[0.9, 0.1], [0.2, 0.8]]))
-    np.testing.assert_allclose(far, [[0.03, -0.02]] * 2, atol=2e-3)  # a single offset holds everywhere
-    correction.add(construction, np.array([0.8, 0.2]), np.array([-0.03, 0.02]))
+    offset = np.array([0.03, -0.02])
+    correction.add(construction, np.array([0.2, 0.8]), offset)
+    total = prior.shift ** 2 + prior.local ** 2 + prior.noise ** 2
+    far, at = correction.offsets(construction, np.array([[0.9, 0.1], [0.2, 0.8]]))
+    np.testing.assert_allclose(far, prior.shift ** 2 / total * offset, atol=1e-5)  # the shift holds everywhere
+    np.testing.assert_allclose(at, (prior.shift ** 2 + prior.local ** 2) / total * offset)  # less its scatter
+    correction.add(construction, np.array([0.8, 0.2]), -offset)
     near = correction.offsets(construction, np.array([[0.2, 0.8], [0.8, 0.2]]))
-    np.testing.assert_allclose(near, [[0.03, -0.02], [-0.03, 0.02]], atol=5e-3)  # each trial's own, near it
+    assert near[0, 0] > 0.005 and near[1, 0] < -0.005  # each trial's own direction, near it
     assert correction.trials(construction) == 2 and correction.constructions == (construction,)
-    assert correction.trials((3,)) == 0  # an untried construction is predicted the context's mean offset
+    assert correction.trials((3,)) == 0  # an untried construction is predicted the context's shift: none here
     np.testing.assert_allclose(correction.offsets((3,), np.full((1, 2), 0.5)), [[0.0, 0.0]], atol=1e-12)
     correction.reset()
     assert correction.constructions == ()
 
 
-def test_a_construction_without_controls_takes_its_mean_offset_and_bad_offsets_are_refused(launch):
+def test_scatter_between_nearby_trials_is_averaged_not_followed(launch):
+    """Two trials 1 % of a range apart, 4 cm apart in offset: no slope of 4 m per range is extrapolated."""
     correction = OutcomeCorrection(launch.unwrapped.description.layout)
+    correction.add((7,), np.array([0.50, 0.5]), np.array([0.03, 0.0]))
+    correction.add((7,), np.array([0.51, 0.5]), np.array([-0.01, 0.0]))
+    beyond = correction.offsets((7,), np.array([[0.56, 0.5], [0.45, 0.5]]))[:, 0]
+    assert np.all((beyond > -0.01) & (beyond < 0.03))
+
+
+def test_a_construction_without_controls_takes_its_shrunk_mean_offset_and_bad_input_is_refused(launch):
+    prior = OffsetPrior()
+    correction = OutcomeCorrection(launch.unwrapped.description.layout, prior)
     correction.add((0,), np.zeros(0), np.array([0.01, 0.0]))
     correction.add((0,), np.zeros(0), np.array([0.03, 0.02]))
-    np.testing.assert_allclose(correction.offsets((0,), np.zeros((2, 0))), [[0.02, 0.01]] * 2)
+    signal = prior.shift ** 2 + prior.local ** 2
+    expected = 2 * signal / (2 * signal + prior.noise ** 2) * np.array([0.02, 0.01])
+    np.testing.assert_allclose(correction.offsets((0,), np.zeros((2, 0))), [expected] * 2)
     with pytest.raises(ValueError, match="finite"):
         correction.add((7,), np.array([0.5, 0.5]), np.array([np.nan, 0.0]))
     with pytest.raises(ValueError, match="dx, dy"):
         correction.add((7,), np.array([0.5, 0.5]), np.array([0.1, 0.2, 0.3]))
+    with pytest.raises(ValueError, match="noise"):
+        OffsetPrior(noise=0.0)
 
 
 def test_the_corrected_proxy_adds_each_constructions_offsets_and_the_context_mean_to_the_others(launch):
@@ -78,7 +96,7 @@ def test_the_corrected_proxy_adds_each_constructions_offsets_and_the_context_mea
     expected = raw.outcomes(tools, controls, goal)
     expected[:3] += correction.offsets(construction, unit[:3])
     expected[3:] += correction.context_offset  # the untried construction: the mean of the context's trials
-    assert np.allclose(correction.context_offset, [0.05, -0.04])
+    assert correction.context_offset @ np.array([0.05, -0.04]) > 0  # the one trial's, shrunk
     np.testing.assert_allclose(shifted, expected)
     np.testing.assert_allclose(corrected.rewards(tools, controls, goal),
                                reward(expected, goal, description.object.start[:2]))
