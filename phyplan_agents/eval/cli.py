@@ -60,6 +60,9 @@ def add_run_arguments(parser: argparse.ArgumentParser, contexts: int) -> None:
     """The options shared by ``phyplan-eval`` and ``phyplan-leaderboard``."""
     parser.add_argument("--split", choices=results.SPLITS, default="test",
                         help="context stream: 'dev' for tuning, 'test' for reporting (default: test)")
+    parser.add_argument("--setting", choices=phyplan_envs.SETTING_NAMES, default="ideal",
+                        help="'ideal' (exact perception, execution and physics) or 'realistic' (the paper's: "
+                             "camera, actuation noise, unknown physics; docs/realistic.md) (default: ideal)")
     parser.add_argument("--contexts", type=int, default=contexts, help=f"contexts per task (default: {contexts})")
     parser.add_argument("--seeds", type=int, nargs="+", default=[0], help="evaluation seeds (default: 0)")
     parser.add_argument("--trials", type=int, default=DEFAULT_TRIALS,
@@ -88,7 +91,8 @@ def units_for(args: argparse.Namespace, agents: Sequence[AgentSpec], tasks: Sequ
     """Every (agent, task, seed) unit the parsed options ask for."""
     return [UnitSpec(agent=spec.name, entry_point=spec.entry_point, task=task, split=args.split, seed=seed,
                      contexts=args.contexts, trials=args.trials, fit_budget=fit_budget_of(args, spec),
-                     trial_timeout_s=args.trial_timeout, fit_timeout_s=args.fit_timeout, results_root=args.results)
+                     trial_timeout_s=args.trial_timeout, fit_timeout_s=args.fit_timeout, results_root=args.results,
+                     setting=args.setting)
             for spec in agents for task in tasks for seed in args.seeds]
 
 

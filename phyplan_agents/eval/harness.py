@@ -55,6 +55,12 @@ def context_goal(task: str, split: str, index: int) -> np.ndarray:
     return phyplan_envs.TASKS[task]().sample_goal(rng)
 
 
+def context_env_seed(task: str, split: str, index: int) -> int:
+    """The env seed of context ``index``: the realistic setting's draws (execution errors, true
+    materials, sensor noise) come from it, so every agent meets the same ones in that context."""
+    return int(_seed_sequence(CONTEXT_SEED, task, split, index).spawn(1)[0].generate_state(1)[0])
+
+
 def agent_seed(seed: int, task: str, split: str, index: int) -> int:
     """The seed handed to ``agent.reset`` in one context of one evaluation seed."""
     return int(_seed_sequence(seed, task, split, index).generate_state(1)[0])
@@ -75,6 +81,7 @@ class UnitSpec:
     :param trial_timeout_s: deadline of each ``reset``/``act``/``observe`` call.
     :param fit_timeout_s: deadline of building the agent and of ``fit``.
     :param results_root: the results folder.
+    :param setting: ``"ideal"`` or ``"realistic"`` (the env's ``setting``); results are kept apart.
     """
 
     agent: str
@@ -88,12 +95,15 @@ class UnitSpec:
     trial_timeout_s: float = 120.0
     fit_timeout_s: float = 3600.0
     results_root: str = str(results.DEFAULT_ROOT)
+    setting: str = "ideal"
 
     def __post_init__(self):
         if self.task not in phyplan_envs.TASKS:
             raise ValueError(f"unknown task {self.task!r}; tasks are {list(phyplan_envs.TASK_NAMES)}")
         if self.split not in results.SPLITS:
             raise ValueError(f"split must be one of {results.SPLITS}, got {self.split!r}")
+        if self.setting not in phyplan_envs.SETTING_NAMES:
+            raise ValueError(f"setting must be one of {phyplan_envs.SETTING_NAMES}, got {self.setting!r}")
         for name in ("seed", "fit_budget"):
             if not isinstance(getattr(self, name), int) or getattr(self, name) < 0:
                 raise ValueError(f"{name} must be a non-negative integer, got {getattr(self, name)!r}")
@@ -110,17 +120,19 @@ class UnitSpec:
 
     def make_env(self) -> gym.Env:
         """The env the unit's contexts are played on."""
-        return gym.make(self.env_id, max_trials=self.trials)
+        # Every context plays its whole budget, as the paper's evaluation does.
+        return gym.make(self.env_id, max_trials=self.trials, setting=self.setting, terminate_on_success=False)
 
     @property
     def path(self) -> Path:
-        return results.unit_path(self.results_root, self.split, self.agent, self.task, self.seed)
+        return results.unit_path(results.setting_root(self.results_root, self.setting), self.split, self.agent,
+                                 self.task, self.seed)
 
     def header(self) -> dict[str, Any]:
         """What a result file must agree on to be resumed or reused."""
         return {"schema": results.SCHEMA_VERSION, "agent": self.agent, "task": self.task, "env_id": self.env_id,
-                "split": self.split, "seed": self.seed, "trials": self.trials, "context_seed": CONTEXT_SEED,
-                "fit_budget": self.fit_budget}
+                "split": self.split, "setting": self.setting, "seed": self.seed, "trials": self.trials,
+                "context_seed": CONTEXT_SEED, "fit_budget": self.fit_budget}
 
 
 # --- the agent's side of a unit ---------------------------------------------------------------------
@@ -209,7 +221,7 @@ class _AgentSession:
 def _play_context(session: _AgentSession, env: gym.Env, unit: UnitSpec, index: int) -> dict[str, Any]:
     goal = context_goal(unit.task, unit.split, index)
     seed = agent_seed(unit.seed, unit.task, unit.split, index)
-    obs, _ = env.reset(options={"goal": goal})
+    obs, _ = env.reset(seed=context_env_seed(unit.task, unit.split, index), options={"goal": goal})
     record: dict[str, Any] = {"index": index, "goal": goal.tolist(), "agent_seed": seed, "status": "ok",
                               "error": None, "reset_s": None, "reset_proxy_calls": None, "diagnostics": None,
                               "trials": []}

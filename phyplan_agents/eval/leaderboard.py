@@ -19,6 +19,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from phyplan_agents.eval import results
 from phyplan_agents.eval.aggregate import AgentRow, collect
 from phyplan_agents.eval.cli import add_run_arguments, add_selection_arguments, parse_tasks, run_units, units_for
 from phyplan_agents.eval.executors import make_executor
@@ -79,10 +80,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         setup_runtime()
     errors = [] if executor is None else run_units(args, units, executor)
     everything = args.agents is None
-    rows = collect(args.results, args.split, agents, tasks, args.seeds, args.contexts, paper_only_rows=everything,
+    root = results.setting_root(args.results, args.setting)
+    rows = collect(root, args.split, agents, tasks, args.seeds, args.contexts, paper_only_rows=everything,
                    unregistered=everything)
     command = " ".join(["phyplan-leaderboard", *(sys.argv[1:] if argv is None else argv)])
-    out = Path(args.out) if args.out else Path(args.results) / "leaderboard"
+    out = Path(args.out) if args.out else root / "leaderboard"
     for path in write_leaderboard(out, rows, tasks, args.split, args.contexts, args.seeds, command):
         print(f"wrote {path}")
     for error in errors:

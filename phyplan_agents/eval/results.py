@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+import phyplan_envs
 from phyplan_envs.files import atomic_write
 
 #: Bump when the layout of a result file changes.
@@ -34,6 +35,14 @@ def unit_path(root: str | os.PathLike, split: str, agent: str, task: str, seed: 
     if split not in SPLITS:
         raise ValueError(f"split must be one of {SPLITS}, got {split!r}")
     return Path(root) / split / agent / task / f"seed{seed}.json"
+
+
+def setting_root(root: str | os.PathLike, setting: str) -> Path:
+    """The results folder of one env setting: ``root`` itself for the ideal setting (where results
+    always were), ``root/<setting>`` for another, so that the settings' results are kept apart."""
+    if setting not in phyplan_envs.SETTING_NAMES:
+        raise ValueError(f"setting must be one of {phyplan_envs.SETTING_NAMES}, got {setting!r}")
+    return Path(root) if setting == "ideal" else Path(root) / setting
 
 
 def agents_with_results(root: str | os.PathLike, split: str) -> list[str]:

@@ -133,7 +133,7 @@ def test_budget_is_enforced_and_every_trial_recorded(tmp_path):
         assert context["reset_proxy_calls"] == 3
 
 
-def test_success_stops_the_context_early_and_keeps_its_regret(tmp_path, monkeypatch):
+def test_a_context_plays_every_trial_after_a_success(tmp_path, monkeypatch):
     env = gym.make("phyplan/Launch-v0")
     description = env.unwrapped.description
     controls = ConstructionControls(description)
@@ -143,8 +143,8 @@ def test_success_stops_the_context_early_and_keeps_its_regret(tmp_path, monkeypa
     monkeypatch.setattr(harness, "context_goal", lambda task, split, index: landing.copy())
     data = results.read_json(run_unit(unit(tmp_path, MidRangeAgent, contexts=1)))
     context = data["contexts"][0]
-    assert len(context["trials"]) == 1 and context["trials"][0]["success"]
     budget = data["header"]["trials"]
+    assert len(context["trials"]) == budget and all(trial["success"] for trial in context["trials"])
     assert results.regret_curve(context, budget) == [context["trials"][0]["regret"]] * budget
 
 
