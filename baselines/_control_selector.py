@@ -253,6 +253,9 @@ class LearnedControlSelector(Agent):
         samples = min(self.config.real_samples, budget)  # the harness's budget is the budget
         cache = ModelCache(self.config.cache_dir, self.cache_name)
         fingerprint = fingerprint_of(self.config, samples, self.cache_version, task_fingerprint_of(task_id))
+        setting = getattr(make_env, "setting", "ideal")  # the harness's factory says which world it builds
+        if setting != "ideal":  # a model trained in one setting is not another's
+            fingerprint["setting"] = setting
         path = cache.path(task_id, seed, fingerprint, self.cache_suffix)
         if path is not None and path.exists():
             self.load(path)

@@ -72,13 +72,20 @@ class CountedEnvFactory:
     """The ``make_env`` handed to ``fit``: ``gym.make(env_id, **kwargs)`` in a :class:`TrialCounter`.
 
     It is picklable, so an agent may pass it to subprocess vector envs; their trials are counted too.
+    Its envs are of the unit's ``setting`` (an attribute agents may read, e.g. to key a model cache):
+    real trials are real in the world the agent is evaluated in, so the agent cannot choose the
+    setting or its parts.
     """
 
     env_id: str
     counter_path: str
+    setting: str = "ideal"
 
     def __call__(self, **kwargs: Any) -> gym.Env:
-        return TrialCounter(gym.make(self.env_id, **kwargs), self.counter_path)
+        fixed = sorted(set(kwargs) & {"setting", "perception", "actuation_noise", "physics_variation"})
+        if fixed:
+            raise ValueError(f"make_env: {fixed} are fixed by the evaluation (setting {self.setting!r})")
+        return TrialCounter(gym.make(self.env_id, setting=self.setting, **kwargs), self.counter_path)
 
 
 # --- the agent's process ---------------------------------------------------------------------------

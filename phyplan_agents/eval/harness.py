@@ -180,7 +180,8 @@ class _AgentSession:
         self.fits.append(fit)
         try:
             reply = self._call("fit", unit.env_id, unit.fit_budget, unit.seed,
-                               CountedEnvFactory(unit.env_id, self._counter_path), timeout_s=unit.fit_timeout_s)
+                               CountedEnvFactory(unit.env_id, self._counter_path, unit.setting),
+                               timeout_s=unit.fit_timeout_s)
             fit.update(wall_s=reply.wall_s, real_trials=reply.real_trials, proxy_calls=reply.proxy_calls)
             if reply.real_trials > unit.fit_budget:
                 raise AgentProtocolError(f"fit() ran {reply.real_trials} real trials, over its budget of "

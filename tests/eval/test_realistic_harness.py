@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from phyplan_agents.eval import harness, results
+from phyplan_agents.eval.agent_process import CountedEnvFactory
 from phyplan_agents.eval.cli import add_run_arguments, units_for
 from phyplan_agents.eval.harness import UnitSpec, agent_seed, context_env_seed, run_unit
 from phyplan_agents.eval.registry import get_agent
@@ -63,3 +64,10 @@ def test_the_cli_setting_option_reaches_the_units(capsys):
     with pytest.raises(SystemExit):
         parser.parse_args(["--setting", "noisy"])
     assert "noisy" in capsys.readouterr().err
+
+
+def test_training_envs_are_of_the_units_setting(tmp_path):
+    make_env = CountedEnvFactory("phyplan/Launch-v0", str(tmp_path / "counter"), "realistic")
+    assert make_env(max_trials=2).unwrapped.realism == resolve_setting("realistic")
+    with pytest.raises(ValueError, match="actuation_noise"):
+        make_env(actuation_noise=0.0)
