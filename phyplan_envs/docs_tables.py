@@ -71,11 +71,17 @@ ARGUMENTS: tuple[Argument, ...] = (
              "render every trial at ``metadata['render_fps']`` (30) into ``info['frames']``"),
     Argument("width", "int", "480", "rendered image width, pixels"),
     Argument("height", "int", "360", "rendered image height, pixels"),
+    Argument("setting", "str", "'ideal'", '``"ideal"`` (exact perception, execution and physics) or ``"realistic"`` '
+             '(the paper\'s: camera perception, actuation noise 1, physics variation 1; docs/realistic.md)'),
+    Argument("perception", "str or None", "None", '``"exact"`` or ``"camera"`` (the goal and start estimated from '
+             'an RGB-D image); ``None``: the setting\'s'),
+    Argument("actuation_noise", "float or None", "None",
+             "scale of the execution error (0 off, 1 the documented default); ``None``: the setting's"),
+    Argument("physics_variation", "float or None", "None", "scale of the per-context draw of the true materials "
+             "and bob masses (0 off, 1 the documented default); ``None``: the setting's"),
+    Argument("terminate_on_success", "bool", "True", "end the episode at the first trial in the goal square; "
+             "``False`` plays all ``max_trials`` trials (the paper's evaluation)"),
 )
-
-#: Arguments being added with the realistic setting (docs/tasks.md section 8). Their rows move into
-#: ``ARGUMENTS`` when the env takes them; the test fails as soon as the env has an undocumented one.
-PENDING_ARGUMENTS = ("setting", "perception", "actuation_noise", "physics_variation", "terminate_on_success")
 
 RESET_INFO_KEYS: tuple[InfoKey, ...] = (
     InfoKey("goal", "ndarray (2,)", "the context's true goal centre (x, y)"),
@@ -97,6 +103,9 @@ STEP_INFO_KEYS: tuple[InfoKey, ...] = (
     InfoKey("commanded_controls", "ndarray", "the controls vector as commanded, after clipping to the bounds"),
     InfoKey("executed_controls", "ndarray", "the controls the trial simulated (the commanded ones in the ideal "
             "setting; with actuation noise, what the robot did)"),
+    InfoKey("placement_offsets", "ndarray (n_slots, 2)", "the x, y misplacement of each fixed-place slot's tool "
+            "(zeros in the ideal setting and for slots placed by controls)"),
+    InfoKey("first_success_trial", "int or None", "the trial that first landed in the goal square, from 1"),
     InfoKey("clipped", "dict", "control name -> (given, used) for every control clipped to its bounds"),
     InfoKey("tool_params", "list[dict]", "per slot: option, tool name, true friction, restitution, bob mass, "
             "and the object/tool contact pair's friction and restitution"),
@@ -112,8 +121,9 @@ MAKE_AND_SEED = """\
 ``gym.make("phyplan_envs:phyplan/{name}-v{version}", **kwargs)`` needs no import: Gymnasium imports
 ``phyplan_envs``, which registers the ids, first. ``env.spec.max_episode_steps`` is ``None`` (no
 ``TimeLimit`` wrapper): the env counts its own trials and truncates after ``max_trials``.
-``reset(seed=s)`` seeds the goal sampler; ``reset(options={{"goal": (x, y)}})`` sets the goal.
-Trials are deterministic: the same goal and action give the same outcome. Pixels:
+``reset(seed=s)`` seeds the goal sampler (and the realistic setting's per-context draws, see
+docs/realistic.md); ``reset(options={{"goal": (x, y)}})`` sets the goal. Trials are
+deterministic: the same seed, goal and action give the same outcome. Pixels:
 ``render_mode="rgb_array"`` renders the fixed camera as a (height, width, 3) uint8 image, and
 ``gymnasium.wrappers.AddRenderObservation`` makes it the observation (or, with
 ``render_only=False``, the ``"pixels"`` key of the ``Dict``)."""
@@ -137,9 +147,7 @@ def observation_space_table() -> list[str]:
 def arguments_table(task: "Task") -> list[str]:
     """The Arguments section's lines for ``task``: the table, then making, seeding and pixels."""
     rows = [(f"``{a.name}``", a.type, a.default or f'"{task.name}"', a.description) for a in ARGUMENTS]
-    pending = ", ".join(f"``{name}``" for name in PENDING_ARGUMENTS)
-    return (_table(("Parameter", "Type", "Default", "Description"), rows)
-            + ["", "Being added with the realistic setting (docs/tasks.md section 8):", f"{pending}.", ""]
+    return (_table(("Parameter", "Type", "Default", "Description"), rows) + [""]
             + MAKE_AND_SEED.format(name=task.name, version=task.version).splitlines())
 
 

@@ -63,8 +63,6 @@ def test_arguments_table_matches_the_constructor(made):
     documented = {row[0].strip("`"): row[2] for row in rows}
     parameters = dict(inspect.signature(PhyPlanEnv.__init__).parameters)
     parameters.pop("self")
-    pending = [p for p in docs_tables.PENDING_ARGUMENTS if p in parameters]
-    assert not pending, f"the env now takes {pending}: move their rows into docs_tables.ARGUMENTS"
     assert sorted(documented) == sorted(parameters)
     assert documented.pop("task") == repr(env.spec.kwargs["task"]).replace("'", '"')
     for parameter, default in documented.items():
