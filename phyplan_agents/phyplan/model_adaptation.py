@@ -6,18 +6,19 @@ reward is a distance to the goal, so the residual says nothing of the direction 
 a correction fitted at one action does not tell the search where to aim instead.
 
 Here the correction lives where the physics errs, in outcome space. Per (context, construction),
-:class:`OutcomeCorrection` fits a GP of the landing offset ``p_real - p_proxy`` (x and y, metres)
-over the construction's used controls on the unit cube, refitted after each real trial.
-:class:`OutcomeCorrectedProxy` wraps the task's proxy: its outcome of an action is the proxy's
-plus the predicted offset, and its reward is the task's reward of that outcome
-(:func:`phyplan_envs.description.reward`, as for every proxy). The planner searches that proxy as
-it would the raw one, so an execution bias (a release that lands short) or a material mismatch (a
-higher friction) that shifts the landings is corrected at every action near the tried ones, and
-the search aims off by the offset. Far from every trial the GP returns to its mean, the mean
-offset of the construction's trials: a systematic shift is carried over to the whole range. A
-construction not tried yet is predicted the mean offset of all the context's trials (its landings
-share the context's calibration offsets and most of its materials), so that after a miss the
-untried candidates are not preferred merely because nothing has been learnt about them.
+:class:`OutcomeCorrection` models the landing offset ``p_real - p_proxy`` (x and y, metres) over
+the construction's used controls on the unit cube, updated after each real trial: a constant shift
+plus a smooth Matern-5/2 part plus per-trial scatter, with a fixed prior (:class:`OffsetPrior`),
+its posterior mean in closed form. :class:`OutcomeCorrectedProxy` wraps the task's proxy: its
+outcome of an action is the proxy's plus the predicted offset, and its reward is the task's reward
+of that outcome (:func:`phyplan_envs.description.reward`, as for every proxy). The planner searches
+that proxy as it would the raw one, so an execution bias (a release that lands short) or a
+material mismatch (a higher friction) that shifts the landings is corrected at every action near
+the tried ones, and the search aims off by the offset. Far from every trial the prediction is the
+(shrunk) mean shift of the construction's trials: a systematic shift is carried over to the whole
+range. A construction not tried yet is predicted the shift of all the context's trials (its
+landings share the context's calibration offsets and most of its materials), so that after a miss
+the untried candidates are not preferred merely because nothing has been learnt about them.
 
 :class:`PhyPlanModelAdaptAgent` is PhyPlan with its reward GP off (``adapt=False``: the outcome
 correction replaces it, the two would count one error twice) and this correction on; everything
@@ -111,7 +112,7 @@ class OutcomeCorrection:
 
     def add(self, construction: Construction, unit_controls: np.ndarray, offset: np.ndarray) -> None:
         """Record a trial of ``construction`` at ``unit_controls`` (its used controls in [0, 1]) that
-        landed ``offset`` (x, y) from the proxy's outcome, and refit its GPs on all of its trials."""
+        landed ``offset`` (x, y) from the proxy's outcome, and update its posterior on all of its trials."""
         offset = np.asarray(offset, dtype=float).reshape(-1)
         if offset.shape != (_XY,) or not np.all(np.isfinite(offset)):
             raise ValueError(f"an outcome offset is a finite (dx, dy), got {offset!r}")
@@ -131,7 +132,8 @@ class OutcomeCorrection:
         if not offsets:
             return np.zeros(_XY)
         prior, n = self.prior, len(offsets)
-        return n * prior.shift ** 2 / (n * prior.shift ** 2 + prior.local ** 2 + prior.noise ** 2) * np.mean(offsets, axis=0)
+        shrinkage = n * prior.shift ** 2 / (n * prior.shift ** 2 + prior.local ** 2 + prior.noise ** 2)
+        return shrinkage * np.mean(offsets, axis=0)
 
     def offsets(self, construction: Construction, unit_controls: np.ndarray) -> np.ndarray:
         """Predicted offsets (m, 2) of ``construction`` at ``unit_controls`` (m, d)."""
@@ -139,10 +141,11 @@ class OutcomeCorrection:
         if construction not in self._trials:
             return np.broadcast_to(self.context_offset, (len(unit_controls), _XY)).copy()
         points = np.stack(self._trials[construction][0])
-        return self.prior.covariance(unit_controls.reshape(len(unit_controls), -1), points) @ self._weights[construction]
+        unit_controls = unit_controls.reshape(len(unit_controls), -1)
+        return self.prior.covariance(unit_controls, points) @ self._weights[construction]
 
     def predict(self, tools: np.ndarray, controls: np.ndarray) -> np.ndarray:
-        """Predicted offsets (N, 2) of N actions: ``tools`` (N, n_tools), ``controls`` (N, n_controls) physical."""
+        """Predicted offsets (N, 2) of N actions: ``tools`` (N, n_tools), ``controls`` (N, n_controls), physical."""
         predicted = np.broadcast_to(self.context_offset, (len(tools), _XY)).copy()
         for construction in self._trials:
             rows = np.flatnonzero((tools == np.array(construction)).all(axis=1))
@@ -158,7 +161,7 @@ class OutcomeCorrectedProxy(Proxy):
     Its calls are the wrapped proxy's (one call of this one is one call of that one, which counts it).
 
     :param proxy: the task's proxy.
-    :param correction: the context's outcome correction (read at every call: refits show at once).
+    :param correction: the context's outcome correction (read at every call: a new trial shows at once).
     """
 
     def __init__(self, proxy: Proxy, correction: OutcomeCorrection):
@@ -168,7 +171,8 @@ class OutcomeCorrectedProxy(Proxy):
 
     def _simulate(self, tools: torch.Tensor, controls: torch.Tensor, goal: torch.Tensor | None) -> torch.Tensor:
         outcomes = self.proxy.outcomes(tools, controls, None if goal is None else goal.numpy())
-        return torch.as_tensor(outcomes + self.correction.predict(tools.numpy(), controls.numpy()), dtype=controls.dtype)
+        offsets = self.correction.predict(tools.numpy(), controls.numpy())
+        return torch.as_tensor(outcomes + offsets, dtype=controls.dtype)
 
 
 class PhyPlanModelAdaptAgent(PhyPlanAgent):
