@@ -1,6 +1,6 @@
-"""Accuracy and speed of the batched proxy simulator against MuJoCo, per task.
+"""Accuracy of the batched proxy simulator against MuJoCo on random and on good actions, per task.
 
-    python benchmarks/proxy_accuracy.py                 # every task, the figures of docs/proxy.md
+    python benchmarks/proxy_accuracy.py                 # every task, the accuracy table of docs/proxy.md
     python benchmarks/proxy_accuracy.py --tasks Launch --random 100 --good 30
 
 For each task, actions are drawn from a sensible construction (Launch: any pendulum; Slide: any
@@ -14,17 +14,15 @@ path) with uniform controls, and run both in MuJoCo and in the proxy:
   action is run once without the box in reach, a goal near its landing point is drawn, and the
   action is run again with that goal, so the box's walls act as in any trial).
 
-Reported: median landing error |p_proxy - p_real|, Pearson correlation of proxy and real rewards,
-proxy actions per second (batches of 4096) and real trials per second, both on one thread and in
-CPU time of this process (``time.process_time``), so that other jobs on a shared machine do not
-skew the ratio; each rate is the best of five repetitions.
+Reported: median and 90th-percentile landing error |p_proxy - p_real| and the Pearson correlation
+of proxy and real rewards. The proxy's speed against MuJoCo, at the batch sizes PhyPlan uses, and
+its error on the actions PhyPlan plans are ``benchmarks/proxy_speed.py``'s.
 """
 from __future__ import annotations
 
 import argparse
 import json
 import math
-import time
 from dataclasses import asdict, dataclass
 
 import gymnasium as gym
@@ -81,17 +79,12 @@ class TaskReport:
     task: str
     random_actions: int
     random_median_error_m: float
+    random_p90_error_m: float
     random_reward_pearson: float
     good_actions: int
     good_median_error_m: float
     good_p90_error_m: float
     good_reward_pearson: float
-    proxy_actions_per_s: float
-    real_trials_per_s: float
-
-    @property
-    def speedup(self) -> float:
-        return self.proxy_actions_per_s / self.real_trials_per_s
 
 
 def evaluate(task: str, n_random: int, n_good: int, max_good_tries: int, seed: int) -> TaskReport:
@@ -140,23 +133,10 @@ def evaluate(task: str, n_random: int, n_good: int, max_good_tries: int, seed: i
     else:
         good_errors, good_pearson = np.array([math.nan]), math.nan
 
-    # Speed: real trials of random actions in chunks of 20, proxy batches of 4096; best of five.
-    speed_tools, speed_controls = sample_actions(description, 4096, rng)
-    speed_goals = np.array([sampler(rng) for _ in range(4096)])
-    real_rates, proxy_rates = [], []
-    for repeat in range(5):
-        chunk = slice(20 * repeat, 20 * repeat + 20)
-        started = time.process_time()
-        for t, c, g in zip(speed_tools[chunk], speed_controls[chunk], speed_goals[chunk]):
-            run_real(env, t, c, g)
-        real_rates.append(20 / (time.process_time() - started))
-        started = time.process_time()
-        proxy.rewards(speed_tools, speed_controls, speed_goals)
-        proxy_rates.append(4096 / (time.process_time() - started))
     env.close()
-    return TaskReport(task, n_random, float(np.median(random_errors)), float(random_pearson), len(good_tools),
-                      float(np.median(good_errors)), float(np.percentile(good_errors, 90)), good_pearson,
-                      max(proxy_rates), max(real_rates))
+    return TaskReport(task, n_random, float(np.median(random_errors)), float(np.percentile(random_errors, 90)),
+                      float(random_pearson), len(good_tools), float(np.median(good_errors)),
+                      float(np.percentile(good_errors, 90)), good_pearson)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -170,18 +150,17 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
     reports = []
-    print(f"{'task':9} {'rand err':>9} {'rand r':>7} {'good n':>6} {'good err':>9} {'good p90':>9} {'good r':>7} "
-          f"{'proxy/s':>9} {'real/s':>7} {'speedup':>8}")
+    print(f"{'task':9} {'rand err':>9} {'rand p90':>9} {'rand r':>7} {'good n':>6} {'good err':>9} {'good p90':>9} "
+          f"{'good r':>7}")
     for task in args.tasks:
         report = evaluate(task, args.random, args.good, args.max_good_tries, args.seed)
         reports.append(report)
-        print(f"{task:9} {report.random_median_error_m * 100:7.1f}cm {report.random_reward_pearson:7.3f} "
-              f"{report.good_actions:6d} {report.good_median_error_m * 100:7.1f}cm {report.good_p90_error_m * 100:7.1f}cm "
-              f"{report.good_reward_pearson:7.3f} {report.proxy_actions_per_s:9.0f} {report.real_trials_per_s:7.1f} "
-              f"{report.speedup:7.0f}x", flush=True)
+        print(f"{task:9} {report.random_median_error_m * 100:7.1f}cm {report.random_p90_error_m * 100:7.1f}cm "
+              f"{report.random_reward_pearson:7.3f} {report.good_actions:6d} {report.good_median_error_m * 100:7.1f}cm "
+              f"{report.good_p90_error_m * 100:7.1f}cm {report.good_reward_pearson:7.3f}", flush=True)
     if args.json:
         with open(args.json, "w") as handle:
-            json.dump([asdict(r) | {"speedup": r.speedup} for r in reports], handle, indent=1)
+            json.dump([asdict(r) for r in reports], handle, indent=1)
 
 
 if __name__ == "__main__":

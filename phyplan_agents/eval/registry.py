@@ -100,6 +100,21 @@ register("phyplan-noadapt", "phyplan_agents.phyplan.agent:PhyPlanNoAdaptAgent", 
          summary="PhyPlan without the GP correction (paper Fig. 11 ablation)")
 register("phyplan-convmcts", "phyplan_agents.phyplan.agent:PhyPlanConvMCTSAgent", requires=("torch", "gpytorch"),
          summary="PhyPlan with mean-backup (conventional) MCTS (paper Fig. 12 ablation)")
+register("phyplan-paper-mcts", "phyplan_agents.phyplan.agent:PhyPlanPaperMCTSAgent", requires=("torch", "gpytorch"),
+         summary="PhyPlan with Algorithm 1 as written (D = 20, K = 25, c = 0.7, one completion per pick, UCB "
+                 "decision) in every search, none of our additions")
+register("phyplan-authors", "phyplan_agents.phyplan.agent:PhyPlanAuthorsAgent", requires=("torch", "gpytorch"),
+         summary="PhyPlan with the authors' released search (one depth-H tree, c = 1, early stop) in every search")
+register("phyplan-no-keepbest", "phyplan_agents.phyplan.agent:PhyPlanNoKeepBestAgent", requires=("torch", "gpytorch"),
+         summary="PhyPlan whose searches return their decision, not their best evaluation")
+register("phyplan-no-refine", "phyplan_agents.phyplan.agent:PhyPlanNoRefineAgent", requires=("torch", "gpytorch"),
+         summary="PhyPlan without the finer search around its plans at reset")
+register("phyplan-no-local-replan", "phyplan_agents.phyplan.agent:PhyPlanNoLocalReplanAgent",
+         requires=("torch", "gpytorch"), summary="PhyPlan replanning over each control's whole range after a trial")
+register("phyplan-one-completion", "phyplan_agents.phyplan.agent:PhyPlanOneCompletionAgent",
+         requires=("torch", "gpytorch"), summary="PhyPlan with one random completion per UCB pick instead of 4")
+register("phyplan-ucb-decision", "phyplan_agents.phyplan.agent:PhyPlanUCBDecisionAgent", requires=("torch", "gpytorch"),
+         summary="PhyPlan fixing each control by UCB (Algorithm 1's line 19) instead of by value")
 register("mcts-tool-control", "baselines.mcts_tool_control:MCTSToolControlAgent", paper_name="MCTS Tool+Control",
          requires=("torch", "gpytorch"),
          summary="outer MCTS over the construction (2 iterations) instead of the GFlowNet, then PhyPlan's controls")

@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable
+from typing import ClassVar
 
 import numpy as np
 import torch
@@ -44,21 +45,31 @@ from phyplan_agents.phyplan.proxy import Proxy, make_proxy
 from phyplan_envs.description import TaskDescription
 
 
+#: Searches that plan the controls to play (the GFlowNet's construction search only scores).
+_PLAN_SEARCHES = ("control_search", "replan_search")
+_ALL_SEARCHES = ("control_search", "replan_search", "construction_search")
+
+
 @dataclasses.dataclass(frozen=True)
 class PhyPlanConfig:
-    """PhyPlan's settings; the defaults are the paper's where it gives them.
+    """PhyPlan's settings: the paper's where it gives them, plus our additions to its Algorithm 1.
+
+    ``PhyPlanConfig()`` is the ``phyplan`` agent; the classmethods are the ablations, and
+    :meth:`without` switches any of our additions (:data:`ADDITIONS`) off.
 
     :param adapt: correct the proxy rewards by the GP of the real trials (False: PhyPlan-NoAdapt).
-    :param control_search: the MCTS planning a candidate's controls before each trial: the paper's
-        (D = 20, K = 25, c = 0.7, softmax backup) plus two additions of ours, ``keep_best`` and one
-        refinement pass (see :class:`~phyplan_agents.phyplan.planning.mcts.MCTSConfig`).
+    :param control_search: the MCTS planning each candidate's controls at ``reset``: the paper's
+        (D = 20, K = 25, c = 0.7, softmax backup) with all our additions: 4 random completions per
+        UCB pick, each dimension decided by value, ``keep_best`` and one refinement pass (see
+        :class:`~phyplan_agents.phyplan.planning.mcts.MCTSConfig`).
     :param construction_search: the MCTS whose best proxy reward is the GFlowNet's reward of a
-        construction (GP off); coarser than ``control_search`` because it runs for every
-        construction the GFlowNet samples.
-    :param replan_search: the MCTS planning a construction again after each of its trials.
+        construction (GP off); coarser than ``control_search`` (D = 10, K = 11, one completion)
+        because it runs for every construction the GFlowNet samples; decided by value.
+    :param replan_search: the MCTS planning a construction again after each of its trials: as
+        ``control_search`` without the refinement pass.
     :param replan_radius: that search covers +- this fraction of each control's range around the
         construction's previous plan (where its GP has learnt most; half the proxy calls of a full
-        search with refinement); None: the whole range.
+        search with refinement); None: the whole range (the paper).
     :param gflownet: the GFlowNet's training.
     :param top_k: candidate constructions taken from the GFlowNet (the paper: 3).
     :param beta_sqrt: GP-UCB's beta^(1/2) (the paper: 0.5).
@@ -66,45 +77,108 @@ class PhyPlanConfig:
     """
 
     adapt: bool = True
-    control_search: MCTSConfig = MCTSConfig(keep_best=True, refinements=1)
-    construction_search: MCTSConfig = MCTSConfig(divisions=10, iterations=11, completions=1)
-    replan_search: MCTSConfig = MCTSConfig(keep_best=True)
+    control_search: MCTSConfig = MCTSConfig(completions=4, decide_by="value", keep_best=True, refinements=1)
+    construction_search: MCTSConfig = MCTSConfig(divisions=10, iterations=11, decide_by="value")
+    replan_search: MCTSConfig = MCTSConfig(completions=4, decide_by="value", keep_best=True)
     replan_radius: float | None = 0.1
     gflownet: GFlowNetConfig = GFlowNetConfig()
     top_k: int = 3
     beta_sqrt: float = 0.5
     gp_iterations: int = 40
 
+    def without(self, *additions: str) -> PhyPlanConfig:
+        """This configuration with the named additions of ours switched off (keys of :data:`ADDITIONS`)."""
+        unknown = [name for name in additions if name not in ADDITIONS]
+        if unknown:
+            raise ValueError(f"unknown addition(s) {unknown}; the additions are {list(ADDITIONS)}")
+        config = self
+        for name in additions:
+            config = _SWITCH_OFF[name](config)
+        return config
+
+    def with_searches(self, names: tuple[str, ...] = _ALL_SEARCHES, **changes) -> PhyPlanConfig:
+        """This configuration with ``changes`` made to the MCTS configs named ``names``."""
+        return dataclasses.replace(self, **{name: dataclasses.replace(getattr(self, name), **changes)
+                                            for name in names})
+
+    @classmethod
+    def no_adapt(cls) -> PhyPlanConfig:
+        """PhyPlan-NoAdapt (Fig. 11): the same searches on the raw proxy, no GP correction."""
+        return cls(adapt=False)
+
+    @classmethod
+    def conventional_mcts(cls) -> PhyPlanConfig:
+        """PhyPlan-ConvMCTS (Fig. 12): mean backup instead of softmax weighting, in all three searches."""
+        return cls().with_searches(backup="mean")
+
+    @classmethod
+    def paper_mcts(cls) -> PhyPlanConfig:
+        """Algorithm 1 as written in every search (:meth:`MCTSConfig.paper`: one completion per pick,
+        UCB decision, no keep-best, no refinement; the construction search at the paper's D and K
+        too) and replanning over the whole range: none of our additions."""
+        paper = MCTSConfig.paper()
+        return cls(control_search=paper, construction_search=paper, replan_search=paper, replan_radius=None)
+
+    @classmethod
+    def authors_code(cls) -> PhyPlanConfig:
+        """The authors' released search (:meth:`MCTSConfig.authors_code`) in every search, replanning
+        over the whole range. Their GP (scikit-learn, constant x RBF, 9 restarts) and their 5 trials on
+        each of the top 3 are not reproduced: the GP is ours and the 5 trials are shared."""
+        authors = MCTSConfig.authors_code()
+        return cls(control_search=authors, construction_search=authors, replan_search=authors, replan_radius=None)
+
+
+#: Our additions to Algorithm 1 in PhyPlan's searches, each with what switching it off means
+#: (``docs/phyplan.md`` says why each is there and what it is worth).
+ADDITIONS: dict[str, str] = {
+    "keep_best": "return the search's decision, not its best evaluation when that is better",
+    "refinement": "no finer search around the decision at reset",
+    "local_replan": "replan after a trial over each control's whole range, not +- replan_radius",
+    "completions": "one random completion per UCB pick instead of 4",
+    "value_decision": "fix each dimension at its arm of highest UCB (line 19), not of highest value",
+}
+
+_SWITCH_OFF: dict[str, Callable[[PhyPlanConfig], PhyPlanConfig]] = {
+    "keep_best": lambda config: config.with_searches(_PLAN_SEARCHES, keep_best=False),
+    "refinement": lambda config: config.with_searches(_PLAN_SEARCHES, refinements=0),
+    "local_replan": lambda config: dataclasses.replace(config, replan_radius=None),
+    "completions": lambda config: config.with_searches(_PLAN_SEARCHES, completions=1),
+    "value_decision": lambda config: config.with_searches(decide_by="ucb"),
+}
+
 
 class PhyPlanAgent(Agent):
     """PhyPlan: chooses the construction (GFlowNet top-k) and its controls (MCTS + GP-UCB).
 
-    :param config: see :class:`PhyPlanConfig`.
+    :param config: see :class:`PhyPlanConfig`; default: the class's ``preset``.
 
     ``gflownet_callback(step, model)``, if set, runs after every GFlowNet training step (the
     figures script records the construction distribution with it).
     """
 
     capabilities = AgentCapabilities(chooses_tools=True)
+    #: The configuration the agent is built with when none is given (each ablation's class sets its own).
+    preset: ClassVar[PhyPlanConfig] = PhyPlanConfig()
 
-    def __init__(self, config: PhyPlanConfig = PhyPlanConfig()):
+    def __init__(self, config: PhyPlanConfig | None = None):
         torch.set_num_threads(1)  # the harness runs one agent per core
-        self.config = config
+        self.config = self.preset if config is None else config
         self.gflownet_callback: Callable[[int, ConstructionGFlowNet], None] | None = None
-        self.correction = RewardCorrection(config.beta_sqrt, config.gp_iterations)
-        self._proxies: dict[str, Proxy] = {}
+        self.correction = RewardCorrection(self.config.beta_sqrt, self.config.gp_iterations)
+        #: The proxy of each task seen, by env id, built at its first context (a caller may place its own).
+        self.proxies: dict[str, Proxy] = {}
 
     @property
     def proxy_calls(self) -> int:
         """Proxy-simulator calls made so far (the harness records how many each trial cost)."""
-        return sum(proxy.calls for proxy in self._proxies.values())
+        return sum(proxy.calls for proxy in self.proxies.values())
 
     def reset(self, task: TaskDescription, obs: Observation, seed: int) -> None:
-        if task.env_id not in self._proxies:
-            self._proxies[task.env_id] = make_proxy(task)
+        if task.env_id not in self.proxies:
+            self.proxies[task.env_id] = make_proxy(task)
         self.rng = np.random.default_rng(seed)
         self.correction.reset()
-        self.planner = ContextPlanner(task, self._proxies[task.env_id], obs["goal"],
+        self.planner = ContextPlanner(task, self.proxies[task.env_id], obs["goal"],
                                       self.correction if self.config.adapt else None, self.rng)
         self.construction_rewards: dict[Construction, float] = {}
         self.candidates = self.propose_constructions(task)
@@ -146,14 +220,52 @@ class PhyPlanAgent(Agent):
 class PhyPlanNoAdaptAgent(PhyPlanAgent):
     """PhyPlan-NoAdapt (Fig. 11): PhyPlan without the GP correction."""
 
-    def __init__(self):
-        super().__init__(PhyPlanConfig(adapt=False))
+    preset = PhyPlanConfig.no_adapt()
 
 
 class PhyPlanConvMCTSAgent(PhyPlanAgent):
     """PhyPlan-ConvMCTS (Fig. 12): PhyPlan with mean backup instead of softmax weighting."""
 
-    def __init__(self):
-        defaults = PhyPlanConfig()
-        super().__init__(PhyPlanConfig(**{name: dataclasses.replace(getattr(defaults, name), backup="mean")
-                                          for name in ("control_search", "replan_search", "construction_search")}))
+    preset = PhyPlanConfig.conventional_mcts()
+
+
+class PhyPlanPaperMCTSAgent(PhyPlanAgent):
+    """PhyPlan with Algorithm 1 as written in every search and none of our additions."""
+
+    preset = PhyPlanConfig.paper_mcts()
+
+
+class PhyPlanAuthorsAgent(PhyPlanAgent):
+    """PhyPlan with the authors' released search (one depth-H tree, c = 1, early stop) in every search."""
+
+    preset = PhyPlanConfig.authors_code()
+
+
+class PhyPlanNoKeepBestAgent(PhyPlanAgent):
+    """PhyPlan whose searches return their decision, not their best evaluation."""
+
+    preset = PhyPlanConfig().without("keep_best")
+
+
+class PhyPlanNoRefineAgent(PhyPlanAgent):
+    """PhyPlan without the refinement pass of its plans at ``reset``."""
+
+    preset = PhyPlanConfig().without("refinement")
+
+
+class PhyPlanNoLocalReplanAgent(PhyPlanAgent):
+    """PhyPlan replanning over each control's whole range after a trial."""
+
+    preset = PhyPlanConfig().without("local_replan")
+
+
+class PhyPlanOneCompletionAgent(PhyPlanAgent):
+    """PhyPlan with one random completion per UCB pick (Algorithm 1's) instead of 4."""
+
+    preset = PhyPlanConfig().without("completions")
+
+
+class PhyPlanUCBDecisionAgent(PhyPlanAgent):
+    """PhyPlan fixing each control dimension by UCB (Algorithm 1's line 19) instead of by value."""
+
+    preset = PhyPlanConfig().without("value_decision")

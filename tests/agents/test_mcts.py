@@ -28,6 +28,8 @@ class CountingObjective:
 
 
 TARGETS = [np.array([0.3, 0.7, 0.55]), np.array([0.9, 0.1]), np.array([0.62])]
+#: PhyPlan's departures from Algorithm 1 that the tests below rely on: 4 completions per pick, decided by value.
+OURS = MCTSConfig(completions=4, decide_by="value")
 
 
 def _search(config: MCTSConfig, seed: int = 0):
@@ -37,7 +39,7 @@ def _search(config: MCTSConfig, seed: int = 0):
 
 
 def test_per_dimension_search_finds_the_maximum_with_one_call_per_dimension():
-    objective, results = _search(MCTSConfig.paper())
+    objective, results = _search(OURS)
     # One batched call per control dimension of the widest search, carrying every search still running.
     assert objective.calls == 3
     assert objective.searches_per_call == [3, 2, 1]
@@ -56,8 +58,37 @@ def test_per_dimension_search_finds_the_maximum_with_one_call_per_dimension():
     assert results[2].unit[0] == pytest.approx(0.6)
 
 
+def test_the_paper_preset_is_algorithm_1_as_written():
+    paper = MCTSConfig.paper()
+    assert paper == MCTSConfig()  # the defaults
+    assert (paper.divisions, paper.iterations, paper.exploration, paper.backup, paper.tree) == \
+        (20, 25, 0.7, "softmax", "per_dimension")
+    assert (paper.completions, paper.decide_by, paper.keep_best, paper.refinements) == (1, "ucb", False, 0)
+    objective, results = _search(paper)
+    # One completion per pick: 21 arms x 5 picks drawn ahead, one row each, whatever the dimension.
+    assert objective.rows_per_call == [21 * 5 * 3, 21 * 5 * 2, 21 * 5]
+    assert [r.evaluations for r in results] == [25 * len(t) for t in TARGETS]
+
+
+def test_the_paper_preset_fixes_a_dimension_by_ucb_not_by_value():
+    # One control; reward 1 at the grid value 0.5, 0.9 elsewhere (deterministic: nothing to complete).
+    # After the 21 first picks the best arm is picked once more; the bonus then sends the last three
+    # picks elsewhere, and at the end an arm seen once (0.9 + 0.7 sqrt(log 26)) out-scores the best
+    # arm seen twice (1 + 0.7 sqrt(log 26 / 2)): line 19 read literally does not fix the best arm.
+    def peaked(owner: np.ndarray, unit: np.ndarray) -> np.ndarray:
+        return np.where(np.isclose(unit[:, 0], 0.5), 1.0, 0.9)
+
+    for seed in range(5):
+        literal, = search_controls([1], peaked, MCTSConfig.paper(), np.random.default_rng(seed))
+        by_value, = search_controls([1], peaked, dataclasses.replace(MCTSConfig.paper(), decide_by="value"),
+                                    np.random.default_rng(seed))
+        assert literal.unit[0] != pytest.approx(0.5) and literal.value == pytest.approx(0.9)
+        assert literal.best_reward == 1.0  # it evaluated the best arm, and did not keep it (no keep-best)
+        assert by_value.unit[0] == pytest.approx(0.5) and by_value.value == 1.0
+
+
 def test_refinement_searches_a_finer_grid_around_the_decision():
-    objective, results = _search(MCTSConfig(refinements=2, keep_best=True))
+    objective, results = _search(dataclasses.replace(OURS, refinements=2, keep_best=True))
     assert objective.calls == 3 * 3
     for target, result in zip(TARGETS, results):
         assert result.value > 0.97
@@ -97,7 +128,7 @@ def test_authors_code_preset_makes_at_most_one_call_per_iteration_and_stops_earl
 
 def test_a_construction_without_controls_is_evaluated_once():
     objective = CountingObjective([np.zeros(0), np.array([0.5])])
-    results = search_controls([0, 1], objective, MCTSConfig.paper(), np.random.default_rng(0))
+    results = search_controls([0, 1], objective, OURS, np.random.default_rng(0))
     assert results[0].unit.shape == (0,) and results[0].evaluations == 1 and results[0].value == 1.0
     assert results[1].unit[0] == pytest.approx(0.5)
 

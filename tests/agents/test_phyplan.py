@@ -1,4 +1,7 @@
 """PhyPlan and its ablations play real contexts within the budget; the MCTS Tool+Control baseline."""
+import dataclasses
+import functools
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -8,10 +11,49 @@ import phyplan_envs  # noqa: F401  (registers the envs)
 from baselines.mcts_tool_control import MCTSToolControlAgent
 from phyplan_agents import UnitSpec, get_agent, run_unit
 from phyplan_agents.eval import results
-from phyplan_agents.phyplan.agent import PhyPlanAgent, PhyPlanConvMCTSAgent, PhyPlanNoAdaptAgent
+from phyplan_agents.eval.agent_process import load_entry_point
 from phyplan_agents.eval.protocol import check_action, check_agent
+from phyplan_agents.phyplan.agent import ADDITIONS, PhyPlanAgent, PhyPlanConfig, PhyPlanConvMCTSAgent, \
+    PhyPlanNoAdaptAgent
+from phyplan_agents.phyplan.planning import MCTSConfig
 
 torch.set_num_threads(1)
+
+SEARCHES = ("control_search", "replan_search", "construction_search")
+#: Every registered ablation of PhyPlan, and the settings in which it differs from ``phyplan``.
+SINGLE_CHANGES = {
+    "phyplan-noadapt": {("adapt",)},
+    "phyplan-convmcts": {(search, "backup") for search in SEARCHES},
+    "phyplan-no-keepbest": {("control_search", "keep_best"), ("replan_search", "keep_best")},
+    "phyplan-no-refine": {("control_search", "refinements")},
+    "phyplan-no-local-replan": {("replan_radius",)},
+    "phyplan-one-completion": {("control_search", "completions"), ("replan_search", "completions")},
+    "phyplan-ucb-decision": {(search, "decide_by") for search in SEARCHES},
+}
+VARIANTS = [*SINGLE_CHANGES, "phyplan-paper-mcts", "phyplan-authors"]
+
+
+def _preset(name: str) -> PhyPlanConfig:
+    return load_entry_point(get_agent(name).entry_point).preset
+
+
+def _differences(config: PhyPlanConfig, reference: PhyPlanConfig) -> set[tuple[str, ...]]:
+    """The settings (a field, or a search's field) in which ``config`` differs from ``reference``."""
+    changed = set()
+    for field in dataclasses.fields(PhyPlanConfig):
+        mine, theirs = getattr(config, field.name), getattr(reference, field.name)
+        if isinstance(mine, MCTSConfig):
+            changed |= {(field.name, f.name) for f in dataclasses.fields(MCTSConfig)
+                        if getattr(mine, f.name) != getattr(theirs, f.name)}
+        elif mine != theirs:
+            changed.add((field.name,))
+    return changed
+
+
+def _tiny(config: PhyPlanConfig) -> PhyPlanConfig:
+    """``config`` with budgets small enough for a test; every switch of the variant is kept."""
+    return dataclasses.replace(config.with_searches(divisions=4, iterations=6), gp_iterations=5,
+                               gflownet=dataclasses.replace(config.gflownet, steps=4, batch_size=8))
 
 
 def _play(agent, task: str, goal, trials: int = 5, rewards=None):
@@ -85,8 +127,36 @@ def test_mcts_tool_control_expands_twice_and_plays_its_best_construction():
     assert all(tuple(a["tools"].tolist()) == best for a in actions)
 
 
-@pytest.mark.parametrize("name, paper_name", [("phyplan", "PhyPlan"), ("phyplan-noadapt", None),
-                                              ("phyplan-convmcts", None), ("mcts-tool-control", "MCTS Tool+Control")])
+@pytest.mark.parametrize("name, paper_name", [("phyplan", "PhyPlan"), ("mcts-tool-control", "MCTS Tool+Control"),
+                                              *((name, None) for name in VARIANTS)])
 def test_agents_are_registered(name, paper_name):
     spec = get_agent(name)
     assert spec.paper_name == paper_name and spec.check_available() == (True, "")
+
+
+@pytest.mark.parametrize("name", SINGLE_CHANGES)
+def test_each_ablation_changes_only_its_own_settings(name):
+    assert _differences(_preset(name), PhyPlanConfig()) == SINGLE_CHANGES[name]
+
+
+def test_the_paper_row_runs_algorithm_1_as_written_and_the_authors_row_their_search():
+    paper, authors = _preset("phyplan-paper-mcts"), _preset("phyplan-authors")
+    assert paper == PhyPlanConfig().without(*ADDITIONS).with_searches(divisions=20, iterations=25)
+    for search in SEARCHES:
+        assert getattr(paper, search) == MCTSConfig.paper()  # one completion per pick, UCB decision
+        assert getattr(authors, search) == MCTSConfig.authors_code()
+    assert paper.replan_radius is None and authors.replan_radius is None
+    unchanged = {("adapt",), ("gflownet",), ("top_k",), ("beta_sqrt",), ("gp_iterations",)}
+    assert not (_differences(paper, PhyPlanConfig()) | _differences(authors, PhyPlanConfig())) & unchanged
+    with pytest.raises(ValueError, match="keepbest"):
+        PhyPlanConfig().without("keepbest")
+
+
+@pytest.mark.parametrize("name", VARIANTS)
+def test_each_ablation_plays_a_context_through_the_harness(name, tmp_path):
+    agent_class = load_entry_point(get_agent(name).entry_point)
+    unit = UnitSpec(agent=name, entry_point=functools.partial(agent_class, _tiny(agent_class.preset)), task="Launch",
+                    contexts=1, results_root=str(tmp_path))
+    context = results.read_json(run_unit(unit))["contexts"][0]
+    assert context["status"] == "ok", context["error"]
+    assert 1 <= len(context["trials"]) <= 5 and context["reset_proxy_calls"] > 0

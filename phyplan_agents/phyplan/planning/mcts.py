@@ -22,10 +22,12 @@ Two tree shapes (:class:`MCTSConfig`):
 Values are backed up by softmax weighting, ``V = sum_j e^{r_j} r_j / sum_j e^{r_j}`` (the paper's
 soft MCTS), or by the plain mean (conventional MCTS, the Fig. 12 ablation).
 
-Three additions of ours, all off in the paper's and the authors' presets: ``keep_best`` (return the
-best evaluated action when it beats the decided one), ``refinements`` (search again on a finer
-grid around the decision) and ``around`` (search a box around a previous plan instead of the whole
-range). ``docs/phyplan.md`` says why and what each is worth.
+The defaults are Algorithm 1 as written (:meth:`MCTSConfig.paper`). Our departures from it, all
+off in the paper's and the authors' presets: ``completions`` > 1 (several random completions per
+UCB pick), ``decide_by="value"`` (fix a dimension at its arm of highest value, not of highest UCB),
+``keep_best`` (return the best evaluated action when it beats the decided one), ``refinements``
+(search again on a finer grid around the decision) and ``around`` (search a box around a previous
+plan instead of the whole range). ``docs/phyplan.md`` says why and what each is worth.
 """
 from __future__ import annotations
 
@@ -43,7 +45,7 @@ BatchObjective = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
 @dataclasses.dataclass(frozen=True)
 class MCTSConfig:
-    """Parameters of :func:`search_controls`; the defaults are the paper's.
+    """Parameters of :func:`search_controls`; the defaults are Algorithm 1 as written (the paper's).
 
     :param divisions: D: each control takes D + 1 values, a uniform grid including both bounds.
     :param iterations: K: UCB iterations per control dimension (``"single"`` tree: of the whole tree).
@@ -52,11 +54,12 @@ class MCTSConfig:
         0 (the authors' code) needs every child scored before it is compared, as their expansion does.
     :param backup: ``"softmax"`` (the paper) or ``"mean"`` (conventional MCTS).
     :param completions: random completions of the later dimensions evaluated per UCB pick (all its
-        rewards join the arm's set); 1 is Algorithm 1 to the letter, more costs candidates, not calls.
+        rewards join the arm's set); 1 is Algorithm 1 to the letter (the default), more costs
+        candidates, not calls.
     :param tree: ``"per_dimension"`` (Algorithm 1) or ``"single"`` (the authors' code).
     :param decide_by: how a dimension is fixed after its K iterations (``"per_dimension"``):
-        ``"value"``, the arm of highest backed-up value, or ``"ucb"``, Algorithm 1's line 19 read
-        literally; with K close to D + 1 the bonus then favours the arms visited least.
+        ``"ucb"``, Algorithm 1's line 19 read literally (the default; with K close to D + 1 the
+        bonus then favours the arms visited least), or ``"value"``, the arm of highest backed-up value.
     :param early_stop: ``"single"`` tree: stop when the greedy path's value changes by less than this.
     :param keep_best: return the best action the search evaluated when its reward beats the value
         of the decided controls (v*). Off in the paper; with uniform random completions, coupled
@@ -72,9 +75,9 @@ class MCTSConfig:
     exploration: float = 0.7
     epsilon: float = 1e-3
     backup: Literal["softmax", "mean"] = "softmax"
-    completions: int = 4
+    completions: int = 1
     tree: Literal["per_dimension", "single"] = "per_dimension"
-    decide_by: Literal["value", "ucb"] = "value"
+    decide_by: Literal["value", "ucb"] = "ucb"
     early_stop: float = 1e-4
     keep_best: bool = False
     refinements: int = 0
@@ -90,7 +93,9 @@ class MCTSConfig:
 
     @classmethod
     def paper(cls) -> MCTSConfig:
-        """D = 20, K = 25, c = 0.7, softmax backup, Algorithm 1's per-dimension trees."""
+        """Algorithm 1 as written: D = 20, K = 25, c = 0.7, softmax backup, per-dimension trees,
+        one random completion per UCB pick, each dimension fixed at its arm of highest UCB, none of
+        our additions (the defaults)."""
         return cls()
 
     @classmethod
