@@ -20,9 +20,11 @@ Then the budget of real trials (5: **all candidates share it**):
   construction with the new correction, around its previous plan; the other candidates' plans
   stand (their GPs did not change).
 
-``PhyPlanConfig(adapt=False)`` is PhyPlan-NoAdapt (GP off: the same searches on the raw proxy,
-replanned with fresh randomness after each trial); :class:`PhyPlanConvMCTSAgent` backs up means in
-all three searches. See ``docs/phyplan.md``.
+The ablations are the same agent with another :class:`PhyPlanConfig`, one class per registered
+row, each setting ``preset``: NoAdapt (GP off: the same searches on the raw proxy, replanned with
+fresh randomness after each trial), ConvMCTS (mean backup in all three searches), Algorithm 1 as
+written, the authors' released search, and each of our additions (:data:`ADDITIONS`) switched off
+alone. ``docs/phyplan.md`` says how each row differs from the paper.
 
 Run it::
 
