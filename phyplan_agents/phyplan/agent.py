@@ -95,7 +95,7 @@ class PhyPlanConfig:
             raise ValueError(f"unknown addition(s) {unknown}; the additions are {list(ADDITIONS)}")
         config = self
         for name in additions:
-            config = _SWITCH_OFF[name](config)
+            config = ADDITIONS[name](config)
         return config
 
     def with_searches(self, names: tuple[str, ...] = _ALL_SEARCHES, **changes) -> PhyPlanConfig:
@@ -130,21 +130,18 @@ class PhyPlanConfig:
         return cls(control_search=authors, construction_search=authors, replan_search=authors, replan_radius=None)
 
 
-#: Our additions to Algorithm 1 in PhyPlan's searches, each with what switching it off means
-#: (``docs/phyplan.md`` says why each is there and what it is worth).
-ADDITIONS: dict[str, str] = {
-    "keep_best": "return the search's decision, not its best evaluation when that is better",
-    "refinement": "no finer search around the decision at reset",
-    "local_replan": "replan after a trial over each control's whole range, not +- replan_radius",
-    "completions": "one random completion per UCB pick instead of 4",
-    "value_decision": "fix each dimension at its arm of highest UCB (line 19), not of highest value",
-}
-
-_SWITCH_OFF: dict[str, Callable[[PhyPlanConfig], PhyPlanConfig]] = {
+#: Our additions to Algorithm 1 in PhyPlan's searches, by name, each with the function that switches
+#: it off (``docs/phyplan.md`` says why each is there and what it is worth).
+ADDITIONS: dict[str, Callable[[PhyPlanConfig], PhyPlanConfig]] = {
+    # return the search's decision, not its best evaluation when that is better
     "keep_best": lambda config: config.with_searches(_PLAN_SEARCHES, keep_best=False),
+    # no finer search around the decision at reset
     "refinement": lambda config: config.with_searches(_PLAN_SEARCHES, refinements=0),
+    # replan after a trial over each control's whole range, not +- replan_radius around the plan
     "local_replan": lambda config: dataclasses.replace(config, replan_radius=None),
+    # one random completion per UCB pick instead of 4
     "completions": lambda config: config.with_searches(_PLAN_SEARCHES, completions=1),
+    # fix each dimension at its arm of highest UCB (line 19), not of highest value, in every search
     "value_decision": lambda config: config.with_searches(decide_by="ucb"),
 }
 
