@@ -16,7 +16,8 @@ of each call and the actions themselves. Then, on the same process and thread:
   CPU time (``time.process_time``) of ``--repeats`` repetitions, so that ratios, not absolute times,
   are what survives a loaded machine.
 * **Speed over a context**: every recorded call of the first context replayed, its total proxy time
-  against its total rows at MuJoCo's time per trial: the speed-up the planner actually gets.
+  against its total rows at MuJoCo's time per trial (on ``--real-sample`` of those rows, drawn
+  uniformly): the speed-up the planner actually gets.
 * **Accuracy on PhyPlan's actions**: the landing error |p_proxy - p_real| (median and 90th
   percentile) of the plans of its top-3 candidates at ``reset`` (each the result of a full control
   search, run in MuJoCo for the context's goal) and of every action it played (the real outcome is
@@ -203,11 +204,14 @@ def measure(task: str, contexts: int, repeats: int, real_sample: int, seed: int)
                time_batch("p90", calls[order[int(0.9 * (len(order) - 1))]]), time_batch("max", calls[order[-1]]),
                time_batch(str(LARGE_BATCH), tiled)]
 
-    # The first context's calls replayed: what the proxy cost the planner against MuJoCo for the same rows.
+    # The first context's calls replayed: what the proxy cost the planner, against MuJoCo's time per
+    # trial on ``real_sample`` of the same rows, drawn uniformly from all of them.
     first = per_context[0]
     context_proxy_s = median_cpu_time(lambda: [proxy.outcomes(c.tools, c.controls, c.goal) for c in first], repeats)
-    real_per_trial = np.median([t.real_s_per_trial for t in timings])
-    context_rows = sum(c.rows for c in first)
+    every_row = Call(*(np.concatenate([getattr(c, name) for c in first]) for name in ("tools", "controls", "goal")))
+    context_rows = every_row.rows
+    sample = np.random.default_rng(seed).choice(context_rows, min(real_sample, context_rows), replace=False)
+    real_per_trial = real_time_per_trial(env, every_row.subset(sample), real_sample, repeats)
 
     def errors(actions: list[RealAction]) -> np.ndarray:
         predicted = np.array([proxy.outcomes(a.action.tools, a.action.controls, a.action.goal)[0] for a in actions])
