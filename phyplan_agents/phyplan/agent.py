@@ -37,7 +37,6 @@ from collections.abc import Callable
 from typing import ClassVar
 
 import numpy as np
-import torch
 
 from phyplan_agents.phyplan.planning import ConstructionGFlowNet, GFlowNetConfig, MCTSConfig, \
     RewardCorrection, SearchResult, train_gflownet
@@ -160,7 +159,6 @@ class PhyPlanAgent(Agent):
     preset: ClassVar[PhyPlanConfig] = PhyPlanConfig()
 
     def __init__(self, config: PhyPlanConfig | None = None):
-        torch.set_num_threads(1)  # the harness runs one agent per core
         self.config = self.preset if config is None else config
         self.gflownet_callback: Callable[[int, ConstructionGFlowNet], None] | None = None
         self.correction = RewardCorrection(self.config.beta_sqrt, self.config.gp_iterations)
