@@ -16,6 +16,9 @@ accuracy). Both files are written atomically. Steps:
    puck for the scenes' friction coefficients.
 3. Design studies that justify the settings: stiffness and impedance, timestep convergence,
    and the friction-row settings.
+4. The same fit and checks for the impact class (the wedges' stiffer, finer-stepped contacts) and
+   the Bounce range it gives (``benchmarks/bounce_range.py``, run in a fresh process so that it
+   imports the tables just written).
 """
 from __future__ import annotations
 
@@ -24,6 +27,7 @@ import dataclasses
 import importlib.util
 import json
 import math
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -51,6 +55,11 @@ STIFFNESS = 2.0e5
 SKIN_SOLIMP = (0.02, 0.99, 0.0003, 0.5, 2.0)  # soft 0.3 mm skin, then constant impedance 0.99
 FRICTION_DAMPING = 100.0
 RESTITUTION_GRID = tuple(round(0.10 + 0.05 * i, 2) for i in range(19))  # 0.10 .. 1.00
+# The impact class (wedges): the standard contact made IMPACT_SPEEDUP times shorter (stiffness x its
+# square, skin width / it) and stepped IMPACT_SUBSTEPS times finer while it is close: the speed-up
+# shortens the free-flight lag, the extra factor 4 quarters the contact-phase error of e.
+IMPACT_SPEEDUP = 4.0
+IMPACT_SUBSTEPS = 16
 
 # --- the test protocol --------------------------------------------------------------------------
 BALL_RADIUS = 0.02
@@ -110,6 +119,16 @@ class ContactSetting:
 
 
 CHOSEN = ContactSetting()
+
+
+def impact_setting(speedup: float = IMPACT_SPEEDUP, substeps: int = IMPACT_SUBSTEPS) -> ContactSetting:
+    """The standard setting ``speedup`` times faster, at the timestep / ``substeps``."""
+    solimp = SKIN_SOLIMP[:2] + (SKIN_SOLIMP[2] / speedup,) + SKIN_SOLIMP[3:]
+    return dataclasses.replace(CHOSEN, timestep=TIMESTEP / substeps, stiffness=STIFFNESS * speedup ** 2,
+                               solimp=solimp)
+
+
+IMPACT_CHOSEN = impact_setting()
 
 
 # --- drop / impact rig ----------------------------------------------------------------------------
@@ -236,6 +255,20 @@ def fit_table(setting: ContactSetting, targets: Sequence[float]) -> list[float]:
     return [fit_damping(rig, e) for e in targets]
 
 
+def fit_grid(setting: ContactSetting) -> tuple[list[float], list[float]]:
+    """Damping and its largest fit error (plane, 1 kg) for every restitution of the grid."""
+    log(f"fitting {len(RESTITUTION_GRID)} restitutions at {1000 * setting.timestep:g} ms, "
+        f"stiffness {setting.stiffness:.0f}")
+    rig = DropRig("plane", BALL_MASSES[0], setting.options(), setting.pair(0.0))
+    dampings, fit_errors = [], []
+    for target in RESTITUTION_GRID:
+        dampings.append(fit_damping(rig, target))
+        rig.set_damping(dampings[-1])
+        fit_errors.append(float(np.abs(rig.restitutions(FIT_SPEEDS) - target).max()))
+        log(f"  e = {target:.2f}: damping {dampings[-1]:8.2f}, max error {fit_errors[-1]:.3f}")
+    return dampings, fit_errors
+
+
 # --- sliding puck ---------------------------------------------------------------------------------
 @dataclasses.dataclass(frozen=True)
 class Slide:
@@ -298,11 +331,12 @@ class SlideRig:
 
 
 def slide_grid(pair_for: Callable[[float, float], dict[str, Any]], options: dict[str, Any],
-               restitutions: Sequence[float] = SLIDE_RESTITUTIONS) -> dict[tuple[float, float, float], Slide]:
+               restitutions: Sequence[float] = SLIDE_RESTITUTIONS,
+               frictions: Sequence[float] = SLIDE_FRICTIONS) -> dict[tuple[float, float, float], Slide]:
     """Slides for every (pair restitution, friction, speed); ``pair_for(friction, restitution)``."""
     results = {}
     for restitution in restitutions:
-        for friction in SLIDE_FRICTIONS:
+        for friction in frictions:
             rig = SlideRig(options, pair_for(friction, restitution))
             for speed in SLIDE_SPEEDS:
                 results[(restitution, friction, speed)] = rig.slide(speed)
@@ -314,6 +348,7 @@ def load_contacts_module() -> ModuleType:
     importing the rest of the package."""
     spec = importlib.util.spec_from_file_location("calibrated_contacts", MODULE_PATH)
     module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up while the class is created
     spec.loader.exec_module(module)
     return module
 
@@ -332,14 +367,20 @@ class RestitutionCheck:
     max_penetration: float  # m, at 8 m/s
 
 
-def check_restitution(contacts: ModuleType, target: float) -> RestitutionCheck:
+def class_options(contacts: ModuleType, impact: bool) -> dict[str, Any]:
+    """``PHYSICS_OPTIONS`` at the timestep the contact class is calibrated for."""
+    return {**contacts.PHYSICS_OPTIONS, "timestep": (contacts.IMPACT if impact else contacts.STANDARD).timestep}
+
+
+def check_restitution(contacts: ModuleType, target: float, impact: bool = False) -> RestitutionCheck:
     speeds = (LOW_SPEED,) + FIT_SPEEDS
     samples = {v: [] for v in speeds}
     penetration = 0.0
-    pair = contacts.pair_attributes(0.0, target, 0.0, target)
+    pair = contacts.pair_attributes(0.0, target, 0.0, target, impact)
+    options = class_options(contacts, impact)
     for surface in SURFACES:
         for mass in BALL_MASSES:
-            rig = DropRig(surface, mass, contacts.PHYSICS_OPTIONS, pair)
+            rig = DropRig(surface, mass, options, pair)
             for v in speeds:
                 impacts = [rig.impact(v, p) for p in CONTACT_PHASES]
                 samples[v] += [i.restitution for i in impacts]
@@ -347,21 +388,23 @@ def check_restitution(contacts: ModuleType, target: float) -> RestitutionCheck:
                     penetration = max(penetration, max(i.max_penetration for i in impacts))
     ranges = {v: (min(s), max(s)) for v, s in samples.items()}
     max_error = max(abs(e - target) for v in FIT_SPEEDS for e in samples[v])
-    incline = DropRig("box", BALL_MASSES[1], contacts.PHYSICS_OPTIONS, pair, INCLINE_DEGREES)
+    incline = DropRig("box", BALL_MASSES[1], options, pair, INCLINE_DEGREES)
     down = np.array([0.0, 0.0, -1.0])  # dropped vertically onto the incline
     oblique = [incline.impact(v / math.cos(math.radians(INCLINE_DEGREES)), p, down)
                for v in FIT_SPEEDS for p in CONTACT_PHASES]
-    return RestitutionCheck(target, contacts.damping_for_restitution(target), ranges, max_error,
+    contact_class = contacts.IMPACT if impact else contacts.STANDARD
+    return RestitutionCheck(target, contact_class.damping_for_restitution(target), ranges, max_error,
                             max(abs(i.restitution - target) for i in oblique),
                             max(i.tangential_change for i in oblique), penetration)
 
 
-def interpolation_error(contacts: ModuleType) -> tuple[float, float]:
+def interpolation_error(contacts: ModuleType, impact: bool = False) -> tuple[float, float]:
     """Largest error (and where) at the midpoints between grid restitutions, plane, 1 kg."""
     worst = (0.0, math.nan)
     grid = contacts.RESTITUTION_GRID
     for e in (0.5 * (a + b) for a, b in zip(grid, grid[1:])):
-        rig = DropRig("plane", BALL_MASSES[0], contacts.PHYSICS_OPTIONS, contacts.pair_attributes(0, e, 0, e))
+        rig = DropRig("plane", BALL_MASSES[0], class_options(contacts, impact),
+                      contacts.pair_attributes(0, e, 0, e, impact))
         error = float(np.abs(rig.restitutions(FIT_SPEEDS) - e).max())
         worst = max(worst, (error, e))
     return worst
@@ -376,8 +419,8 @@ def oblique_with_friction(contacts: ModuleType, friction: float, restitution: fl
     return min(values), max(values)
 
 
-def resting_penetration(contacts: ModuleType, mass: float) -> float:
-    rig = DropRig("plane", mass, contacts.PHYSICS_OPTIONS, contacts.pair_attributes(0.0, 0.5, 0.0, 0.5))
+def resting_penetration(contacts: ModuleType, mass: float, impact: bool = False) -> float:
+    rig = DropRig("plane", mass, class_options(contacts, impact), contacts.pair_attributes(0.0, 0.5, 0.0, 0.5, impact))
     mujoco.mj_resetData(rig.model, rig.data)
     rig.data.qpos[2] = BALL_RADIUS
     for _ in range(round(1.0 / rig.model.opt.timestep)):
@@ -439,7 +482,8 @@ def friction_study(setting: ContactSetting, label: str) -> FrictionStudyRow:
 
 
 # --- report -----------------------------------------------------------------------------------------------
-def calibration_json(dampings: Sequence[float], fit_errors: Sequence[float]) -> str:
+def calibration_json(dampings: Sequence[float], fit_errors: Sequence[float], impact_dampings: Sequence[float],
+                     impact_fit_errors: Sequence[float]) -> str:
     table = {
         "description": "Contact calibration of phyplan_envs.contacts: direct-form solref damping per pair "
                        "restitution (interpolate linearly), fitted for the settings below.",
@@ -457,6 +501,17 @@ def calibration_json(dampings: Sequence[float], fit_errors: Sequence[float]) -> 
         "restitution": list(RESTITUTION_GRID),
         "damping": [round(b, 3) for b in dampings],
         "fit_max_error": [round(e, 4) for e in fit_errors],
+        "impact": {
+            "description": "The impact class (wedge pairs): its own stiffness and skin, stepped 'substeps' "
+                           "times finer than 'timestep' while such a contact is close; damping fitted at that "
+                           "finer timestep.",
+            "stiffness": IMPACT_CHOSEN.stiffness,
+            "solimp": list(IMPACT_CHOSEN.solimp),
+            "substeps": IMPACT_SUBSTEPS,
+            "restitution": list(RESTITUTION_GRID),
+            "damping": [round(b, 3) for b in impact_dampings],
+            "fit_max_error": [round(e, 4) for e in impact_fit_errors],
+        },
     }
     return json.dumps(table, indent=1) + "\n"
 
@@ -465,11 +520,117 @@ def _pct(ratio: float) -> str:
     return f"{100 * (ratio - 1):+.1f}"
 
 
+def restitution_table(checks: list[RestitutionCheck]) -> list[str]:
+    lines = ["| target e | damping | " + " | ".join(f"{v:g} m/s" for v in (LOW_SPEED,) + FIT_SPEEDS)
+             + " | max err | incline err | incline dv_t (m/s) | pen. (mm) |",
+             "|" + "---|" * (2 + len(FIT_SPEEDS) + 1 + 4)]
+    for c in checks:
+        cells = [f"{c.ranges[v][0]:.3f}-{c.ranges[v][1]:.3f}" for v in (LOW_SPEED,) + FIT_SPEEDS]
+        lines.append(f"| {c.target:.2f} | {c.damping:.1f} | " + " | ".join(cells)
+                     + f" | {c.max_error:.3f} | {c.oblique_max_error:.3f} | {c.oblique_tangential_change:.4f} "
+                       f"| {1000 * c.max_penetration:.1f} |")
+    return lines
+
+
+def study_table(rows: list[StudyRow]) -> list[str]:
+    header = " | ".join(f"e = {e:g}" for e in STUDY_RESTITUTIONS)
+    lines = [f"| setting | {header} | fitted damping ({' / '.join(f'{e:g}' for e in STUDY_RESTITUTIONS)}) "
+             "| pen. at 8 m/s (mm) |", "|---|" + "---|" * (len(STUDY_RESTITUTIONS) + 2)]
+    for r in rows:
+        cells = " | ".join(f"{e:.3f} ({g:.3f})" for e, g in zip(r.errors, r.gravity_errors))
+        dampings = " / ".join(f"{b:.0f}" for b in r.dampings)
+        lines.append(f"| {r.label} | {cells} | {dampings} | {1000 * r.penetration:.1f} |")
+    return lines
+
+
+@dataclasses.dataclass
+class ImpactReport:
+    """What the impact class's section shows."""
+
+    checks: list[RestitutionCheck]
+    interpolation: tuple[float, float]
+    rest: dict[float, float]
+    slides: dict[tuple[float, float, float], Slide]
+    study: list[StudyRow]
+    bounce: str  # benchmarks/bounce_range.py's output
+
+
+def impact_markdown(report: ImpactReport) -> list[str]:
+    worst = max(report.checks, key=lambda c: c.max_error)
+    scene_checks = [c for c in report.checks if 0.25 <= c.target <= 0.8]
+    half = next(c for c in report.checks if c.target == 0.5)
+    slides = list(report.slides.values())
+    lines = [
+        "",
+        "## Impact contacts (wedges)",
+        "",
+        "Every pair of a wedge (incline and base plate) uses the impact class, `contacts.IMPACT` "
+        "(`pair_attributes(..., impact=True)`); the scene steps "
+        f"{IMPACT_SUBSTEPS} times finer ({1e6 * IMPACT_CHOSEN.timestep:g} us) while the object is within "
+        "reach of such a geom (`phyplan_envs.physics`), and the class is calibrated at that timestep.",
+        "",
+        "Why: with the standard class a contact lasts about 7 ms. During it the ball keeps its tangential "
+        "velocity but not the normal one, so free flight starts where the rigid bounce would have been "
+        "(e x normal speed x 7 ms) earlier along the normal: up to 1.7 cm back and 1.9 cm low at the highest "
+        "Bounce drop. The flight after a 45-degree bounce descends steeply, so the landing range fell 4-13 % "
+        "short of the rigid-impact prediction, growing with the drop height (table below). On top of the lag, "
+        "the range after a fast bounce changes by about 2 / (1 - e^2) times the relative error of e, so the "
+        "standard class's contact-phase scatter of e (+-0.03) alone moves it by several percent.",
+        "",
+        f"* Stiffness {IMPACT_CHOSEN.stiffness:.0f} ({IMPACT_SPEEDUP:g}^2 x {STIFFNESS:.0f}) and skin width "
+        f"{1000 * IMPACT_CHOSEN.solimp[2]:g} mm (0.3 mm / {IMPACT_SPEEDUP:g}): the standard contact made "
+        f"{IMPACT_SPEEDUP:g} times shorter, so the lag is {IMPACT_SPEEDUP:g} times smaller.",
+        f"* Timestep / {IMPACT_SUBSTEPS}: {IMPACT_SPEEDUP:g} keeps as many steps per contact as the standard "
+        "class has; the further factor 4 quarters the contact-phase error of e (first order in the step).",
+        "* Cost: a Bounce trial of 700-1800 scene steps takes 150-300 more MuJoCo steps (the fine steps from "
+        "just before the contact to its end, about 2 ms, and while the ball passes low over the base plate); "
+        "no other contact is stepped finer.",
+        f"* The skin, the friction damping ({FRICTION_DAMPING:g}) and impratio are the standard class's: a "
+        "puck's pair with a wedge has friction 0.2 (0.4 and 0), checked below.",
+        "",
+        "Restitution of the impact class (same protocol, phases spread over its own timestep):",
+        "",
+        *restitution_table(report.checks),
+        "",
+        f"* Largest error over 1-8 m/s: {worst.max_error:.3f} (target {worst.target:.2f}); over the scene range "
+        f"0.25-0.80: {max(c.max_error for c in scene_checks):.3f}; penetration at 8 m/s "
+        f"{1000 * half.max_penetration:.1f} mm at e = 0.5.",
+        f"* Between grid points: largest error {report.interpolation[0]:.3f} (e = {report.interpolation[1]:.3f}).",
+        f"* Resting penetration: {', '.join(f'{1000 * d:.3f} mm ({m:g} kg ball)' for m, d in report.rest.items())}.",
+        f"* Puck slides at pair friction 0.2 (pair restitutions {', '.join(f'{e:g}' for e in SLIDE_RESTITUTIONS)}, "
+        f"v = {', '.join(f'{v:g}' for v in SLIDE_SPEEDS)} m/s): largest distance error "
+        f"{100 * max(abs(x.distance_ratio - 1) for x in slides):.1f} %, largest tilt "
+        f"{math.degrees(max(x.max_tilt for x in slides)):.1f} degrees, largest lift "
+        f"{1000 * max(x.max_lift for x in slides):.2f} mm.",
+        "",
+        "Candidates (worst |e - target| as in the stiffness study below; in brackets the speed-only part):",
+        "",
+        *study_table(report.study),
+        "",
+        "The restitution alone does not choose between them: the lag does. While choosing, the env's wedge "
+        "pairs re-parametrised with each candidate (31 drop heights, 3 yaws) gave a largest range error of "
+        "about 6 % (speed-up 2), 4 % (speed-up 4, 8 substeps) and 3-4 % (the chosen one; table below); the "
+        "lag shrinks "
+        "with the speed-up, and the substeps cut the phase scatter of e, which the range magnifies "
+        "(x 2 / (1 - e^2)).",
+        "",
+        "### Bounce range",
+        "",
+        "`python benchmarks/bounce_range.py`: the simulated range against the rigid-impact prediction "
+        "from the exact first-contact height (see the script's docstring), `standard` = the wedge pairs "
+        "with the standard class and no substeps (the contacts before the impact class), `impact` = as "
+        "shipped. Tolerance 5 %.",
+        "",
+        report.bounce.strip(),
+    ]
+    return lines
+
+
 def calibration_markdown(checks: list[RestitutionCheck], interpolation: tuple[float, float],
                          friction_oblique: dict[float, tuple[float, float]], rest: dict[float, float],
                          puck_rest: float, slides: dict[tuple[float, float, float], Slide],
                          study: list[StudyRow], timestep_study: list[StudyRow], integrators: tuple[float, float],
-                         friction_rows: list[FrictionStudyRow], runtime: float) -> str:
+                         friction_rows: list[FrictionStudyRow], impact: ImpactReport, runtime: float) -> str:
     worst = max(checks, key=lambda c: c.max_error)
     scene_checks = [c for c in checks if 0.25 <= c.target <= 0.8]
     half = next(c for c in checks if c.target == 0.5)
@@ -501,6 +662,8 @@ def calibration_markdown(checks: list[RestitutionCheck], interpolation: tuple[fl
         "(see Friction) and happens to lower the restitution error as well.",
         f"* Friction: pair friction = mean of the materials', elliptic cone, condim 3 (condim 1 when it is 0), "
         f"`solreffriction = (-{STIFFNESS:.0f}, -{FRICTION_DAMPING:g})` for every friction coefficient.",
+        f"* Wedge pairs use a second, stiffer class stepped {IMPACT_SUBSTEPS} times finer while close: see "
+        "Impact contacts (wedges) at the end; everything above it is about the standard class.",
         "* No contact margin or gap: in MuJoCo a margin only moves the surface outwards (the constraint "
         "acts on distance - margin), so it cannot change when a contact is first seen relative to the "
         "surface, and a gap only hides contacts from the solver.",
@@ -533,15 +696,8 @@ def calibration_markdown(checks: list[RestitutionCheck], interpolation: tuple[fl
         "change of the tangential velocity beyond the free-flight (gravity) prediction. 'pen.' is the "
         "deepest penetration at 8 m/s.",
         "",
-        "| target e | damping | " + " | ".join(f"{v:g} m/s" for v in (LOW_SPEED,) + FIT_SPEEDS)
-        + " | max err | incline err | incline dv_t (m/s) | pen. (mm) |",
-        "|" + "---|" * (2 + len(FIT_SPEEDS) + 1 + 4),
+        *restitution_table(checks),
     ]
-    for c in checks:
-        cells = [f"{c.ranges[v][0]:.3f}-{c.ranges[v][1]:.3f}" for v in (LOW_SPEED,) + FIT_SPEEDS]
-        lines.append(f"| {c.target:.2f} | {c.damping:.1f} | " + " | ".join(cells)
-                     + f" | {c.max_error:.3f} | {c.oblique_max_error:.3f} | {c.oblique_tangential_change:.4f} "
-                       f"| {1000 * c.max_penetration:.1f} |")
     lines += [
         "",
         f"* Largest error over 1-8 m/s: {worst.max_error:.3f} (target {worst.target:.2f}); over the scene range "
@@ -609,7 +765,6 @@ def calibration_markdown(checks: list[RestitutionCheck], interpolation: tuple[fl
     for r in friction_rows:
         lines.append(f"| {r.label} | {100 * r.max_error:.1f} % | {100 * r.mean_error:.2f} % | "
                      f"{math.degrees(r.max_tilt):.1f} | {1000 * r.max_lift:.2f} | {1000 * r.creep_speed:.3f} |")
-    header = " | ".join(f"e = {e:g}" for e in STUDY_RESTITUTIONS)
     lines += [
         "",
         "## Stiffness, impedance and timestep",
@@ -619,14 +774,8 @@ def calibration_markdown(checks: list[RestitutionCheck], interpolation: tuple[fl
         "the per-speed means over the phases; mostly gravity, which acts during the contact). Penetration is "
         "the deepest at 8 m/s.",
         "",
-        f"| setting | {header} | fitted damping ({' / '.join(f'{e:g}' for e in STUDY_RESTITUTIONS)}) "
-        "| pen. at 8 m/s (mm) |",
-        "|---|" + "---|" * (len(STUDY_RESTITUTIONS) + 2),
+        *study_table(study + timestep_study),
     ]
-    for r in study + timestep_study:
-        cells = " | ".join(f"{e:.3f} ({g:.3f})" for e, g in zip(r.errors, r.gravity_errors))
-        dampings = " / ".join(f"{b:.0f}" for b in r.dampings)
-        lines.append(f"| {r.label} | {cells} | {dampings} | {1000 * r.penetration:.1f} |")
     lines += [
         "",
         "Reading the table:",
@@ -651,25 +800,47 @@ def calibration_markdown(checks: list[RestitutionCheck], interpolation: tuple[fl
         f"* Stiffness {STIFFNESS:.0f}: lower stiffness lowers the error slightly but lets an 8 m/s ball sink "
         f"deeper (already {1000 * half.max_penetration:.0f} mm at e = 0.5 and "
         f"{1000 * checks[-1].max_penetration:.0f} mm at e = {checks[-1].target:g}, for a 20 mm radius); higher "
-        "stiffness costs accuracy at this timestep.",
+        "stiffness costs accuracy at this timestep (the impact class pays for its stiffness with substeps).",
     ]
+    lines += impact_markdown(impact)
     return "\n".join(lines) + "\n"
+
+
+def check_impact_class(contacts: ModuleType) -> ImpactReport:
+    """The impact class's checks and study, and the Bounce range (a fresh process: new tables)."""
+    log("impact class: checking restitution through pair_attributes(..., impact=True)")
+    checks = []
+    for target in RESTITUTION_GRID:
+        checks.append(check_restitution(contacts, target, impact=True))
+        c = checks[-1]
+        log(f"  e = {target:.2f}: max error {c.max_error:.3f}, incline {c.oblique_max_error:.3f}, "
+            f"penetration at 8 m/s {1000 * c.max_penetration:.1f} mm")
+    interpolation = interpolation_error(contacts, impact=True)
+    rest = {m: resting_penetration(contacts, m, impact=True) for m in BALL_MASSES}
+    slides = slide_grid(lambda mu, e: contacts.pair_attributes(mu, e, mu, e, True), class_options(contacts, True),
+                        frictions=(0.2,))
+    log(f"  between grid points {interpolation[0]:.3f}; slides at mu 0.2: largest error "
+        f"{100 * max(abs(x.distance_ratio - 1) for x in slides.values()):.1f} %")
+    study = []
+    for speedup, substeps in ((2.0, 8), (IMPACT_SPEEDUP, 8), (IMPACT_SPEEDUP, IMPACT_SUBSTEPS)):
+        setting = impact_setting(speedup, substeps)
+        study.append(restitution_study(setting, f"skin / {speedup:g}, k = {setting.stiffness:.0f}, "
+                                                f"{1e6 * setting.timestep:g} us"))
+        log(f"  {study[-1].label}: " + " ".join(f"{e:.3f}" for e in study[-1].errors))
+    log("impact class: Bounce range (benchmarks/bounce_range.py)")
+    bounce = subprocess.run([sys.executable, str(REPO / "benchmarks" / "bounce_range.py")], check=True,
+                            capture_output=True, text=True).stdout
+    log(bounce)
+    return ImpactReport(checks, interpolation, rest, slides, study, bounce)
 
 
 def main() -> None:
     argparse.ArgumentParser(description=__doc__.split("\n\n")[0]).parse_args()
     started = time.time()
 
-    log(f"fitting {len(RESTITUTION_GRID)} restitutions at {1000 * TIMESTEP:g} ms, stiffness {STIFFNESS:.0f}")
-    fit_rig = DropRig("plane", BALL_MASSES[0], CHOSEN.options(), CHOSEN.pair(0.0))
-    dampings, fit_errors = [], []
-    for target in RESTITUTION_GRID:
-        damping = fit_damping(fit_rig, target)
-        fit_rig.set_damping(damping)
-        fit_errors.append(float(np.abs(fit_rig.restitutions(FIT_SPEEDS) - target).max()))
-        dampings.append(damping)
-        log(f"  e = {target:.2f}: damping {damping:8.2f}, max error {fit_errors[-1]:.3f}")
-    atomic_write(JSON_PATH, calibration_json(dampings, fit_errors))
+    dampings, fit_errors = fit_grid(CHOSEN)
+    impact_dampings, impact_fit_errors = fit_grid(IMPACT_CHOSEN)
+    atomic_write(JSON_PATH, calibration_json(dampings, fit_errors, impact_dampings, impact_fit_errors))
     log(f"wrote {JSON_PATH.relative_to(REPO)}")
 
     contacts = load_contacts_module()
@@ -727,12 +898,13 @@ def main() -> None:
         log(f"  {label}: max {100 * r.max_error:.1f} %, tilt {math.degrees(r.max_tilt):.1f} deg, "
             f"lift {1000 * r.max_lift:.2f} mm, creep {1000 * r.creep_speed:.3f} mm/s")
 
+    impact = check_impact_class(contacts)
     runtime = time.time() - started
     atomic_write(DOC_PATH, calibration_markdown(checks, interpolation, friction_oblique, rest, puck_rest, slides,
-                                                study, timestep_study, integrators, friction_rows, runtime))
+                                                study, timestep_study, integrators, friction_rows, impact, runtime))
     log(f"wrote {DOC_PATH.relative_to(REPO)} ({runtime:.0f} s)")
-    failures = [c.target for c in checks if c.max_error > RESTITUTION_TOLERANCE]
-    failures += [k for k, s in slides.items() if abs(s.distance_ratio - 1) > SLIDE_TOLERANCE]
+    failures = [c.target for c in checks + impact.checks if c.max_error > RESTITUTION_TOLERANCE]
+    failures += [k for k, s in (slides | impact.slides).items() if abs(s.distance_ratio - 1) > SLIDE_TOLERANCE]
     if failures:
         log(f"OUT OF TOLERANCE: {failures}")
         sys.exit(1)

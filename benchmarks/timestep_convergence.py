@@ -18,7 +18,7 @@ from phyplan_envs.analysis.oracle import FAR_GOAL
 def outcomes(name: str, actions: list[dict], timestep: float) -> np.ndarray:
     env = phyplan_envs.PhyPlanEnv(name)
     env._scene.model.opt.timestep = timestep
-    env._simulator = type(env._simulator)(env._scene)  # re-derive the chunk length from the timestep
+    env._simulator = type(env._simulator)(env._scene, env.description.layout)  # re-derive the chunk length
     result = []
     for action in actions:
         env.reset(options={"goal": FAR_GOAL})

@@ -41,6 +41,7 @@ class ContactGeom:
     fixture: str | None  # the fixture it belongs to (material choices re-friction a fixture's pairs)
     terminal: bool  # touching it ends the trial
     strikes: bool  # a pendulum's bob: it meets the object's strike face
+    impact: bool = False  # its pair uses the stiff contacts.IMPACT class (the object bounces off it)
 
 
 class SceneBuilder:
@@ -58,8 +59,8 @@ class SceneBuilder:
         self.contact_geoms: list[ContactGeom] = []
 
     def add_contact_geom(self, geom: mjcf.Element, material: Material, fixture: str | None = None,
-                         terminal: bool = False, strikes: bool = False) -> mjcf.Element:
-        self.contact_geoms.append(ContactGeom(geom, material, fixture, terminal, strikes))
+                         terminal: bool = False, strikes: bool = False, impact: bool = False) -> mjcf.Element:
+        self.contact_geoms.append(ContactGeom(geom, material, fixture, terminal, strikes, impact))
         return geom
 
     def add_box(self, name: str, position, half_size, material: Material, terminal: bool = False,

@@ -5,15 +5,23 @@ A material has a friction coefficient and a coefficient of restitution; a pair u
 its two materials' values (our averaging rule).
 
 * **Restitution.** The normal direction is MuJoCo's direct-form spring-damper,
-  ``solref = (-CONTACT_STIFFNESS, -damping)``: one stiffness for every pair and a damping fitted
-  per target restitution by ``benchmarks/calibrate_contacts.py``. The fitted table lives in
-  ``data/contact_calibration.json`` (loaded at import) and is interpolated linearly between its
+  ``solref = (-stiffness, -damping)``: a stiffness per contact class and a damping fitted per
+  target restitution by ``benchmarks/calibrate_contacts.py``. The fitted tables live in
+  ``data/contact_calibration.json`` (loaded at import) and are interpolated linearly between their
   grid points. Pair restitutions outside the calibrated range raise ``ValueError``.
+* **Contact classes.** :data:`STANDARD` serves every pair but the impact pairs: a soft contact
+  (about 7 ms) that keeps resting and sliding contacts accurate at the scene timestep.
+  :data:`IMPACT` serves the pairs a ball bounces off at speed (the wedges): a soft contact shifts
+  where free flight starts by the distance the rigid bounce would have flown meanwhile, which a
+  45-degree wedge turns into a range error growing with the impact speed. The impact class is
+  :data:`IMPACT_SPEEDUP` times faster (stiffness x its square, the skin / its value), and the scene
+  steps :attr:`ContactClass.substeps` times finer while such a contact is close
+  (``phyplan_envs.physics``), so its damping is fitted at that finer timestep.
 * **Friction.** Elliptic cone, ``condim`` 3 (1 for a frictionless pair). The friction rows get
-  their own damping, ``solreffriction = (-CONTACT_STIFFNESS, -FRICTION_DAMPING)``, chosen so that
+  their own damping, ``solreffriction = (-stiffness, -FRICTION_DAMPING)``, chosen so that
   sliding follows Coulomb's law without lifting the slider off the surface. It does not depend
   on the friction coefficient, so changing ``mjModel.pair_friction`` at run time keeps it valid.
-* **Impedance.** ``SOLIMP`` is a thin soft skin: the impedance is small at the surface and reaches
+* **Impedance.** ``solimp`` is a thin soft skin: the impedance is small at the surface and reaches
   its final, constant value within a fraction of a millimetre of penetration. The skin keeps a
   sliding contact from lifting off (MuJoCo's soft elliptic cone raises the normal force while a
   contact slides); below it the restitution is set by ``solref`` alone, independently of the
@@ -25,6 +33,7 @@ scenes must apply all of them. ``docs/calibration.md`` reports the measured accu
 from __future__ import annotations
 
 import bisect
+import dataclasses
 import json
 import math
 from pathlib import Path
@@ -36,28 +45,33 @@ TORSIONAL_FRICTION = 0.005  # MuJoCo's defaults; unused with condim 3, kept for 
 ROLLING_FRICTION = 0.0001
 
 
+def _check_table(path: Path, section: str, table: dict[str, Any]) -> None:
+    restitution = [float(e) for e in table["restitution"]]
+    damping = [float(b) for b in table["damping"]]
+    if len(restitution) < 2 or len(restitution) != len(damping):
+        raise ValueError(f"{path} ({section}): restitution and damping must be equally long lists of at least 2 values")
+    if any(later <= earlier for earlier, later in zip(restitution, restitution[1:])):
+        raise ValueError(f"{path} ({section}): the restitution grid must increase strictly")
+    if any(not math.isfinite(b) or b < 0 for b in damping):
+        raise ValueError(f"{path} ({section}): every damping must be finite and non-negative")
+
+
 def _load_calibration(path: Path) -> dict[str, Any]:
-    """Read and sanity-check the fitted table written by ``benchmarks/calibrate_contacts.py``."""
+    """Read and sanity-check the fitted tables written by ``benchmarks/calibrate_contacts.py``."""
     try:
         table = json.loads(path.read_text())
     except FileNotFoundError:
         raise FileNotFoundError(f"{path} is missing: run python benchmarks/calibrate_contacts.py") from None
-    restitution = [float(e) for e in table["restitution"]]
-    damping = [float(b) for b in table["damping"]]
-    if len(restitution) < 2 or len(restitution) != len(damping):
-        raise ValueError(f"{path}: restitution and damping must be equally long lists of at least 2 values")
-    if any(later <= earlier for earlier, later in zip(restitution, restitution[1:])):
-        raise ValueError(f"{path}: the restitution grid must increase strictly")
-    if any(not math.isfinite(b) or b < 0 for b in damping):
-        raise ValueError(f"{path}: every damping must be finite and non-negative")
+    _check_table(path, "standard", table)
+    _check_table(path, "impact", table["impact"])
+    if int(table["impact"]["substeps"]) < 1:
+        raise ValueError(f"{path} (impact): substeps must be a positive integer")
     return table
 
 
 _CALIBRATION = _load_calibration(CALIBRATION_FILE)
 
 TIMESTEP: float = float(_CALIBRATION["timestep"])
-CONTACT_STIFFNESS: float = float(_CALIBRATION["stiffness"])
-SOLIMP: tuple[float, float, float, float, float] = tuple(float(x) for x in _CALIBRATION["solimp"])
 FRICTION_DAMPING: float = float(_CALIBRATION["friction_damping"])
 
 PHYSICS_OPTIONS: dict[str, Any] = {
@@ -66,11 +80,6 @@ PHYSICS_OPTIONS: dict[str, Any] = {
     "integrator": _CALIBRATION["integrator"],
     "impratio": float(_CALIBRATION["impratio"]),
 }
-
-RESTITUTION_GRID: tuple[float, ...] = tuple(float(e) for e in _CALIBRATION["restitution"])
-DAMPING_GRID: tuple[float, ...] = tuple(float(b) for b in _CALIBRATION["damping"])
-RESTITUTION_RANGE: tuple[float, float] = (RESTITUTION_GRID[0], RESTITUTION_GRID[-1])
-
 
 def _finite(name: str, value: float) -> float:
     """``value`` as a float; ``ValueError`` naming it if it is not a finite real number."""
@@ -102,39 +111,86 @@ def pair_restitution(restitution_a: float, restitution_b: float) -> float:
     return 0.5 * (values[0] + values[1])
 
 
-def damping_for_restitution(restitution: float) -> float:
-    """Direct-form normal damping that gives ``restitution``, interpolated in the fitted table.
+@dataclasses.dataclass(frozen=True)
+class ContactClass:
+    """One calibrated family of pairs: a stiffness, an impedance and a damping per restitution.
 
-    Raises ``ValueError`` if ``restitution`` lies outside :data:`RESTITUTION_RANGE`.
+    ``substeps`` is how many MuJoCo steps replace one scene step while a contact of the class is
+    close: the class is calibrated at ``TIMESTEP / substeps``.
     """
-    e = _finite("restitution", restitution)
-    low, high = RESTITUTION_RANGE
-    if not low <= e <= high:
-        raise ValueError(f"restitution {e!r} is outside the calibrated range [{low}, {high}]")
-    upper = min(bisect.bisect_right(RESTITUTION_GRID, e), len(RESTITUTION_GRID) - 1)
-    e0, e1 = RESTITUTION_GRID[upper - 1], RESTITUTION_GRID[upper]
-    b0, b1 = DAMPING_GRID[upper - 1], DAMPING_GRID[upper]
-    return b0 + (b1 - b0) * (e - e0) / (e1 - e0)
+
+    name: str
+    stiffness: float
+    solimp: tuple[float, float, float, float, float]
+    substeps: int
+    restitution_grid: tuple[float, ...]
+    damping_grid: tuple[float, ...]
+
+    @classmethod
+    def from_table(cls, name: str, table: dict[str, Any]) -> "ContactClass":
+        return cls(name, float(table["stiffness"]), tuple(float(x) for x in table["solimp"]),
+                   int(table.get("substeps", 1)), tuple(float(e) for e in table["restitution"]),
+                   tuple(float(b) for b in table["damping"]))
+
+    @property
+    def timestep(self) -> float:
+        """The timestep the class is calibrated for."""
+        return TIMESTEP / self.substeps
+
+    @property
+    def restitution_range(self) -> tuple[float, float]:
+        return self.restitution_grid[0], self.restitution_grid[-1]
+
+    def damping_for_restitution(self, restitution: float) -> float:
+        """Direct-form normal damping that gives ``restitution``, interpolated in the fitted table.
+
+        Raises ``ValueError`` if ``restitution`` lies outside :attr:`restitution_range`.
+        """
+        e = _finite("restitution", restitution)
+        low, high = self.restitution_range
+        if not low <= e <= high:
+            raise ValueError(f"restitution {e!r} is outside the calibrated range [{low}, {high}]")
+        grid, dampings = self.restitution_grid, self.damping_grid
+        upper = min(bisect.bisect_right(grid, e), len(grid) - 1)
+        e0, e1 = grid[upper - 1], grid[upper]
+        b0, b1 = dampings[upper - 1], dampings[upper]
+        return b0 + (b1 - b0) * (e - e0) / (e1 - e0)
+
+    def solref_for_restitution(self, restitution: float) -> tuple[float, float]:
+        """The ``solref`` (direct form, ``(-stiffness, -damping)``) of a pair with ``restitution``."""
+        return (-self.stiffness, -self.damping_for_restitution(restitution))
 
 
-def solref_for_restitution(restitution: float) -> tuple[float, float]:
-    """The ``solref`` (direct form, ``(-stiffness, -damping)``) of a pair with ``restitution``."""
-    return (-CONTACT_STIFFNESS, -damping_for_restitution(restitution))
+STANDARD = ContactClass.from_table("standard", _CALIBRATION)
+IMPACT = ContactClass.from_table("impact", _CALIBRATION["impact"])
+IMPACT_SPEEDUP: float = math.sqrt(IMPACT.stiffness / STANDARD.stiffness)
+
+# The standard class under the names every scene and test has used so far.
+CONTACT_STIFFNESS: float = STANDARD.stiffness
+SOLIMP: tuple[float, float, float, float, float] = STANDARD.solimp
+RESTITUTION_GRID: tuple[float, ...] = STANDARD.restitution_grid
+DAMPING_GRID: tuple[float, ...] = STANDARD.damping_grid
+RESTITUTION_RANGE: tuple[float, float] = STANDARD.restitution_range
+damping_for_restitution = STANDARD.damping_for_restitution
+solref_for_restitution = STANDARD.solref_for_restitution
 
 
 def pair_attributes(friction_a: float, restitution_a: float,
-                    friction_b: float, restitution_b: float) -> dict[str, Any]:
+                    friction_b: float, restitution_b: float, impact: bool = False) -> dict[str, Any]:
     """Attributes of the MuJoCo ``<pair>`` between materials a and b.
 
     The result is meant for ``root.contact.add("pair", geom1=..., geom2=..., **attrs)``. The pair
-    friction and restitution are the means of the two materials' values. Raises ``ValueError``
-    (naming the offending value) for a non-finite input, a negative friction, a material
-    restitution outside [0, 1] or a pair restitution outside :data:`RESTITUTION_RANGE`.
+    friction and restitution are the means of the two materials' values; ``impact`` picks the
+    :data:`IMPACT` class instead of :data:`STANDARD` (the scene must then step that pair's
+    contacts with :attr:`ContactClass.substeps`). Raises ``ValueError`` (naming the offending
+    value) for a non-finite input, a negative friction, a material restitution outside [0, 1] or
+    a pair restitution outside the class's calibrated range.
     """
+    contact_class = IMPACT if impact else STANDARD
     friction = pair_friction(friction_a, friction_b)
     restitution = pair_restitution(restitution_a, restitution_b)
     try:
-        solref = solref_for_restitution(restitution)
+        solref = contact_class.solref_for_restitution(restitution)
     except ValueError as error:
         raise ValueError(f"pair restitution {restitution!r} (mean of restitution_a={restitution_a!r} and "
                          f"restitution_b={restitution_b!r}): {error}") from None
@@ -142,8 +198,8 @@ def pair_attributes(friction_a: float, restitution_a: float,
         "condim": 3 if friction > 0 else 1,
         "friction": (friction, friction, TORSIONAL_FRICTION, ROLLING_FRICTION, ROLLING_FRICTION),
         "solref": solref,
-        "solimp": SOLIMP,
+        "solimp": contact_class.solimp,
     }
     if friction > 0:
-        attrs["solreffriction"] = (-CONTACT_STIFFNESS, -FRICTION_DAMPING)
+        attrs["solreffriction"] = (-contact_class.stiffness, -FRICTION_DAMPING)
     return attrs

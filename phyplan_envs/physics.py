@@ -3,6 +3,9 @@
 Stepping is done in chunks of ``CHUNK_STEPS`` MuJoCo steps (``mj_step(m, d, n)``); only while the
 object is close enough to a terminal surface that it could reach it within the next chunk is it
 stepped one step at a time, so that the first terminal contact is found at the exact step.
+Near a placed tool whose pairs use the stiff impact contacts (``contacts.IMPACT``) it is stepped
+one step at a time too, and each step that could start or continue such a contact is made of
+``contacts.IMPACT.substeps`` finer MuJoCo steps: the timestep that class is calibrated for.
 """
 from __future__ import annotations
 
@@ -12,6 +15,7 @@ from typing import Callable
 import mujoco
 import numpy as np
 
+from phyplan_envs import contacts
 from phyplan_envs.catalog import ToolKind
 from phyplan_envs.description import ControlLayout, TrialStatus
 from phyplan_envs.scene import CompiledScene
@@ -23,6 +27,7 @@ REST_SPEED = 0.01  # m/s
 REST_DURATION = 0.1  # s
 MOVED_SPEED = 0.05  # m/s: the object has been set in motion
 APPROACH_MARGIN = 0.005  # m, extra clearance before switching to single steps
+IMPACT_MARGIN = 0.001  # m, extra clearance before a step is made of impact substeps
 UNSTABLE_WARNINGS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS,
                      mujoco.mjtWarning.mjWARN_BADQVEL, mujoco.mjtWarning.mjWARN_CONTACTFULL,
                      mujoco.mjtWarning.mjWARN_CNSTRFULL)
@@ -80,6 +85,8 @@ class TrialSimulator:
         self._chunk_time = CHUNK_STEPS * self.model.opt.timestep
         self._terminal_geoms = np.array(sorted(scene.terminal_geoms))
         self._floor_geom = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, "floor")
+        self.impact_substeps = contacts.IMPACT.substeps
+        self._impact_geoms: tuple[int, ...] = ()  # of the tools placed for the trial
 
     # --- set-up -----------------------------------------------------------------------------------
     def set_up(self, goal: np.ndarray, tool_options: tuple[int, ...], material_choices: tuple[float, ...],
@@ -87,6 +94,8 @@ class TrialSimulator:
         """Reset the data and place goal, tools and object for a trial (controls already validated)."""
         scene, task, model, data = self.scene, self.scene.task, self.model, self.data
         mujoco.mj_resetData(model, data)  # also puts every tool back at its parking spot
+        self._impact_geoms = tuple(g for slot_index, option in enumerate(tool_options) if option
+                                   for g in scene.tools[slot_index][option].impact_geoms)
         data.mocap_pos[scene.goal_mocap] = (goal[0], goal[1], task.goal.height)
         extras = self.layout.extras(controls)
         start = task.object_start(extras)
@@ -134,6 +143,30 @@ class TrialSimulator:
             return None
         return TrialStatus.FLOOR if self._floor_geom in hits else TrialStatus.GOAL
 
+    def _impact_clearance(self, limit: float) -> float:
+        """Distance from the object to the nearest placed impact geom (``limit`` if farther).
+
+        Geom poses are those of the last collision pass, one step before the current state.
+        """
+        obj = self.scene.object_geom
+        return min((mujoco.mj_geomDistance(self.model, self.data, obj, geom, limit, None)
+                    for geom in self._impact_geoms), default=limit)
+
+    def _step(self, dt: float, gravity: float) -> None:
+        """One scene step; ``impact_substeps`` finer steps if an impact contact is within reach."""
+        model, data = self.model, self.data
+        speed = float(np.linalg.norm(self.object_velocity()))
+        # The poses are one step old: allow for that step and for the next one.
+        reach = 2 * (speed * dt + gravity * dt ** 2) + IMPACT_MARGIN
+        if self.impact_substeps == 1 or self._impact_clearance(reach) >= reach:
+            mujoco.mj_step(model, data)
+            return
+        model.opt.timestep = dt / self.impact_substeps
+        try:
+            mujoco.mj_step(model, data, self.impact_substeps)
+        finally:
+            model.opt.timestep = dt
+
     def _unstable(self) -> tuple[str, ...]:
         names = tuple(mujoco.mjtWarning(w).name for w in UNSTABLE_WARNINGS if self.data.warning[w].number > 0)
         if not names and not (np.all(np.isfinite(self.data.qpos)) and np.all(np.isfinite(self.data.qvel))):
@@ -154,10 +187,10 @@ class TrialSimulator:
             clearance = position[2] - self._object_extent - self._terminal_height
             speed = float(np.linalg.norm(velocity))
             reach = speed * self._chunk_time + 0.5 * gravity * self._chunk_time ** 2 + APPROACH_MARGIN
-            if clearance <= reach:
+            if clearance <= reach or self._impact_clearance(reach + speed * dt) < reach + speed * dt:
                 hit = None
                 for _ in range(CHUNK_STEPS):
-                    mujoco.mj_step(model, data)
+                    self._step(dt, gravity)
                     hit = self._terminal_contact()
                     if hit:
                         break

@@ -20,6 +20,8 @@ from phyplan_envs.tools import ToolEntity, add_geom, build_tool
 
 PARKING_DEPTH = -3.0  # unused tools wait below the floor, out of every camera's view
 PARKING_SPACING = 1.0
+# The object bounces off a wedge at up to 8 m/s (Bounce): its pairs use the stiff impact contacts.
+IMPACT_TOOLS = frozenset({ToolKind.WEDGE})
 
 _GOAL_COLOUR = (0.85, 0.1, 0.1, 1.0)
 
@@ -33,6 +35,7 @@ class ToolSlotEntry:
     parking: np.ndarray
     hinge_qpos: int | None
     hinge_dof: int | None
+    impact_geoms: tuple[int, ...] = ()  # geoms whose pairs use the impact contact class
 
 
 @dataclasses.dataclass
@@ -117,7 +120,8 @@ def _add_tools(scene: SceneBuilder, task: Task) -> list[dict[int, tuple[ToolEnti
             frame.mocap = "true"
             frame.pos = parking.tolist()
             for geom in entity.collision_geoms:
-                scene.add_contact_geom(geom, variant.material, strikes=variant.kind is ToolKind.PENDULUM)
+                scene.add_contact_geom(geom, variant.material, strikes=variant.kind is ToolKind.PENDULUM,
+                                       impact=variant.kind in IMPACT_TOOLS)
             entries[variant.option] = (entity, frame, parking)
         per_slot.append(entries)
     return per_slot
@@ -135,7 +139,7 @@ def build_scene(task: Task) -> CompiledScene:
     pair_fixtures = []
     for index, touch in enumerate(scene.contact_geoms):
         attrs = contacts.pair_attributes(task.object.material.friction, task.object.material.restitution,
-                                         touch.material.friction, touch.material.restitution)
+                                         touch.material.friction, touch.material.restitution, touch.impact)
         scene.arena.contact.add("pair", name=f"pair_{index}", geom1=strike_face if touch.strikes else object_geom,
                                 geom2=touch.geom, **attrs)
         pair_fixtures.append(touch.fixture)
@@ -155,8 +159,9 @@ def build_scene(task: Task) -> CompiledScene:
             if entity.hinge is not None:
                 joint = model.joint(entity.hinge.full_identifier)
                 hinge_qpos, hinge_dof = int(joint.qposadr[0]), int(joint.dofadr[0])
+            impact = tuple(geom_id(g) for g in entity.collision_geoms) if entity.variant.kind in IMPACT_TOOLS else ()
             slot_entries[option] = ToolSlotEntry(entity.variant.kind, int(model.body_mocapid[body_id]),
-                                                 parking, hinge_qpos, hinge_dof)
+                                                 parking, hinge_qpos, hinge_dof, impact)
         tool_index.append(slot_entries)
     choice_pairs = [[model.pair(f"pair_{i}").id for i, fixture in enumerate(pair_fixtures)
                      if fixture == choice.fixture] for choice in task.material_choices]

@@ -20,10 +20,12 @@ RESTITUTION_TOLERANCE = 0.05
 SLIDE_TOLERANCE = 0.05
 
 
-def _root(name: str) -> mjcf.RootElement:
+def _root(name: str, impact: bool = False) -> mjcf.RootElement:
+    """A model with the physics options, at the timestep of the standard or the impact class."""
     root = mjcf.RootElement(model=name)
     for key, value in contacts.PHYSICS_OPTIONS.items():
         setattr(root.option, key, value)
+    root.option.timestep = (contacts.IMPACT if impact else contacts.STANDARD).timestep
     return root
 
 
@@ -32,9 +34,10 @@ def _compile(root: mjcf.RootElement) -> tuple[mujoco.MjModel, mujoco.MjData]:
     return model, mujoco.MjData(model)
 
 
-def _drop_scene(surface: str, mass: float, restitution: float, incline_degrees: float = 0.0):
+def _drop_scene(surface: str, mass: float, restitution: float, incline_degrees: float = 0.0,
+                impact: bool = False):
     """A ball and a surface whose struck face passes through the origin; returns model, data, normal."""
-    root = _root("drop")
+    root = _root("drop", impact)
     tilt = math.radians(incline_degrees)
     normal = np.array([math.sin(tilt), 0.0, math.cos(tilt)])
     if surface == "plane":
@@ -45,7 +48,8 @@ def _drop_scene(surface: str, mass: float, restitution: float, incline_degrees: 
     body = root.worldbody.add("body", name="ball", pos=[0, 0, 1])
     body.add("freejoint")
     ball = body.add("geom", name="ball", type="sphere", size=[BALL_RADIUS], mass=mass, contype=0, conaffinity=0)
-    root.contact.add("pair", geom1=ball, geom2=target, **contacts.pair_attributes(0.0, restitution, 0.0, restitution))
+    root.contact.add("pair", geom1=ball, geom2=target,
+                     **contacts.pair_attributes(0.0, restitution, 0.0, restitution, impact))
     return (*_compile(root), normal)
 
 
@@ -69,18 +73,20 @@ def _bounce(model, data, normal, velocity) -> tuple[float, float]:
     raise AssertionError("the ball never left the surface")
 
 
+@pytest.mark.parametrize("impact", [False, True])
 @pytest.mark.parametrize("surface", ["plane", "box"])
 @pytest.mark.parametrize("mass", [1.0, 0.0335])
 @pytest.mark.parametrize("target", [0.3, 0.5, 0.75])
-def test_drop_restitution_matches_target(surface, mass, target):
-    model, data, normal = _drop_scene(surface, mass, target)
+def test_drop_restitution_matches_target(surface, mass, target, impact):
+    model, data, normal = _drop_scene(surface, mass, target, impact=impact)
     for speed in (1.0, 4.0, 8.0):
         restitution, _ = _bounce(model, data, normal, -speed * normal)
         assert abs(restitution - target) <= RESTITUTION_TOLERANCE, (speed, restitution)
 
 
-def test_oblique_frictionless_impact_keeps_the_tangential_velocity():
-    model, data, normal = _drop_scene("box", 0.0335, 0.5, incline_degrees=45.0)
+@pytest.mark.parametrize("impact", [False, True])
+def test_oblique_frictionless_impact_keeps_the_tangential_velocity(impact):
+    model, data, normal = _drop_scene("box", 0.0335, 0.5, incline_degrees=45.0, impact=impact)
     for speed in (2.0, 6.0):
         restitution, tangential_change = _bounce(model, data, normal, np.array([0.0, 0.0, -speed]))
         assert abs(restitution - 0.5) <= RESTITUTION_TOLERANCE, (speed, restitution)
@@ -132,13 +138,44 @@ def test_pair_attributes_average_the_materials():
     assert stiffness == -contacts.CONTACT_STIFFNESS and damping < 0
 
 
-def test_damping_table_interpolates_and_decreases():
-    grid, dampings = contacts.RESTITUTION_GRID, contacts.DAMPING_GRID
+def test_impact_pairs_use_the_stiffer_class():
+    impact = contacts.pair_attributes(0.0, 0.5, 0.0, 0.9, impact=True)
+    assert impact["solref"] == contacts.IMPACT.solref_for_restitution(0.7)
+    assert impact["solimp"] == contacts.IMPACT.solimp
+    assert contacts.IMPACT.stiffness > contacts.STANDARD.stiffness
+    assert contacts.IMPACT.timestep == pytest.approx(contacts.TIMESTEP / contacts.IMPACT.substeps)
+    # The same contact made IMPACT_SPEEDUP times shorter: the skin is thinner by that factor.
+    assert contacts.IMPACT.solimp[2] == pytest.approx(contacts.STANDARD.solimp[2] / contacts.IMPACT_SPEEDUP)
+    assert contacts.pair_attributes(0.4, 0.5, 0.0, 0.5, impact=True)["solreffriction"][1] == -contacts.FRICTION_DAMPING
+
+
+def test_impact_contact_is_shorter_and_shallower():
+    durations, depths = [], []
+    for impact in (False, True):
+        model, data, normal = _drop_scene("plane", 0.0335, 0.5, impact=impact)
+        data.qpos[:3] = normal * (BALL_RADIUS + START_GAP)
+        data.qvel[:3] = -6.0 * normal
+        steps, depth = 0, 0.0
+        for _ in range(20000):
+            mujoco.mj_step(model, data)
+            if data.ncon:
+                steps, depth = steps + 1, max(depth, -float(data.contact.dist[0]))
+            elif steps:
+                break
+        durations.append(steps * model.opt.timestep)
+        depths.append(depth)
+    assert durations[1] == pytest.approx(durations[0] / contacts.IMPACT_SPEEDUP, rel=0.15)
+    assert depths[1] == pytest.approx(depths[0] / contacts.IMPACT_SPEEDUP, rel=0.15)
+
+
+@pytest.mark.parametrize("contact_class", [contacts.STANDARD, contacts.IMPACT], ids=lambda c: c.name)
+def test_damping_table_interpolates_and_decreases(contact_class):
+    grid, dampings = contact_class.restitution_grid, contact_class.damping_grid
     assert grid[0] <= 0.25 and grid[-1] >= 0.8
     assert all(later < earlier for earlier, later in zip(dampings, dampings[1:]))
-    assert contacts.damping_for_restitution(grid[3]) == pytest.approx(dampings[3])
+    assert contact_class.damping_for_restitution(grid[3]) == pytest.approx(dampings[3])
     middle = 0.5 * (grid[3] + grid[4])
-    assert contacts.damping_for_restitution(middle) == pytest.approx(0.5 * (dampings[3] + dampings[4]))
+    assert contact_class.damping_for_restitution(middle) == pytest.approx(0.5 * (dampings[3] + dampings[4]))
 
 
 def test_physics_options_are_the_calibrated_ones():

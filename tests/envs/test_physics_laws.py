@@ -6,6 +6,7 @@ import pytest
 
 import phyplan_envs
 from phyplan_envs.catalog import tool_variant
+from phyplan_envs.description import TOOL_GEOMETRY
 
 G = 9.81
 FAR_GOAL = (4.5, 4.5)
@@ -73,24 +74,31 @@ def bounce():
     return phyplan_envs.PhyPlanEnv("Bounce")
 
 
+def first_contact_height(radius: float) -> float:
+    """Ball centre height when it first touches a wedge's incline above the wedge's centre."""
+    wedge = TOOL_GEOMETRY["wedge"]
+    angle = wedge["incline_angle"]
+    return wedge["plate_thickness"] + wedge["incline_half_span"] * math.tan(angle) + radius / math.cos(angle)
+
+
 @pytest.mark.parametrize("option", [2, 4, 6])
-@pytest.mark.parametrize("yaw", [-2.5, -0.7, 0.4, 2.0])
-def test_bounce_exit_direction_and_distance(bounce, option, yaw):
-    height = 1.6
+@pytest.mark.parametrize("height", [0.4, 1.6, 3.4])  # the drop-height range's ends and middle
+@pytest.mark.parametrize("yaw", [-2.5, 0.4])
+def test_bounce_exit_direction_and_distance(bounce, option, height, yaw):
     info = trial(bounce, [option], [yaw, -0.5, 1.0, 0.0, height])
+    assert info["event"] == "floor"
     outcome = info["outcome"]
     direction = np.array([math.sin(yaw), -math.cos(yaw)])
     assert angle_degrees(outcome, direction) < 3.0
-    # Frictionless 45-degree bounce, then free fall from the impact point to the floor contact.
-    e = 0.5 * (tool_variant(option).material.restitution + 0.5)
-    impact_z = 0.16 + 0.02 * math.sqrt(2)  # ball centre when it touches the incline above the origin
+    # Rigid frictionless 45-degree bounce where the ball first touches the incline, then free fall
+    # until the ball touches the floor.
+    radius = bounce.task.object.radius
+    e = 0.5 * (tool_variant(option).material.restitution + bounce.task.object.material.restitution)
+    impact_z = first_contact_height(radius)
     v = math.sqrt(2 * G * (height - impact_z))
     horizontal, down = (1 + e) / 2 * v, (1 - e) / 2 * v
-    fall = impact_z - 0.02
-    t = (-down + math.sqrt(down ** 2 + 2 * G * fall)) / G
-    # The ball leaves the incline displaced sideways by its radius along the normal.
-    expected = horizontal * t + 0.02 / math.sqrt(2)
-    assert np.linalg.norm(outcome) == pytest.approx(expected, rel=0.10)
+    t = (-down + math.sqrt(down ** 2 + 2 * G * (impact_z - radius))) / G
+    assert np.linalg.norm(outcome) == pytest.approx(horizontal * t, rel=0.05)
 
 
 def test_bridge_gap_cannot_be_jumped():
