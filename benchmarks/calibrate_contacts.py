@@ -610,8 +610,7 @@ def impact_markdown(report: ImpactReport) -> list[str]:
         "The restitution alone does not choose between them: the lag does. While choosing, the env's wedge "
         "pairs re-parametrised with each candidate (31 drop heights, 3 yaws) gave a largest range error of "
         "about 6 % (speed-up 2), 4 % (speed-up 4, 8 substeps) and 3-4 % (the chosen one; table below); the "
-        "lag shrinks "
-        "with the speed-up, and the substeps cut the phase scatter of e, which the range magnifies "
+        "lag shrinks with the speed-up, and the substeps cut the phase scatter of e, which the range magnifies "
         "(x 2 / (1 - e^2)).",
         "",
         "### Bounce range",
