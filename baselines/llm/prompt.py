@@ -15,7 +15,7 @@ import numpy as np
 
 import phyplan_envs
 from phyplan_agents import Action, ConstructionControls, Observation, TaskDescription, context_goal
-from phyplan_envs.catalog import ToolKind, ToolVariant, options_of_kind
+from phyplan_envs.description import ToolKind, ToolVariant, options_of_kind
 
 
 # --- the task in words ----------------------------------------------------------------------------------------
@@ -186,7 +186,7 @@ def reply_format(task: TaskDescription, choose_tools: bool) -> str:
             f" and one number per control your construction uses: {example}")
 
 
-# --- feedback after a trial --------------------------------------------------------------------------------
+# --- feedback after a trial (docs/algorithms.md section 6) --------------------------------------------------
 @dataclasses.dataclass(frozen=True)
 class MissReport:
     """How a trial's outcome p missed the goal g, measured along the line from the start s0 to g.
