@@ -208,3 +208,19 @@ def test_restitution_outside_the_range_is_rejected_by_the_helpers():
     with pytest.raises(ValueError, match="nan"):
         contacts.damping_for_restitution(math.nan)
     assert contacts.solref_for_restitution(high)[1] == pytest.approx(-contacts.DAMPING_GRID[-1])
+
+
+def test_scene_wedge_pairs_keep_the_impact_class_through_set_physics():
+    import phyplan_envs
+    from phyplan_envs.realism import nominal_physics
+
+    env = phyplan_envs.PhyPlanEnv("Bounce")
+    scene, model = env._scene, env._scene.model
+    wedge_geoms = [g for entry in scene.tools[0].values() for g in entry.impact_geoms]
+    wedge_pairs = np.isin(model.pair_geom2, wedge_geoms)
+    assert wedge_pairs.any() and not wedge_pairs.all()
+    assert np.all(model.pair_solref[wedge_pairs, 0] == -contacts.IMPACT.stiffness)
+    assert np.all(model.pair_solref[~wedge_pairs, 0] == -contacts.STANDARD.stiffness)
+    compiled = model.pair_solref.copy()
+    env._simulator.set_physics(nominal_physics(scene))
+    np.testing.assert_allclose(model.pair_solref, compiled)
