@@ -82,6 +82,9 @@ def options_of_kind(kind: ToolKind) -> tuple[int, ...]:
 
 # Materials of the scene's fixed bodies and of the moving objects (TASKS.md sections 1-2).
 BALL = Material(friction=0.0, restitution=0.5)
+# Ricochet's ball is fully elastic: with e = 0.5 one rebound off a 45-degree incline cannot bring it back
+# past the pillar (docs/tasks.md, Ricochet). Its pairs (0.55-1.0) lie in the calibrated range.
+RICOCHET_BALL = Material(friction=0.0, restitution=1.0)
 PUCK = Material(friction=0.4, restitution=0.5)
 PILLAR = Material(friction=0.0, restitution=1.0)
 FLOOR = Material(friction=0.5, restitution=0.5)  # only its first contact matters: it ends the trial

@@ -9,9 +9,9 @@ from phyplan_envs import catalog
 from phyplan_envs.task import Control, Goal, MovingObject, Slot, Task, polar_goal
 from phyplan_envs.tasks.launch import BALL_ON_PILLAR, STRIKER_SLOT, add_pillar
 
-# Goal polar angles a (g = (-d sin a, -d cos a)): pi/20 clear of the -y axis, along which a pendulum
-# alone sends the ball, and pi/12 clear of the +x axis, beyond which one rebound cannot reach (see Goal).
-GOAL_ANGLES = (-math.pi / 2 + math.pi / 12, -math.pi / 20)
+# Goal polar angles a (g = (-d sin a, -d cos a)): the whole x > 0 half-plane except the strip within
+# pi/20 of the -y axis, along which a pendulum alone sends the ball (see Goal).
+GOAL_ANGLES = (-math.pi, -math.pi / 20)
 SLOT2_RADIUS = Control("slot2_radius", "m", 0.2, 1.0, "distance r of slot 2 from the origin, on the floor")
 SLOT2_ANGLE = Control("slot2_angle", "rad", math.pi / 2, 1.5 * math.pi,
                       "polar angle alpha of slot 2: it lies at (r cos alpha, r sin alpha), x <= 0")
@@ -21,10 +21,11 @@ class Ricochet(Task):
     """Hit the ball off the pillar and rebound it off a tool on the floor onto a goal beside the pillar.
 
     ## Description
-    The Launch scene (a 1 kg ball on a 0.31 m pillar; slot 1 on the pillar top) plus slot 2 on the
-    floor at polar (``slot2_radius`` r, ``slot2_angle`` alpha) in the x <= 0 half-plane. A pendulum
-    can only send the ball into the third quadrant; the goal lies in the fourth (x > 0, y < 0), so a
-    tool in slot 2 (a wedge: its incline or its vertical back wall) must turn the ball back.
+    The Launch scene (a 0.31 m pillar; slot 1 on the pillar top) with a fully elastic 1 kg ball
+    (restitution 1.0, Ricochet only) and slot 2 on the floor at polar (``slot2_radius`` r,
+    ``slot2_angle`` alpha) in the x <= 0 half-plane. A pendulum can only send the ball into the third
+    quadrant; the goal lies on the other side of the pillar (x > 0), so a tool in slot 2 (a wedge:
+    its incline or its vertical back wall) must turn the ball back.
 
     ## Tools
     ``MultiDiscrete([19, 19])``: slot 1 (pillar top), slot 2 (the floor at (r, alpha)).
@@ -33,19 +34,17 @@ class Ricochet(Task):
     {action_space_table}
 
     ## Goal
-    A flat red 0.1 x 0.1 square on the floor at g = (-d sin a, -d cos a), a ~ U(-5 pi/12, -pi/20),
-    d ~ U(0.3, 0.6) m: beside the pillar, in the quadrant x > 0, y < 0. TASKS.md has a ~ U(-pi, 0),
-    the whole x >= 0 half-plane, which a rebound off a wedge does not cover:
+    A flat red 0.1 x 0.1 square on the floor at g = (-d sin a, -d cos a), a ~ U(-pi, -pi/20),
+    d ~ U(0.3, 0.6) m: the paper's x > 0 half-plane, less the strip within pi/20 of the -y axis.
 
-    * *For y > 0 (a < -pi/2), and far just below the +x axis, one rebound is not enough.* The ball
-      can only come back from the third quadrant, where the pendulum sends it, by reversing its
-      motion on the wedge, and a 45-degree incline turns most of it upward: one rebound carries
-      the ball only a short way past the pillar. An idealised rebound (any strike speed of the
-      catalog, any incline height and facing, no pillar) gives R < 0.9 for every goal with y > 0
-      at d >= 0.4 (``benchmarks/ricochet_reachability.py``, ``docs/tasks.md``). Only rare shots
-      with several contacts land there, and they are so sensitive to the controls that the oracle
-      certified R >= 0.9 on only 9 of 20 goals of the old region. a >= -5 pi/12 keeps pi/12 from
-      the +x axis, where the bound is still R >= 0.99.
+    * *Why the ball is elastic.* With the other tasks' ball (restitution 0.5) one rebound off a
+      45-degree incline cannot bring the ball back past the pillar: the ball comes from the third
+      quadrant, and reversing its motion on the incline turns most of it upward, so an idealised
+      one-rebound path (any strike speed of the catalog, any incline height and facing, no pillar)
+      reaches no goal with y > 0 at d >= 0.4 with R >= 0.9. With restitution 1.0 (the value of the
+      original baseline scene) the same bound is R = 1.00 over the whole half-plane
+      (``benchmarks/ricochet_reachability.py``; docs/tasks.md has both tables). Every pair of the
+      ball (0.55-1.0) lies in the calibrated restitution range.
     * *Near the -y axis a pendulum alone would do.* It sends the ball along -y at psi = 0 and lands
       it in the third quadrant, so R <= 1 - |sin a|; a <= -pi/20 keeps that below 0.85, and the
       wedge is necessary for every goal (tested).
@@ -64,21 +63,24 @@ class Ricochet(Task):
     ``max_trials``.
 
     ## Arguments
-    ``gym.make("phyplan/Ricochet-v0", max_trials=5, render_mode=None, record_trials=False)``.
+    ``gym.make("phyplan/Ricochet-v1", max_trials=5, render_mode=None, record_trials=False)``.
 
     ## Version History
-    * v0: first release. Unlike TASKS.md, goals lie in the quadrant x > 0, y < 0, pi/20 from the
-      -y axis and pi/12 from the +x axis (see Goal).
+    * v1: the ball's restitution is 1.0 and goals cover the whole x > 0 half-plane (a ~ U(-pi,
+      -pi/20)), as in the paper; the reference construction was searched again on this region.
+    * v0: ball restitution 0.5; goals only in the quadrant x > 0, y < 0 (a ~ U(-5 pi/12, -pi/20)),
+      which one rebound of that ball covers.
     """
 
     name = "Ricochet"
+    version = 1
     summary = ("Hit the ball off the pillar with a pendulum and rebound it off a tool on the floor so that it "
                "lands in the goal on the other side of the pillar.")
-    object = MovingObject("ball", 0.02, 0.02, 1.0, catalog.BALL, BALL_ON_PILLAR)
+    object = MovingObject("ball", 0.02, 0.02, 1.0, catalog.RICOCHET_BALL, BALL_ON_PILLAR)
     airborne = True
     slots = (STRIKER_SLOT, Slot("slot2", "surface", "the floor at polar (slot2_radius, slot2_angle), x <= 0"))
     extra_controls = (SLOT2_RADIUS, SLOT2_ANGLE)
-    goal = Goal("marker", 0.0, sampler="g = (-d sin a, -d cos a), a ~ U(-5 pi/12, -pi/20), d ~ U(0.3, 0.6)")
+    goal = Goal("marker", 0.0, sampler="g = (-d sin a, -d cos a), a ~ U(-pi, -pi/20), d ~ U(0.3, 0.6)")
     reference_construction = (12, 6)
     camera = {"lookat": (-0.1, -0.2, 0.15), "distance": 2.2, "azimuth": 180.0, "elevation": -40.0}
 

@@ -181,7 +181,7 @@ def test_random_samples_are_one_context_each_and_match_the_env_reward():
 
 
 def test_unit_controls_map_the_cube_onto_the_reference_constructions_bounds():
-    env = gym.make("phyplan/Ricochet-v0")
+    env = gym.make("phyplan/Ricochet-v1")
     task = env.unwrapped.description
     controls = UnitControls(task)
     low, high, used = controls.physical.low, controls.physical.high, list(controls.physical.indices)

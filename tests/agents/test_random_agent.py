@@ -44,7 +44,7 @@ def test_random_is_reproducible_from_its_seed():
 
 
 def test_random_tools_draws_valid_constructions_uniformly():
-    env = gym.make("phyplan/Ricochet-v0")
+    env = gym.make("phyplan/Ricochet-v1")
     capabilities = check_agent(RandomToolsAgent())
     assert capabilities.chooses_tools
     actions = play(RandomToolsAgent(), env, seed=1, steps=3000)

@@ -107,16 +107,22 @@ def test_bridge_gap_cannot_be_jumped():
         assert not on_platform.any(), plane
 
 
-def test_ricochet_goals_lie_beside_the_pillar_where_one_rebound_reaches():
-    # docs/tasks.md: pi/20 clear of the -y axis (a pendulum alone), pi/12 clear of the +x axis.
+def test_ricochet_goals_cover_the_far_half_plane_but_the_pendulum_strip():
+    # docs/tasks.md: a ~ U(-pi, -pi/20), pi/20 clear of the -y axis (where a pendulum alone would do).
     task = phyplan_envs.TASKS["Ricochet"]()
     rng = np.random.default_rng(0)
     goals = np.array([task.sample_goal(rng) for _ in range(2000)])
     distance = np.linalg.norm(goals, axis=1)
     from_minus_y = np.arctan2(goals[:, 0], -goals[:, 1])
     assert (distance >= 0.3).all() and (distance <= 0.6).all()
-    assert (from_minus_y >= math.pi / 20).all() and (from_minus_y <= math.pi / 2 - math.pi / 12).all()
-    assert from_minus_y.min() < math.pi / 20 + 0.01 and from_minus_y.max() > 5 * math.pi / 12 - 0.01
+    assert (from_minus_y >= math.pi / 20).all() and (from_minus_y <= math.pi).all()
+    assert from_minus_y.min() < math.pi / 20 + 0.01 and from_minus_y.max() > math.pi - 0.01
+    assert (goals[:, 1] > 0).mean() > 0.4  # behind the pillar as often as the uniform angle says (~47 %)
+
+
+def test_ricochet_ball_is_elastic_and_the_other_balls_are_not():
+    assert phyplan_envs.TASKS["Ricochet"].object.material.restitution == 1.0
+    assert phyplan_envs.TASKS["Launch"].object.material.restitution == 0.5
 
 
 def test_ricochet_pendulum_alone_stays_in_the_far_half_plane():

@@ -209,7 +209,7 @@ def _track_contact(model: mujoco.MjModel, data: mujoco.MjData, distance: Callabl
     raise RuntimeError("the object did not touch and leave the surface in time")
 
 
-def record_impacts(restitutions: tuple[float, ...] = tuple(np.round(np.arange(0.25, 0.801, 0.05), 2)),
+def record_impacts(restitutions: tuple[float, ...] = tuple(np.round(np.arange(0.25, 1.001, 0.05), 2)),
                    speeds: tuple[float, ...] = (0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0),
                    repeats: int = 8, seed: int = 0) -> dict[str, np.ndarray]:
     """A ball hitting a horizontal plane head-on at each (pair restitution, speed), ``repeats`` times.
