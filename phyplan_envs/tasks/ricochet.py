@@ -43,7 +43,7 @@ class Ricochet(Task):
       one-rebound path (any strike speed of the catalog, any incline height and facing, no pillar)
       reaches no goal with y > 0 at d >= 0.4 with R >= 0.9. With restitution 1.0 (the value of the
       original baseline scene) the same bound is R = 1.00 over the whole half-plane
-      (``benchmarks/ricochet_reachability.py``; docs/tasks.md has both tables). Every pair of the
+      (``benchmarks/ricochet_reachability.py``; docs/tasks.md section 5.3 has both tables). Every pair of the
       ball (0.55-1.0) lies in the calibrated restitution range.
     * *Near the -y axis a pendulum alone would do.* It sends the ball along -y at psi = 0 and lands
       it in the third quadrant, so R <= 1 - |sin a|; a <= -pi/20 keeps that below 0.85, and the
