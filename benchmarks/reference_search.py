@@ -23,8 +23,8 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 import numpy as np
 
 import phyplan_envs
-from phyplan_envs.actions import duplicate_tool
 from phyplan_envs.analysis.oracle import ControlSearch
+from phyplan_envs.files import atomic_write
 
 
 GOOD_ENOUGH = 0.98  # a goal's search stops once it reaches this reward: it cannot rank constructions further
@@ -40,9 +40,9 @@ def choose_reference(final: dict[tuple[int, ...], float], current: tuple[int, ..
 def score(name: str, construction: tuple[int, ...], goals: int, pool: int, budget: int, seed: int) -> float:
     """Mean over sampled goals of the best reward found for ``construction`` (0 if impossible)."""
     task = phyplan_envs.TASKS[name]()
-    if duplicate_tool(construction[:len(task.slots)]) is not None:
-        return 0.0
     env = phyplan_envs.PhyPlanEnv(task)
+    if env.description.constructions.duplicate(construction) is not None:
+        return 0.0
     rng = np.random.default_rng(seed)
     search = ControlSearch(env, construction, pool_size=pool, seed=seed)
     return float(np.mean([search.best_for_goal(task.sample_goal(rng), budget=budget, target=GOOD_ENOUGH)[0] for _ in range(goals)]))
@@ -51,7 +51,7 @@ def score(name: str, construction: tuple[int, ...], goals: int, pool: int, budge
 def search_task(name: str, args) -> dict:
     started = time.time()
     task = phyplan_envs.TASKS[name]()
-    nvec = task.tool_nvec
+    nvec = phyplan_envs.PhyPlanEnv(task).description.constructions.option_counts
     best = list(task.reference_construction)
     scores: dict[tuple[int, ...], float] = {}
     # Coordinate-wise screening: slot 1, each further entry, slot 1 again.
@@ -113,23 +113,16 @@ def write_report(results: list[dict], path: str) -> None:
             final = result["final"].get(construction)
             lines.append(f"| `{construction}` | {describe_construction(task, construction)} | {value:.3f} | "
                          f"{'' if final is None else f'{final:.3f}'} |")
-    tmp = f"{path}.tmp"
-    with open(tmp, "w") as handle:
-        handle.write("\n".join(lines) + "\n")
-    os.replace(tmp, path)
+    atomic_write(path, "\n".join(lines) + "\n")
 
 
 def save_result(result: dict, directory: str) -> None:
     """One task's search result as JSON, written atomically, so an interrupted search keeps it."""
-    os.makedirs(directory, exist_ok=True)
     encoded = {"task": result["task"], "reference": list(result["reference"]),
                "final": [[list(k), v] for k, v in result["final"].items()],
                "screen": [[list(k), v] for k, v in result["screen"].items()], "seconds": result["seconds"],
                "settings": result["settings"]}
-    path = os.path.join(directory, f"{result['task']}.json")
-    with open(f"{path}.tmp", "w") as handle:
-        json.dump(encoded, handle)
-    os.replace(f"{path}.tmp", path)
+    atomic_write(os.path.join(directory, f"{result['task']}.json"), json.dumps(encoded))
 
 
 def load_results(directory: str) -> list[dict]:
