@@ -1,7 +1,7 @@
 """Where can a Ricochet ball land? The study behind Ricochet's goal region.
 
     python benchmarks/ricochet_reachability.py [--samples 2000000] [--pool 2000]
-        [--constructions 9,6 12,6]
+        [--constructions 9,6 12,6] [--ball-restitution E]
 
 Prints, over a grid of goals g = (-d sin a, -d cos a) covering the whole x >= 0 half-plane
 (a in (-pi, 0)), the best reward R = 1 - ||p - g|| / ||g|| that a landing point p can give:
@@ -18,12 +18,14 @@ Prints, over a grid of goals g = (-d sin a, -d cos a) covering the whole x >= 0 
    include paths with several contacts (incline, back wall, plate, pillar).
 
 The ball can only come back from the third quadrant, where the pendulum sends it, by reversing
-its horizontal motion on the incline, and a 45-degree incline turns most of the reversed motion
-upward: a rebound carries the ball only a short way past the pillar. So one rebound reaches no goal
-with y > 0 (a < -pi/2) at d >= 0.4 with R >= 0.9, nor the far goals just below the +x axis, and the
-simulator's landing points, several contacts included, reach little more (``docs/tasks.md``).
+its horizontal motion on the incline. With the other tasks' ball (``--ball-restitution 0.5 --pool
+0``: Ricochet-v0) a 45-degree incline turns most of the reversed motion upward and one rebound
+reaches no goal with y > 0 at d >= 0.4 with R >= 0.9; with Ricochet's elastic ball (restitution
+1.0, the default: the task's own) the bound is R = 1.00 on the whole half-plane, and the simulated
+pool of pendulum_12 + wedge_6 comes within 0.1 of every goal (``docs/tasks.md`` section 5.3).
 """
 import argparse
+import dataclasses
 import math
 import time
 
@@ -38,6 +40,7 @@ GRAVITY = 9.81
 ANGLES_DEG = tuple(range(-175, 0, 10))
 DISTANCES = (0.3, 0.4, 0.5, 0.6)
 BALL_START = phyplan_envs.TASKS["Ricochet"].object.start
+RICOCHET_BALL = phyplan_envs.TASKS["Ricochet"].object.material
 
 
 def fastest_strike(ball: catalog.Material, ball_mass: float) -> float:
@@ -47,13 +50,13 @@ def fastest_strike(ball: catalog.Material, ball_mass: float) -> float:
                * bob_speed for v in catalog.TOOL_CATALOG if v.kind is catalog.ToolKind.PENDULUM)
 
 
-def one_rebound_landings(samples: int, rng: np.random.Generator) -> np.ndarray:
-    """Landing xy (n, 2) of idealised one-incline-rebound paths (see the module docstring)."""
+def one_rebound_landings(samples: int, ball: catalog.Material, rng: np.random.Generator) -> np.ndarray:
+    """Landing xy (n, 2) of idealised one-incline-rebound paths of a ``ball`` (see the module docstring)."""
     task = phyplan_envs.TASKS["Ricochet"]()
     radius, start_height = task.object.radius, task.object.start[2]
     wedge_restitution = max(v.material.restitution for v in catalog.TOOL_CATALOG if v.kind is catalog.ToolKind.WEDGE)
-    restitution = 0.5 * (wedge_restitution + task.object.material.restitution)
-    speed = rng.uniform(0.0, fastest_strike(task.object.material, task.object.mass), samples)
+    restitution = 0.5 * (wedge_restitution + ball.restitution)
+    speed = rng.uniform(0.0, fastest_strike(ball, task.object.mass), samples)
     incline_top = WEDGE_PLATE_THICKNESS + 2 * WEDGE_INCLINE_HALF_SPAN
     height = rng.uniform(WEDGE_PLATE_THICKNESS + radius, incline_top, samples)  # of the ball centre at impact
     plane = rng.uniform(-math.pi / 2, 0.0, samples)
@@ -102,10 +105,13 @@ def main() -> None:
     parser.add_argument("--pool", type=int, default=2000, help="simulated candidates per construction (0: none)")
     parser.add_argument("--constructions", type=construction_arg, nargs="+", default=[(9, 6), (12, 6)])
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--ball-restitution", type=float, default=RICOCHET_BALL.restitution,
+                        help="the ball of the idealised bound (the simulator always uses the task's own)")
     args = parser.parse_args()
     started = time.time()
-    print_best_reward_grid("One rebound, idealised upper bound",
-                           one_rebound_landings(args.samples, np.random.default_rng(args.seed)))
+    ball = dataclasses.replace(RICOCHET_BALL, restitution=args.ball_restitution)
+    print_best_reward_grid(f"One rebound, idealised upper bound, ball restitution {ball.restitution:g}",
+                           one_rebound_landings(args.samples, ball, np.random.default_rng(args.seed)))
     for construction in args.constructions if args.pool > 0 else ():
         print_best_reward_grid(f"Simulated, construction {construction}, pool of {args.pool}",
                                simulated_landings(construction, args.pool, args.seed))
