@@ -13,6 +13,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from phyplan_agents.eval import provenance, results
+from phyplan_agents.eval.configuration import ConfigurationMismatch
 from phyplan_agents.eval.paper import PAPER_REGRET, PAPER_TOOLS
 from phyplan_agents.eval.registry import AgentSpec
 
@@ -21,8 +22,10 @@ from phyplan_agents.eval.registry import AgentSpec
 class CellResult:
     """One agent on one task, over the requested contexts and seeds.
 
-    Failed runs of a context are counted in ``failed`` and left out of every mean (counting them as
-    some regret would reward crashing on tasks where random play scores worse than that).
+    A failed run of a context counts in every regret figure at the regret it had reached when it
+    failed (1 if it played no trial), and in the success rate as no success; it is counted in
+    ``failed`` and listed in ``errors``. Times and proxy calls are over the completed runs only (a
+    run killed at its deadline has no time to report).
     """
 
     agent: str
@@ -46,6 +49,9 @@ class CellResult:
     tools: str = "?"  # "chooses" or "reference", from the declared capabilities
     fallbacks: int | None = None  # replies the agent had to replace (its diagnostics' "fallbacks"), if it reports them
     software: set[str] = dataclasses.field(default_factory=set)  # provenance.describe_versions of each file
+    configuration_hashes: set[str] = dataclasses.field(default_factory=set)  # of the files that built the agent
+    context_seeds: dict[int, str] = dataclasses.field(default_factory=dict)  # context stream -> a file played on it
+    fit_budget: int | None = None  # the fit budget the units ran with
 
     @property
     def has_results(self) -> bool:
@@ -68,12 +74,16 @@ def summarize_units(agent: str, task: str, units: Sequence[dict], contexts: int)
     if len(budgets) != 1:
         raise ValueError(f"{agent}/{task}: seeds were run with different trial budgets {sorted(budgets)}")
     cell.budget = budget = budgets.pop()
+    cell.fit_budget = max(unit["header"]["fit_budget"] for unit in units)
     regrets: dict[int, list[float]] = {}
     curves, times, reasoning, successes, proxy_calls = [], [], [], [], []
     for unit in units:
         versions = unit.get("run", {}).get("software")
         if versions:
             cell.software.add(provenance.describe_versions(versions))
+        configuration = unit.get("configuration") or {}
+        if configuration.get("hash"):
+            cell.configuration_hashes.add(configuration["hash"])
         capabilities = unit.get("capabilities")
         if capabilities is not None:
             cell.tools = "chooses" if capabilities["chooses_tools"] else "reference"
@@ -84,18 +94,19 @@ def summarize_units(agent: str, task: str, units: Sequence[dict], contexts: int)
             fallbacks = (context.get("diagnostics") or {}).get("fallbacks")
             if isinstance(fallbacks, (int, float)):
                 cell.fallbacks = (cell.fallbacks or 0) + int(fallbacks)
-            if context["status"] != "ok":
-                cell.failed += 1
-                cell.errors.append(f"context {context['index']} (seed {unit['header']['seed']}): {context['error']}")
-                continue
             curve = results.regret_curve(context, budget)
             curves.append(curve)
             regrets.setdefault(context["index"], []).append(curve[-1])
+            successes.append(any(trial["success"] for trial in context["trials"]))
+            if context["status"] != "ok":
+                cell.failed += 1
+                cell.errors.append(f"context {context['index']} (seed {unit['header']['seed']}, regret "
+                                   f"{curve[-1]:.2f}): {context['error']}")
+                continue
             thinking = results.reasoning_times(context)
             reasoning += thinking
             cumulative = np.cumsum(thinking)
             times.append(np.concatenate([cumulative, np.full(budget - len(cumulative), cumulative[-1])]))
-            successes.append(any(trial["success"] for trial in context["trials"]))
             proxy_calls.append(context["reset_proxy_calls"] + sum(trial["proxy_calls"] for trial in context["trials"]))
     if curves:
         cell.regret_by_context = {index: float(np.mean(values)) for index, values in sorted(regrets.items())}
@@ -103,8 +114,9 @@ def summarize_units(agent: str, task: str, units: Sequence[dict], contexts: int)
         cell.regret_curve = curves.mean(axis=0)
         cell.regret_curve_se = curves.std(axis=0, ddof=1) / np.sqrt(len(curves)) if len(curves) > 1 \
             else np.full(budget, np.nan)
-        cell.cumulative_reasoning_s = np.mean(times, axis=0)
         cell.success_rate = float(np.mean(successes))
+    if times:
+        cell.cumulative_reasoning_s = np.mean(times, axis=0)
         cell.median_reasoning_s = float(np.median(reasoning))
         cell.proxy_calls_per_context = float(np.mean(proxy_calls))
     fits = [fit for unit in units for fit in unit["fits"] if fit["error"] is None]
@@ -144,6 +156,27 @@ class AgentRow:
             return PAPER_TOOLS.get(self.paper_name, "reference")
         return "?"
 
+    def complete(self, tasks: Sequence[str]) -> bool:
+        """Whether the row has results on every one of ``tasks``."""
+        return all(self.cells[task].has_results for task in tasks)
+
+    def mean_regret(self, tasks: Sequence[str]) -> tuple[float, float]:
+        """The average over ``tasks`` of the per-task regret means, with its SE (independent tasks);
+        nan unless the row has every task."""
+        if not self.complete(tasks):
+            return math.nan, math.nan
+        cells = [self.cells[task] for task in tasks]
+        return (float(np.mean([cell.regret_mean for cell in cells])),
+                float(np.sqrt(np.sum(np.square([cell.regret_se for cell in cells]))) / len(cells)))
+
+    def mean_reasoning_s(self, tasks: Sequence[str]) -> float:
+        """Cumulative reasoning time per context after the budget, mean over ``tasks``."""
+        totals = [self.cells[task].cumulative_reasoning_s for task in tasks]
+        return float(np.mean([total[-1] for total in totals])) if all(len(t) for t in totals) else math.nan
+
+    def mean_success(self, tasks: Sequence[str]) -> float:
+        return float(np.mean([self.cells[task].success_rate for task in tasks]))
+
 
 def collect(root: str | os.PathLike, split: str, agents: Sequence[AgentSpec], tasks: Sequence[str],
             seeds: Sequence[int], contexts: int, paper_only_rows: bool = True,
@@ -153,6 +186,10 @@ def collect(root: str | os.PathLike, split: str, agents: Sequence[AgentSpec], ta
     Unavailable agents get a row that says why; with ``paper_only_rows``, the paper's agents that
     no registered agent stands for get a row with the paper's figures only; with ``unregistered``,
     every other agent that has results under ``root`` gets a row too (e.g. one run as ``module:Class``).
+
+    Raises :class:`~phyplan_agents.eval.configuration.ConfigurationMismatch` when one agent's files
+    hold different configuration hashes, and ``ValueError`` when the files were played on different
+    context streams (test seeds): neither may be mixed in one table.
     """
     rows = [_row(root, split, spec.name, spec.paper_name, spec.check_available(), tasks, seeds, contexts)
             for spec in agents]
@@ -160,6 +197,7 @@ def collect(root: str | os.PathLike, split: str, agents: Sequence[AgentSpec], ta
         known = {spec.name for spec in agents}
         rows += [_row(root, split, name, None, (True, ""), tasks, seeds, contexts)
                  for name in results.agents_with_results(root, split) if name not in known]
+    _check_one_context_stream(rows)
     if paper_only_rows:
         represented = {spec.paper_name for spec in agents}
         for paper_name in PAPER_REGRET:
@@ -175,16 +213,40 @@ def _row(root: str | os.PathLike, split: str, name: str, paper_name: str | None,
     available, reason = availability
     status = "ok" if available else f"not run: {reason}"
     cells = {}
+    hashes: dict[str, str] = {}  # configuration hash -> a file holding it
     for task in tasks:
         files = [results.unit_path(root, split, name, task, seed) for seed in seeds]
-        found = [results.read_json(file) for file in files if file.exists()]
+        found = {file: results.read_json(file) for file in files if file.exists()}
+        for file, unit in found.items():
+            hashes.setdefault((unit.get("configuration") or {}).get("hash"), str(file))
         if not available:
             cells[task] = CellResult(name, task, status=status)
         elif not found:
             cells[task] = CellResult(name, task, status=f"no results under {root}")
         else:
-            cells[task] = summarize_units(name, task, found, contexts)
+            cells[task] = summarize_units(name, task, list(found.values()), contexts)
+            cells[task].context_seeds = {unit["header"]["context_seed"]: str(file) for file, unit in found.items()}
+    hashes.pop(None, None)  # an agent that never built (or a file from before hashes): nothing to compare
+    if len(hashes) > 1:
+        (first, first_file), (second, second_file) = list(hashes.items())[:2]
+        raise ConfigurationMismatch(
+            f"{name}: results of different configurations cannot share a table: hash {first} ({first_file}) and "
+            f"hash {second} ({second_file}); rerun the stale units with --force, or tabulate each configuration "
+            "from its own --results folder")
     return AgentRow(name, paper_name, status, cells)
+
+
+def _check_one_context_stream(rows: Sequence[AgentRow]) -> None:
+    """Refuse a table whose files were played on different context streams (their pairing would be void)."""
+    streams: dict[int, str] = {}
+    for row in rows:
+        for cell in row.cells.values():
+            for seed, file in cell.context_seeds.items():
+                streams.setdefault(seed, file)
+    if len(streams) > 1:
+        (first, first_file), (second, second_file) = list(streams.items())[:2]
+        raise ValueError(f"results of different context streams cannot share a table: context seed {first} "
+                         f"({first_file}) and {second} ({second_file}); give each test seed its own --results folder")
 
 
 def paired_wilcoxon(better: dict[int, float], worse: dict[int, float]) -> tuple[float | None, int]:

@@ -9,7 +9,8 @@ from concurrent.futures import Executor
 import phyplan_envs
 from phyplan_agents.eval import provenance, results
 from phyplan_agents.eval.executors import EXECUTORS, RayExecutor
-from phyplan_agents.eval.harness import DEFAULT_TRIALS, SweepError, UnitSpec, run_sweep
+from phyplan_agents.eval.harness import CONTEXT_SEED, DEFAULT_TRIALS, SweepError, UnitSpec, run_sweep
+from phyplan_agents.eval.presets import Preset
 from phyplan_agents.eval.registry import AgentSpec, agent_names
 
 #: The paper's task order (Table 1).
@@ -57,9 +58,13 @@ def fit_budget_of(args: argparse.Namespace, spec: AgentSpec) -> int:
 
 
 def add_run_arguments(parser: argparse.ArgumentParser, contexts: int) -> None:
-    """The options shared by ``phyplan-eval`` and ``phyplan-leaderboard``."""
+    """The options shared by ``phyplan-eval`` and ``phyplan-leaderboard`` (whose preset then fills
+    the ones left at ``None``: see :func:`phyplan_agents.eval.leaderboard.apply_preset`)."""
     parser.add_argument("--split", choices=results.SPLITS, default="test",
                         help="context stream: 'dev' for tuning, 'test' for reporting (default: test)")
+    parser.add_argument("--setting", choices=phyplan_envs.SETTING_NAMES, default="ideal",
+                        help="'ideal' (exact perception, execution and physics) or 'realistic' (the paper's: "
+                             "camera, actuation noise, unknown physics; docs/realistic.md) (default: ideal)")
     parser.add_argument("--contexts", type=int, default=contexts, help=f"contexts per task (default: {contexts})")
     parser.add_argument("--seeds", type=int, nargs="+", default=[0], help="evaluation seeds (default: 0)")
     parser.add_argument("--trials", type=int, default=DEFAULT_TRIALS,
@@ -71,6 +76,10 @@ def add_run_arguments(parser: argparse.ArgumentParser, contexts: int) -> None:
                              "else a private local Ray with --workers CPUs)")
     parser.add_argument("--results", default=str(results.DEFAULT_ROOT), help="results folder (default: results)")
     parser.add_argument("--force", action="store_true", help="redo units that already have results")
+    parser.add_argument("--test-seed", type=non_negative_int, default=CONTEXT_SEED, metavar="SEED",
+                        help=f"seed of the test split's context stream (default: {CONTEXT_SEED}); a fresh one draws "
+                             "contexts no one has looked at (docs/leaderboard.md, 'Dev and test'); the dev split's "
+                             "stream never changes")
     parser.add_argument("--fit-budget", type=non_negative_int, default=None, metavar="N",
                         help="real trials each training agent's fit may spend (default: the agent's registered "
                              "budget, 200 for DQN/PPO/MBPO; the paper's setting is 1000); ignored by agents "
@@ -84,11 +93,13 @@ def add_run_arguments(parser: argparse.ArgumentParser, contexts: int) -> None:
                         version=f"%(prog)s: {provenance.describe_versions(provenance.software_versions())}")
 
 
-def units_for(args: argparse.Namespace, agents: Sequence[AgentSpec], tasks: Sequence[str]) -> list[UnitSpec]:
-    """Every (agent, task, seed) unit the parsed options ask for."""
+def units_for(args: argparse.Namespace, agents: Sequence[AgentSpec], tasks: Sequence[str],
+              preset: Preset | None = None) -> list[UnitSpec]:
+    """Every (agent, task, seed) unit the parsed options ask for (``preset``: recorded in each result file)."""
     return [UnitSpec(agent=spec.name, entry_point=spec.entry_point, task=task, split=args.split, seed=seed,
                      contexts=args.contexts, trials=args.trials, fit_budget=fit_budget_of(args, spec),
-                     trial_timeout_s=args.trial_timeout, fit_timeout_s=args.fit_timeout, results_root=args.results)
+                     trial_timeout_s=args.trial_timeout, fit_timeout_s=args.fit_timeout, results_root=args.results,
+                     setting=args.setting, test_seed=args.test_seed, spec=spec, preset=preset)
             for spec in agents for task in tasks for seed in args.seeds]
 
 

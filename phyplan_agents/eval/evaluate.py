@@ -26,8 +26,9 @@ def unit_summary(unit: UnitSpec) -> str:
     """One line on a finished unit: its regret and success, or why it has none."""
     cell = summarize_units(unit.agent, unit.task, [results.read_json(unit.path)], unit.contexts)
     where = f"{unit.agent:>14} {unit.task:>9} seed {unit.seed}"
-    if not cell.has_results:
-        return f"{where}: every context failed ({cell.failed}/{cell.runs}); first: {cell.errors[0]}  -> {unit.path}"
+    if cell.failed == cell.runs:
+        return (f"{where}: every context failed ({cell.failed}/{cell.runs}), counted at regret {cell.regret_mean:.3f}; "
+                f"first: {cell.errors[0]}  -> {unit.path}")
     spread = f" +- {cell.regret_se:.3f}" if math.isfinite(cell.regret_se) else ""
     return (f"{where}: regret after {unit.trials} trials {cell.regret_mean:.3f}{spread}, success "
             f"{cell.success_rate:.0%}, failed {cell.failed}/{cell.runs}  -> {unit.path}")

@@ -22,20 +22,25 @@ import tempfile
 from collections.abc import Iterable
 from concurrent.futures import Executor, as_completed
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
 from tqdm.auto import tqdm
 
 import phyplan_envs
-from phyplan_agents.eval import provenance, results
+from phyplan_agents.eval import configuration, provenance, results
 from phyplan_agents.eval.agent_process import AgentFailure, AgentProcess, CallResult, CountedEnvFactory, EntryPoint
 from phyplan_agents.eval.executors import InProcessExecutor
 from phyplan_agents.eval.protocol import (AgentCapabilities, AgentProtocolError, Diagnostic, check_action,
                                           check_diagnostics)
 
-#: Entropy shared by every context of the benchmark: changing it changes the benchmark.
+if TYPE_CHECKING:
+    from phyplan_agents.eval.presets import Preset
+    from phyplan_agents.eval.registry import AgentSpec
+
+#: Entropy shared by every context of the benchmark: the dev split's always, the test split's unless a
+#: fresh test seed is given (``docs/leaderboard.md``, "Dev and test").
 CONTEXT_SEED = 2026
 DEFAULT_TRIALS = 5  # the paper's budget of real trials per context
 
@@ -47,12 +52,19 @@ def _seed_sequence(base: int, task: str, split: str, index: int) -> np.random.Se
     return np.random.SeedSequence([base, results.SPLITS.index(split), index, *task.encode()])
 
 
-def context_goal(task: str, split: str, index: int) -> np.ndarray:
-    """The goal of context ``index`` of ``task`` in ``split``: the same for every agent and run."""
+def context_goal(task: str, split: str, index: int, context_seed: int = CONTEXT_SEED) -> np.ndarray:
+    """The goal of context ``index`` of ``task`` in ``split`` of the stream ``context_seed``: the same
+    for every agent and run."""
     if task not in phyplan_envs.TASKS:
         raise ValueError(f"unknown task {task!r}; tasks are {list(phyplan_envs.TASK_NAMES)}")
-    rng = np.random.default_rng(_seed_sequence(CONTEXT_SEED, task, split, index))
+    rng = np.random.default_rng(_seed_sequence(context_seed, task, split, index))
     return phyplan_envs.TASKS[task]().sample_goal(rng)
+
+
+def context_env_seed(task: str, split: str, index: int, context_seed: int = CONTEXT_SEED) -> int:
+    """The env seed of context ``index``: the realistic setting's draws (execution errors, true
+    materials, sensor noise) come from it, so every agent meets the same ones in that context."""
+    return int(_seed_sequence(context_seed, task, split, index).spawn(1)[0].generate_state(1)[0])
 
 
 def agent_seed(seed: int, task: str, split: str, index: int) -> int:
@@ -75,6 +87,12 @@ class UnitSpec:
     :param trial_timeout_s: deadline of each ``reset``/``act``/``observe`` call.
     :param fit_timeout_s: deadline of building the agent and of ``fit``.
     :param results_root: the results folder.
+    :param setting: ``"ideal"`` or ``"realistic"`` (the env's ``setting``); results are kept apart.
+    :param test_seed: the seed of the test split's context stream (the dev split always uses
+        :data:`CONTEXT_SEED`); a fresh one draws contexts no one has looked at.
+    :param spec: the agent's registry entry, recorded with its configuration (None: an agent given
+        only by its entry point).
+    :param preset: the leaderboard preset the unit belongs to, recorded in the result file.
     """
 
     agent: str
@@ -88,13 +106,19 @@ class UnitSpec:
     trial_timeout_s: float = 120.0
     fit_timeout_s: float = 3600.0
     results_root: str = str(results.DEFAULT_ROOT)
+    setting: str = "ideal"
+    test_seed: int = CONTEXT_SEED
+    spec: AgentSpec | None = None
+    preset: Preset | None = None
 
     def __post_init__(self):
         if self.task not in phyplan_envs.TASKS:
             raise ValueError(f"unknown task {self.task!r}; tasks are {list(phyplan_envs.TASK_NAMES)}")
         if self.split not in results.SPLITS:
             raise ValueError(f"split must be one of {results.SPLITS}, got {self.split!r}")
-        for name in ("seed", "fit_budget"):
+        if self.setting not in phyplan_envs.SETTING_NAMES:
+            raise ValueError(f"setting must be one of {phyplan_envs.SETTING_NAMES}, got {self.setting!r}")
+        for name in ("seed", "fit_budget", "test_seed"):
             if not isinstance(getattr(self, name), int) or getattr(self, name) < 0:
                 raise ValueError(f"{name} must be a non-negative integer, got {getattr(self, name)!r}")
         for name in ("contexts", "trials"):
@@ -110,17 +134,33 @@ class UnitSpec:
 
     def make_env(self) -> gym.Env:
         """The env the unit's contexts are played on."""
-        return gym.make(self.env_id, max_trials=self.trials)
+        # Every context plays its whole budget, as the paper's evaluation does.
+        return gym.make(self.env_id, max_trials=self.trials, setting=self.setting, terminate_on_success=False)
+
+    @property
+    def context_seed(self) -> int:
+        """The seed of the unit's context stream."""
+        return self.test_seed if self.split == "test" else CONTEXT_SEED
+
+    def context_goal(self, index: int) -> np.ndarray:
+        return context_goal(self.task, self.split, index, self.context_seed)
+
+    def configuration(self, config: dict | None) -> dict[str, Any]:
+        """The result file's ``configuration`` of the agent built with ``config`` (its ``agent.config``)."""
+        spec = configuration.spec_record(self.spec) if self.spec is not None else \
+            {"name": self.agent, "entry_point": str(self.entry_point)}
+        return configuration.configuration_record(spec, str(self.entry_point), config, self.fit_budget)
 
     @property
     def path(self) -> Path:
-        return results.unit_path(self.results_root, self.split, self.agent, self.task, self.seed)
+        return results.unit_path(results.setting_root(self.results_root, self.setting), self.split, self.agent,
+                                 self.task, self.seed)
 
     def header(self) -> dict[str, Any]:
         """What a result file must agree on to be resumed or reused."""
         return {"schema": results.SCHEMA_VERSION, "agent": self.agent, "task": self.task, "env_id": self.env_id,
-                "split": self.split, "seed": self.seed, "trials": self.trials, "context_seed": CONTEXT_SEED,
-                "fit_budget": self.fit_budget}
+                "split": self.split, "setting": self.setting, "seed": self.seed, "trials": self.trials,
+                "context_seed": self.context_seed, "fit_budget": self.fit_budget}
 
 
 # --- the agent's side of a unit ---------------------------------------------------------------------
@@ -131,10 +171,12 @@ class _AgentSession:
     only repeat it); a hang or crash in a context costs that context and a fresh, refitted process.
     """
 
-    def __init__(self, unit: UnitSpec, counter_path: str, fits: list[dict]):
+    def __init__(self, unit: UnitSpec, counter_path: str, fits: list[dict], stored_configuration: dict | None):
         self._unit = unit
         self._counter_path = counter_path
         self.fits = fits
+        #: The result file's ``configuration``: what the agent was built as (see :meth:`UnitSpec.configuration`).
+        self.configuration = stored_configuration
         self._process: AgentProcess | None = None
         self._capabilities: AgentCapabilities | None = None
         self._setup_error: str | None = None
@@ -153,7 +195,8 @@ class _AgentSession:
         unit = self._unit
         self._process = AgentProcess(unit.entry_point, self._counter_path)
         try:
-            self._capabilities = self._call("build", timeout_s=unit.fit_timeout_s).value
+            self._capabilities, config = self._call("build", timeout_s=unit.fit_timeout_s).value
+            self._check_configuration(unit.configuration(config))
             if self._capabilities.trains:
                 self._fit()
         except (AgentFailure, AgentProtocolError) as error:
@@ -161,6 +204,17 @@ class _AgentSession:
             self.close()
             raise
         return self._capabilities
+
+    def _check_configuration(self, built: dict) -> None:
+        """Keep the configuration the agent was built as; refuse one that differs from the stored results'."""
+        stored = self.configuration
+        if stored is not None and stored["hash"] not in (None, built["hash"]):
+            self.close()
+            raise configuration.ConfigurationMismatch(
+                f"{self._unit.path} holds results of {self._unit.agent} with configuration hash {stored['hash']}, "
+                f"but the agent now builds with hash {built['hash']}; rerun with --force or choose another "
+                "--results folder")
+        self.configuration = built
 
     def _fit(self) -> None:
         unit = self._unit
@@ -207,9 +261,9 @@ class _AgentSession:
 
 # --- one context --------------------------------------------------------------------------------------
 def _play_context(session: _AgentSession, env: gym.Env, unit: UnitSpec, index: int) -> dict[str, Any]:
-    goal = context_goal(unit.task, unit.split, index)
+    goal = unit.context_goal(index)
     seed = agent_seed(unit.seed, unit.task, unit.split, index)
-    obs, _ = env.reset(options={"goal": goal})
+    obs, _ = env.reset(seed=context_env_seed(unit.task, unit.split, index, unit.context_seed), options={"goal": goal})
     record: dict[str, Any] = {"index": index, "goal": goal.tolist(), "agent_seed": seed, "status": "ok",
                               "error": None, "reset_s": None, "reset_proxy_calls": None, "diagnostics": None,
                               "trials": []}
@@ -253,16 +307,18 @@ def _play_context(session: _AgentSession, env: gym.Env, unit: UnitSpec, index: i
 # --- one unit -------------------------------------------------------------------------------------------
 @dataclasses.dataclass
 class _StoredUnit:
-    """What is already on disk for a unit: finished contexts by index, fit runs, declared capabilities."""
+    """What is already on disk for a unit: finished contexts by index, fit runs, declared capabilities,
+    the agent's configuration."""
 
     contexts: dict[int, dict]
     fits: list[dict]
     capabilities: dict | None
+    configuration: dict | None
 
 
 def _stored_unit(unit: UnitSpec) -> _StoredUnit:
     """The unit's file and partial folder, merged, after checking they belong to this configuration."""
-    stored = _StoredUnit({}, [], None)
+    stored = _StoredUnit({}, [], None, None)
     path = unit.path
     if path.exists():
         data = results.read_json(path)
@@ -270,6 +326,7 @@ def _stored_unit(unit: UnitSpec) -> _StoredUnit:
         stored.contexts.update((c["index"], c) for c in data["contexts"])
         stored.fits += data["fits"]
         stored.capabilities = data["capabilities"]
+        stored.configuration = data.get("configuration")
     partial = results.partial_dir(path)
     if (partial / "header.json").exists():
         _check_compatible(partial, results.read_json(partial / "header.json"), unit)
@@ -277,11 +334,12 @@ def _stored_unit(unit: UnitSpec) -> _StoredUnit:
             agent = results.read_json(partial / "agent.json")
             stored.fits = agent["fits"]  # a resumed run writes every fit run so far
             stored.capabilities = agent["capabilities"]
+            stored.configuration = agent.get("configuration") or stored.configuration
         for file in sorted(partial.glob("context*.json")):
             context = results.read_json(file)
             stored.contexts[context["index"]] = context
     for index, context in stored.contexts.items():
-        if not np.allclose(context["goal"], context_goal(unit.task, unit.split, index)):
+        if not np.allclose(context["goal"], unit.context_goal(index)):
             raise ValueError(f"{path}: context {index} was played at goal {context['goal']}, which is not "
                              "this benchmark's context any more; rerun with --force")
     return stored
@@ -316,15 +374,15 @@ def run_unit(unit: UnitSpec, force: bool = False, progress: bool = False) -> Pat
     env = unit.make_env()
     counter_descriptor, counter_path = tempfile.mkstemp(prefix="phyplan-real-trials-")
     os.close(counter_descriptor)
-    session = _AgentSession(unit, counter_path, fits=list(stored.fits))
+    session = _AgentSession(unit, counter_path, fits=list(stored.fits), stored_configuration=stored.configuration)
     try:
         for index in tqdm(missing, desc=f"{unit.agent}/{unit.task}/seed{unit.seed}", disable=_bar_off(progress),
                           leave=False):
             stored.contexts[index] = _play_context(session, env, unit, index)
             results.write_json_atomic(results.context_file(path, index), stored.contexts[index])
             stored.capabilities = session.capabilities or stored.capabilities
-            results.write_json_atomic(partial / "agent.json",
-                                      {"fits": session.fits, "capabilities": stored.capabilities})
+            results.write_json_atomic(partial / "agent.json", {"fits": session.fits, "capabilities": stored.capabilities,
+                                                               "configuration": session.configuration})
     finally:
         session.close()
         env.close()
@@ -333,6 +391,9 @@ def run_unit(unit: UnitSpec, force: bool = False, progress: bool = False) -> Pat
         "header": unit.header(),
         "run": {"started": started, "finished": _now(), "host": platform.node(),
                 "agent_entry_point": str(unit.entry_point), "software": provenance.software_versions()},
+        "preset": None if unit.preset is None else unit.preset.record(),
+        # An agent that was never built has no known configuration: its hash is None.
+        "configuration": session.configuration or {**unit.configuration(None), "config": None, "hash": None},
         "capabilities": stored.capabilities,
         "fits": session.fits,
         "contexts": [stored.contexts[index] for index in sorted(stored.contexts)],

@@ -9,7 +9,7 @@ import numpy as np
 from phyplan_agents.eval.aggregate import AgentRow
 
 
-def _pyplot():
+def pyplot():
     """matplotlib's pyplot on the file-only Agg backend (no display needed)."""
     import matplotlib
 
@@ -21,7 +21,7 @@ def _pyplot():
 
 def plot_regret_vs_trial(path: Path, rows: Sequence[AgentRow], tasks: Sequence[str]) -> None:
     """Best-so-far regret after each trial (mean +- SE over contexts), one panel per task."""
-    plt = _pyplot()
+    plt = pyplot()
     figure, axes = plt.subplots(1, len(tasks), figsize=(3.2 * len(tasks), 3.2), squeeze=False, sharex=True)
     for axis, task in zip(axes[0], tasks):
         for row in rows:
@@ -44,7 +44,7 @@ def plot_regret_vs_trial(path: Path, rows: Sequence[AgentRow], tasks: Sequence[s
 def plot_regret_vs_time(path: Path, rows: Sequence[AgentRow], tasks: Sequence[str]) -> None:
     """The paper's Fig. 9: regret after t trials against the cumulative reasoning time, both averaged
     over the tasks (an agent is drawn when it has results on every task)."""
-    plt = _pyplot()
+    plt = pyplot()
     figure, axis = plt.subplots(figsize=(5, 3.6))
     for row in rows:
         cells = [row.cells[task] for task in tasks]

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from phyplan_agents.eval.aggregate import AgentRow, CellResult, paired_wilcoxon
+from phyplan_agents.eval.claims import headline_claims
 from phyplan_agents.eval.paper import PAPER_REGRET
 from phyplan_agents.eval.provenance import is_installed
 
@@ -40,52 +41,80 @@ def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
            ["| " + " | ".join(row) + " |" for row in rows]
 
 
-def _task_mean(row: AgentRow, tasks: Sequence[str]) -> tuple[float, float]:
-    """The average over tasks of the per-task means, with the SE of that average (independent tasks)."""
-    cells = [row.cells[task] for task in tasks]
-    if not all(cell.has_results for cell in cells):
-        return math.nan, math.nan
-    means = [cell.regret_mean for cell in cells]
-    ses = [cell.regret_se for cell in cells]
-    return float(np.mean(means)), float(np.sqrt(np.sum(np.square(ses))) / len(cells))
+def _budget(rows: Sequence[AgentRow]) -> int:
+    return next((cell.budget for row in rows for cell in row.cells.values() if cell.budget), 5)
 
 
-def render_markdown(rows: Sequence[AgentRow], tasks: Sequence[str], split: str, contexts: int,
-                    seeds: Sequence[int], command: str) -> str:
-    """The leaderboard as Markdown."""
-    budget = next((cell.budget for row in rows for cell in row.cells.values() if cell.budget), 5)
-    software = sorted({line for row in rows for cell in row.cells.values() for line in cell.software})
-    lines = [f"# PhyPlan leaderboard ({split} split)", "",
-             f"{contexts} contexts per task, seed(s) {', '.join(map(str, seeds))}, {budget} real trials per "
-             f"context. Produced by `{command}` on {datetime.date.today().isoformat()}.", "",
-             *(["Results from " + ("; ".join(software) if len(software) == 1 else
-                                   f"{len(software)} software versions: " + "; ".join(software)) + ".", ""]
-               if software else []),
-             f"## Regret after {budget} trials (mean ± SE over contexts; lower is better)", "",
-             "Regret = 1 - best reward so far. In brackets: the paper's Table 1 figure for the same agent "
-             "and task (Isaac Gym scenes; the paper's own contexts). \"tools\": *chooses* = the agent picks "
-             "the construction, *reference* = it gets the task's reference construction and picks controls only.",
-             ""]
+def regret_table(rows_by_setting: dict[str, Sequence[AgentRow]], tasks: Sequence[str]) -> list[str]:
+    """Table 1's layout: regret after the budget per task and on average, the paper's figure in
+    brackets, failed runs marked in their cell and counted in a column; with a ``setting`` column
+    when there is more than one setting."""
+    settings = list(rows_by_setting)
     # Agents that report replaced replies (an LLM's fallbacks) get them counted in a column of their own.
-    fallbacks = any(cell.fallbacks is not None for row in rows for cell in row.cells.values())
-    header = ["agent", "tools", *tasks, "mean", *(["fallbacks"] if fallbacks else []), "notes"]
+    cells = [cell for rows in rows_by_setting.values() for row in rows for cell in row.cells.values()]
+    fallbacks = any(cell.fallbacks is not None for cell in cells)
+    failed = any(cell.failed for cell in cells)
+    header = ["agent", "tools", *(["setting"] if len(settings) > 1 else []), *tasks, "mean",
+              *(["failed"] if failed else []), *(["fallbacks"] if fallbacks else []), "notes"]
     table = []
-    for row in rows:
+    for row, setting in sorted(((row, setting) for setting in settings for row in rows_by_setting[setting]),
+                               key=lambda pair: (_row_order(rows_by_setting[settings[0]], pair[0].name),
+                                                 settings.index(pair[1]))):
         paper = PAPER_REGRET.get(row.paper_name, {})
-        mean, mean_se = _task_mean(row, tasks)
+        mean, mean_se = row.mean_regret(tasks)
         paper_mean = [paper[t][0] for t in tasks if t in paper]
         mean_text = f"{_number(mean)} ± {_number(mean_se)}" if math.isfinite(mean) else "–"
         if len(paper_mean) == len(tasks):
             mean_text += f" [{np.mean(paper_mean):.2f}]"
         notes = row.status if row.status != "ok" else \
             "; ".join(sorted({c.status for c in row.cells.values() if c.status != "ok"}))
-        table.append([row.name, row.tools, *(_regret_text(row.cells[t], paper.get(t)) for t in tasks), mean_text,
+        table.append([row.name, row.tools, *([setting] if len(settings) > 1 else []),
+                      *(_regret_text(row.cells[t], paper.get(t)) for t in tasks), mean_text,
+                      *([_failed_text(row, tasks)] if failed else []),
                       *([_fallbacks_text(row, tasks)] if fallbacks else []), notes])
-    lines += _table(header, table)
+    return _table(header, table)
+
+
+def _row_order(rows: Sequence[AgentRow], name: str) -> int:
+    names = [row.name for row in rows]
+    return names.index(name) if name in names else len(names)
+
+
+def claims_lines(rows: Sequence[AgentRow], tasks: Sequence[str]) -> list[str]:
+    """The paper's headline claims recomputed (:func:`~phyplan_agents.eval.claims.headline_claims`), as bullets."""
+    return [f"- {claim.text}" for claim in headline_claims(rows, tasks)]
+
+
+def render_markdown(rows: Sequence[AgentRow], tasks: Sequence[str], split: str, contexts: int,
+                    seeds: Sequence[int], command: str, setting: str = "ideal", preset: str | None = None) -> str:
+    """The leaderboard of one split and setting as Markdown."""
+    budget = _budget(rows)
+    software = sorted({line for row in rows for cell in row.cells.values() for line in cell.software})
+    streams = sorted({seed for row in rows for cell in row.cells.values() for seed in cell.context_seeds})
+    lines = [f"# PhyPlan leaderboard ({split} split, {setting} setting)", "",
+             f"{contexts} contexts per task, seed(s) {', '.join(map(str, seeds))}, {budget} real trials per "
+             f"context" + (f", context seed {streams[0]}" if streams else "") +
+             (f", preset `{preset}`" if preset else "") +
+             f". Produced by `{command}` on {datetime.date.today().isoformat()}.", "",
+             *(["Results from " + ("; ".join(software) if len(software) == 1 else
+                                   f"{len(software)} software versions: " + "; ".join(software)) + ".", ""]
+               if software else []),
+             f"## Regret after {budget} trials (mean ± SE over contexts; lower is better)", "",
+             "Regret = 1 - best reward so far. In brackets: the paper's Table 1 figure for the same agent "
+             "and task (Isaac Gym scenes; the paper's own contexts). \"tools\": *chooses* = the agent picks "
+             "the construction, *reference* = it gets the task's reference construction and picks controls only. "
+             "A failed run counts at the regret it had reached (1 if it played no trial); \"(k/n failed)\" marks "
+             "the cells with failures, listed at the end.",
+             ""]
+    lines += regret_table({setting: rows}, tasks)
+    lines += ["", "## The paper's headline claims, recomputed", "",
+              "Over the tasks above: regret is the mean over tasks of the regret after the budget, reasoning "
+              "time the mean over tasks of the cumulative reasoning time per context.", ""]
+    lines += claims_lines(rows, tasks)
     ran = [row for row in rows if any(cell.has_results for cell in row.cells.values())]
     lines += ["", f"## Success rate (goal reached within {budget} trials)", ""]
     lines += _table(["agent", *tasks, "mean"], [[row.name, *(_percent(row.cells[t].success_rate) for t in tasks),
-                                                 _percent(np.mean([row.cells[t].success_rate for t in tasks]))]
+                                                 _percent(row.mean_success(tasks))]
                                                 for row in ran])
     lines += ["", "## Reasoning time (median per trial) and training", "",
               "Reasoning time of a trial: the agent's `act` plus the `observe` of the previous trial "
@@ -125,13 +154,31 @@ def render_markdown(rows: Sequence[AgentRow], tasks: Sequence[str], split: str, 
                 entries.append("–" if p is None else (f"**{p:.3f}**" if p < 0.05 else f"{p:.3f}"))
             matrix.append([row.name, *entries])
         lines += _table(["row < column", *(row.name for row in ran)], matrix) + [""]
+    lines += ["## Configurations", "",
+              "The hash of each agent's recorded configuration (entry point, config dataclass, fit budget; "
+              "`docs/leaderboard.md`, \"Dev and test\"). A table never mixes two hashes of one agent.", ""]
+    lines += _table(["agent", "configuration hash", "fit budget"],
+                    [[row.name, ", ".join(sorted({h for c in row.cells.values() for h in c.configuration_hashes}))
+                      or "–", _fit_budget_text(row)] for row in ran])
+    lines.append("")
     failures = [(row.name, cell) for row in rows for cell in row.cells.values() if cell.failed]
     if failures:
-        lines += ["## Failed contexts", ""]
+        lines += ["## Failed contexts", "", "Each counts in the tables above at the regret it had reached.", ""]
         for name, cell in failures:
-            lines.append(f"- {name} / {cell.task}: {cell.failed} of {cell.runs} runs failed; first: {cell.errors[0]}")
+            lines.append(f"- {name} / {cell.task}: {cell.failed} of {cell.runs} runs failed")
+            lines += [f"  - {error.splitlines()[0][:300]}" for error in cell.errors]
         lines.append("")
     return "\n".join(lines).rstrip() + "\n"
+
+
+def _failed_text(row: AgentRow, tasks: Sequence[str]) -> str:
+    runs = sum(row.cells[t].runs for t in tasks)
+    return f"{sum(row.cells[t].failed for t in tasks)} of {runs}" if runs else "–"
+
+
+def _fit_budget_text(row: AgentRow) -> str:
+    budgets = sorted({cell.fit_budget for cell in row.cells.values() if cell.fit_budget is not None})
+    return ", ".join(map(str, budgets)) or "–"
 
 
 def _fallbacks_text(row: AgentRow, tasks: Sequence[str]) -> str:

@@ -21,10 +21,11 @@ from typing import Any
 
 import numpy as np
 
+import phyplan_envs
 from phyplan_envs.files import atomic_write
 
 #: Bump when the layout of a result file changes.
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2  # 2: the preset and the agent's configuration (and its hash); the test seed
 SPLITS = ("dev", "test")
 DEFAULT_ROOT = Path("results")
 
@@ -34,6 +35,14 @@ def unit_path(root: str | os.PathLike, split: str, agent: str, task: str, seed: 
     if split not in SPLITS:
         raise ValueError(f"split must be one of {SPLITS}, got {split!r}")
     return Path(root) / split / agent / task / f"seed{seed}.json"
+
+
+def setting_root(root: str | os.PathLike, setting: str) -> Path:
+    """The results folder of one env setting: ``root`` itself for the ideal setting (where results
+    always were), ``root/<setting>`` for another, so that the settings' results are kept apart."""
+    if setting not in phyplan_envs.SETTING_NAMES:
+        raise ValueError(f"setting must be one of {phyplan_envs.SETTING_NAMES}, got {setting!r}")
+    return Path(root) if setting == "ideal" else Path(root) / setting
 
 
 def agents_with_results(root: str | os.PathLike, split: str) -> list[str]:
@@ -81,18 +90,24 @@ def remove_unit(unit_file: Path) -> None:
 
 
 # --- reading the metrics of a context record -------------------------------------------------------
-def regret_curve(context: dict, budget: int) -> list[float | None]:
+#: The regret of a context before any trial (no reward yet): what a context that failed before its
+#: first trial counts at.
+NO_TRIAL_REGRET = 1.0
+
+
+def regret_curve(context: dict, budget: int) -> list[float]:
     """Best-so-far regret after 1..budget trials (``1 - max_{j<=t} R_j``).
 
-    A context that succeeded early keeps its regret for the trials it did not need; a failed
-    context has ``None`` where it has no trial.
+    A context that ended early (a success, or a failure) keeps its regret so far for the trials it
+    did not play: a failed context counts, at the regret it had reached (:data:`NO_TRIAL_REGRET`
+    if it played no trial), so an agent that crashes on hard contexts is not flattered.
     """
-    curve: list[float | None] = []
+    curve: list[float] = []
     best = -math.inf
     for trial in context["trials"]:
         best = max(best, trial["reward"])
         curve.append(1.0 - best)
-    filler = curve[-1] if context["status"] == "ok" and curve else None
+    filler = curve[-1] if curve else NO_TRIAL_REGRET
     return (curve + [filler] * budget)[:budget]
 
 

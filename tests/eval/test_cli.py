@@ -77,7 +77,8 @@ def test_base_install_leaderboard_skips_plots_and_tests_in_one_line_each(tmp_pat
                    "--contexts", "2", "--results", str(tmp_path), blocked=("matplotlib", "scipy"))
     assert done.returncode == 0 and "Traceback" not in done.stderr
     assert done.stderr.strip() == "matplotlib is not installed: plots skipped (pip install 'phyplan[agents]' adds it)"
-    assert sorted(path.name for path in (tmp_path / "leaderboard").iterdir()) == ["leaderboard.csv", "leaderboard.md"]
+    assert sorted(path.name for path in (tmp_path / "leaderboard").iterdir()) == ["leaderboard.csv", "leaderboard.md",
+                                                                                       "summary.md"]
     assert "scipy is not installed, so no tests" in (tmp_path / "leaderboard" / "leaderboard.md").read_text()
 
 
@@ -106,7 +107,8 @@ def test_summaries_of_a_failed_unit_and_of_a_one_context_unit(tmp_path):
                       results_root=str(tmp_path))
     run_unit(failed)
     text = evaluate.unit_summary(failed)
-    assert "every context failed (1/1)" in text and "no endpoint answered" in text and "regret" not in text
+    assert "every context failed (1/1)" in text and "no endpoint answered" in text
+    assert "counted at regret 1.000" in text and "success" not in text
     single = UnitSpec(agent="mid", entry_point=MidRange, task="Launch", contexts=1, trials=1,
                       results_root=str(tmp_path))
     run_unit(single)

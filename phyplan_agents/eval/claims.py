@@ -1,0 +1,81 @@
+"""The paper's headline claims, computed from our leaderboard rows (one setting at a time).
+
+The paper (section 7, Fig. 9) says PhyPlan's regret is 45 % lower than that of the best
+control-only baseline (DQN), that against MBPO it is 3x faster with 70 % lower regret, and
+reports success rates. :func:`headline_claims` computes the same comparisons from our rows, over
+the tasks every compared agent has results on: regret is the mean over tasks of the regret after
+the budget, reasoning time the mean over tasks of the cumulative reasoning time per context.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Sequence
+
+from phyplan_agents.eval.aggregate import AgentRow
+
+#: The paper's figures for each claim (Fig. 9 and its text).
+PAPER_CLAIMS = {"regret_vs_best_control_only": ("DQN", 0.45), "regret_vs_mbpo": 0.70, "speedup_vs_mbpo": 3.0}
+
+
+@dataclasses.dataclass(frozen=True)
+class Claim:
+    """One comparison: what it says, our figure, the paper's, and the agents it compared."""
+
+    name: str
+    text: str  # e.g. "PhyPlan's regret is 41 % lower than dqn's (0.21 vs 0.36)"
+    ours: float  # nan when it cannot be computed (then ``text`` says why)
+    paper: float | None
+
+
+def _find(rows: Sequence[AgentRow], paper_name: str, tasks: Sequence[str]) -> AgentRow | None:
+    """The row standing for the paper's ``paper_name`` (registered under any name), if it has every task."""
+    found = [row for row in rows if row.paper_name == paper_name and row.status == "ok" and row.complete(tasks)]
+    return found[0] if found else None
+
+
+def _lower(ours: float, theirs: float) -> float:
+    return 1.0 - ours / theirs if theirs > 0 else math.nan
+
+
+def headline_claims(rows: Sequence[AgentRow], tasks: Sequence[str]) -> list[Claim]:
+    """The paper's headline comparisons recomputed from ``rows`` (one split and setting)."""
+    phyplan = _find(rows, "PhyPlan", tasks)
+    mbpo = _find(rows, "MBPO", tasks)
+    control_only = [row for row in rows if row.status == "ok" and row.tools == "reference" and row.complete(tasks)]
+    best = min(control_only, key=lambda row: row.mean_regret(tasks)[0]) if control_only else None
+    missing = "needs results on every task for " + "{}"
+    paper_best, paper_reduction = PAPER_CLAIMS["regret_vs_best_control_only"]
+    claims = []
+    if phyplan is None or best is None:
+        claims.append(Claim("regret_vs_best_control_only",
+                            missing.format("PhyPlan and a control-only baseline"), math.nan, paper_reduction))
+    else:
+        ours, theirs = phyplan.mean_regret(tasks)[0], best.mean_regret(tasks)[0]
+        reduction = _lower(ours, theirs)
+        claims.append(Claim("regret_vs_best_control_only",
+                            f"{phyplan.name}'s regret is {100 * reduction:.0f} % lower than that of the best "
+                            f"control-only baseline, {best.name} ({ours:.2f} vs {theirs:.2f}; the paper: "
+                            f"{100 * paper_reduction:.0f} % lower than {paper_best})", reduction, paper_reduction))
+    if phyplan is None or mbpo is None:
+        claims.append(Claim("regret_vs_mbpo", missing.format("PhyPlan and MBPO"), math.nan,
+                            PAPER_CLAIMS["regret_vs_mbpo"]))
+        claims.append(Claim("speedup_vs_mbpo", missing.format("PhyPlan and MBPO"), math.nan,
+                            PAPER_CLAIMS["speedup_vs_mbpo"]))
+    else:
+        ours, theirs = phyplan.mean_regret(tasks)[0], mbpo.mean_regret(tasks)[0]
+        reduction = _lower(ours, theirs)
+        claims.append(Claim("regret_vs_mbpo", f"{phyplan.name}'s regret is {100 * reduction:.0f} % lower than "
+                            f"{mbpo.name}'s ({ours:.2f} vs {theirs:.2f}; the paper: 70 % lower)", reduction,
+                            PAPER_CLAIMS["regret_vs_mbpo"]))
+        ours_s, theirs_s = phyplan.mean_reasoning_s(tasks), mbpo.mean_reasoning_s(tasks)
+        speedup = theirs_s / ours_s if ours_s > 0 else math.nan
+        claims.append(Claim("speedup_vs_mbpo", f"{phyplan.name} reasons {speedup:.2g}x as fast as {mbpo.name} "
+                            f"({ours_s:.3g} s vs {theirs_s:.3g} s of reasoning per context; the paper: 3x faster)",
+                            speedup, PAPER_CLAIMS["speedup_vs_mbpo"]))
+    for row in (phyplan, best, mbpo):
+        if row is not None and not any(claim.name == f"success_{row.name}" for claim in claims):
+            success = row.mean_success(tasks)
+            claims.append(Claim(f"success_{row.name}", f"{row.name} reaches the goal in {100 * success:.0f} % of "
+                                "contexts (mean over tasks)", success, None))
+    return claims

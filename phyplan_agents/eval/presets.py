@@ -1,0 +1,78 @@
+"""The leaderboard's presets: ``quick`` (a few minutes, the README's main job) and ``paper`` (Table 1's protocol).
+
+A preset fixes what ``phyplan-leaderboard`` runs and where its results go; ``--contexts``,
+``--seeds``, ``--fit-budget``, ``--setting`` and ``--test-seed`` override its fields, and every
+result file records the preset it was run under (:meth:`Preset.record`).
+"""
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+from typing import Any
+
+import phyplan_envs
+from phyplan_agents.eval import results
+from phyplan_agents.eval.harness import CONTEXT_SEED
+
+#: Where the paper preset's results are committed (``results/`` is not in git).
+COMMITTED_ROOT = Path("leaderboard_results")
+
+
+@dataclasses.dataclass(frozen=True)
+class Preset:
+    """One protocol of the leaderboard.
+
+    :param name: the ``--preset`` value.
+    :param contexts: contexts per task (0..contexts-1 of the split).
+    :param seeds: evaluation seeds.
+    :param settings: the env settings run, each tabulated apart.
+    :param fit_budget: real trials each training agent's ``fit`` may spend; None: the agent's registered budget.
+    :param test_seed: the seed of the test split's context stream (the dev split's is always
+        :data:`CONTEXT_SEED`); a fresh one gives contexts no one has looked at.
+    :param results_root: the results folder.
+    :param summary: one line for ``--help``.
+    :param overridden: the fields the command line changed (set by the leaderboard, recorded with it).
+    """
+
+    name: str
+    contexts: int
+    seeds: tuple[int, ...]
+    settings: tuple[str, ...]
+    fit_budget: int | None
+    test_seed: int
+    results_root: str
+    summary: str
+    overridden: tuple[str, ...] = ()
+
+    def __post_init__(self):
+        unknown = [setting for setting in self.settings if setting not in phyplan_envs.SETTING_NAMES]
+        if unknown or not self.settings:
+            raise ValueError(f"preset {self.name!r}: settings must be some of {phyplan_envs.SETTING_NAMES}, "
+                             f"got {self.settings!r}")
+
+    def record(self) -> dict[str, Any]:
+        """The preset as a result file records it."""
+        return {**dataclasses.asdict(self), "seeds": list(self.seeds), "settings": list(self.settings),
+                "overridden": list(self.overridden)}
+
+
+PRESETS: dict[str, Preset] = {preset.name: preset for preset in (
+    Preset("quick", contexts=5, seeds=(0,), settings=("ideal",), fit_budget=None, test_seed=CONTEXT_SEED,
+           results_root=str(results.DEFAULT_ROOT),
+           summary="5 test contexts per task, seed 0, the ideal setting, the registered (reduced) fit budgets: "
+                   "a few minutes"),
+    # The paper's protocol (section 7): 1000 real samples for the learning baselines (their 1000
+    # candidate actions per trial are their configs' default), 5 trials per context, both settings.
+    Preset("paper", contexts=30, seeds=(0,), settings=tuple(phyplan_envs.SETTING_NAMES), fit_budget=1000,
+           test_seed=CONTEXT_SEED, results_root=str(COMMITTED_ROOT),
+           summary="the paper's protocol: 30 test contexts per task, 1000 real samples per fit, both settings, "
+                   "results committed in leaderboard_results/"),
+)}
+DEFAULT_PRESET = "quick"
+
+
+def get_preset(name: str) -> Preset:
+    """The preset ``name``; raises ``ValueError`` naming the presets for an unknown one."""
+    if name not in PRESETS:
+        raise ValueError(f"unknown preset {name!r}; presets are {list(PRESETS)}")
+    return PRESETS[name]

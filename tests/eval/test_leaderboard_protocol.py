@@ -1,0 +1,239 @@
+"""The evaluation protocol: presets, configuration hashes, the test seed, failed contexts counted,
+the paper's claims recomputed, the README's table from result files, and the Fig. 11 command."""
+import argparse
+import csv
+import dataclasses
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from phyplan_agents import UnitSpec, get_agent, run_unit
+from phyplan_agents.eval import adaptation, aggregate, claims, configuration, leaderboard, report, results
+from phyplan_agents.eval.cli import add_run_arguments, parse_tasks
+from phyplan_agents.eval.harness import CONTEXT_SEED, context_goal
+from phyplan_agents.eval.presets import COMMITTED_ROOT, PRESETS
+from phyplan_agents.eval.registry import AgentSpec, registered_agents
+from tests.eval.synthetic_results import context, write_unit
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def parse(*argv: str) -> argparse.Namespace:
+    """The leaderboard's options as its ``main`` parses them (preset fields left unset)."""
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--preset", default="quick")
+    add_run_arguments(parser, contexts=5)
+    parser.set_defaults(**dict.fromkeys(leaderboard.PRESET_OPTIONS), setting=None)
+    return parser.parse_args(argv)
+
+
+# --- presets -------------------------------------------------------------------------------------------
+def test_the_paper_preset_is_the_papers_protocol():
+    paper = PRESETS["paper"]
+    assert paper.fit_budget == 1000 and paper.contexts >= 30 and set(paper.settings) == {"ideal", "realistic"}
+    assert paper.results_root == str(COMMITTED_ROOT)
+    assert not (REPO / ".gitignore").exists() or "leaderboard_results" not in (REPO / ".gitignore").read_text()
+    quick = PRESETS["quick"]
+    assert quick.settings == ("ideal",) and quick.fit_budget is None and quick.results_root == "results"
+
+
+def test_options_override_a_preset_and_the_overrides_are_recorded():
+    args = parse("--preset", "paper")
+    preset, settings = leaderboard.apply_preset(args)
+    assert (args.contexts, args.seeds, args.fit_budget, args.results) == (30, (0,), 1000, "leaderboard_results")
+    assert settings == ("ideal", "realistic") and preset.overridden == ()
+    args = parse("--preset", "paper", "--contexts", "3", "--setting", "realistic", "--fit-budget", "50",
+                 "--test-seed", "7")
+    preset, settings = leaderboard.apply_preset(args)
+    assert (args.contexts, args.fit_budget, args.test_seed, settings) == (3, 50, 7, ("realistic",))
+    assert preset.overridden == ("contexts", "fit_budget", "settings", "test_seed")
+    assert preset.record()["settings"] == ["realistic"] and preset.record()["name"] == "paper"
+
+
+def test_a_leaderboard_run_records_its_preset_and_every_agents_configuration(tmp_path):
+    code = leaderboard.main(["--agents", "random", "--tasks", "Launch", "--contexts", "2", "--trials", "1",
+                             "--results", str(tmp_path), "--no-progress"])
+    assert code == 0
+    data = json.loads((tmp_path / "test" / "random" / "Launch" / "seed0.json").read_text())
+    assert data["preset"]["name"] == "quick" and data["preset"]["overridden"] == ["contexts", "results_root"]
+    recorded = data["configuration"]
+    assert recorded["spec"]["name"] == "random" and recorded["spec"]["entry_point"] == get_agent("random").entry_point
+    assert recorded["config"] is None  # the random agent has no config dataclass
+    assert recorded["hash"] == configuration.configuration_hash(get_agent("random").entry_point, None, 0)
+    summary = (tmp_path / "leaderboard" / "summary.md").read_text()
+    assert summary.startswith("| agent | tools | Launch | mean |") and "| random |" in summary
+
+
+# --- configuration hashes ----------------------------------------------------------------------------------
+@dataclasses.dataclass(frozen=True)
+class Search:
+    depth: int = 20
+
+
+@dataclasses.dataclass(frozen=True)
+class Config:
+    search: Search = Search()
+    beta: float = 0.5
+    cache_dir: str = "/tmp/somewhere"
+    api_key: str = "sk-secret"
+
+
+class Configured:
+    config = Config()
+
+
+def test_the_configuration_hash_is_stable_and_sees_what_changes_behaviour():
+    config = configuration.agent_config(Configured())
+    assert config == {"search": {"depth": 20}, "beta": 0.5, "cache_dir": "/tmp/somewhere", "api_key": "<set>"}
+    base = configuration.configuration_hash("m:A", config, 1000)
+    assert base == configuration.configuration_hash("m:A", json.loads(json.dumps(config)), 1000)  # after a file
+    assert len(base) == configuration.HASH_LENGTH
+    assert base != configuration.configuration_hash("m:A", config, 200)  # the fit budget counts
+    assert base != configuration.configuration_hash("m:A", {**config, "search": {"depth": 21}}, 1000)
+    assert base != configuration.configuration_hash("m:B", config, 1000)
+    assert base == configuration.configuration_hash("m:A", {**config, "cache_dir": "/elsewhere"}, 1000)  # a location
+    assert configuration.agent_config(object()) is None
+
+
+def test_the_leaderboard_refuses_one_agent_with_two_configuration_hashes(tmp_path, capsys):
+    first = write_unit(tmp_path, "dqn", "Launch", [context(0, [0.5])], config_hash="1111")
+    second = write_unit(tmp_path, "dqn", "Bounce", [context(0, [0.5])], config_hash="2222")
+    spec = AgentSpec("dqn", "m:A", "a test agent")
+    with pytest.raises(configuration.ConfigurationMismatch) as error:
+        aggregate.collect(tmp_path, "test", [spec], ["Launch", "Bounce"], [0], 1, paper_only_rows=False)
+    assert all(text in str(error.value) for text in ("1111", "2222", str(first), str(second)))
+    code = leaderboard.main(["--collect", "--agents", "dqn", "--tasks", "Launch", "Bounce", "--contexts", "1",
+                             "--results", str(tmp_path)])
+    assert code == 2 and "1111" in capsys.readouterr().err  # no table, and a one-line reason
+    write_unit(tmp_path, "dqn", "Bounce", [context(0, [0.5])], config_hash="1111")
+    rows = aggregate.collect(tmp_path, "test", [spec], ["Launch", "Bounce"], [0], 1, paper_only_rows=False)
+    assert rows[0].cells["Bounce"].configuration_hashes == {"1111"}
+
+
+def test_a_resumed_unit_refuses_an_agent_whose_configuration_changed(tmp_path):
+    unit = UnitSpec(agent="random", entry_point="baselines.random_agent:RandomAgent", task="Launch", contexts=1,
+                    trials=1, results_root=str(tmp_path))
+    data = json.loads(run_unit(unit).read_text())
+    assert data["configuration"]["hash"] == unit.configuration(None)["hash"]
+    data["configuration"]["hash"] = "0123456789ab"  # as if it had been built with another config
+    unit.path.write_text(json.dumps(data))
+    with pytest.raises(configuration.ConfigurationMismatch, match="0123456789ab"):
+        run_unit(dataclasses.replace(unit, contexts=2))
+
+
+# --- the test seed -------------------------------------------------------------------------------------------
+def test_a_fresh_test_seed_draws_new_test_contexts_and_never_changes_dev():
+    assert not (context_goal("Launch", "test", 0, 7) == context_goal("Launch", "test", 0)).all()
+    fresh = UnitSpec(agent="a", entry_point="m:A", task="Launch", split="test", test_seed=7)
+    dev = UnitSpec(agent="a", entry_point="m:A", task="Launch", split="dev", test_seed=7)
+    assert fresh.header()["context_seed"] == 7 and dev.header()["context_seed"] == CONTEXT_SEED
+    assert (dev.context_goal(3) == context_goal("Launch", "dev", 3)).all()
+
+
+def test_results_of_two_test_seeds_cannot_share_a_table(tmp_path):
+    write_unit(tmp_path, "random", "Launch", [context(0, [0.5])], context_seed=CONTEXT_SEED)
+    write_unit(tmp_path, "random-tools", "Launch", [context(0, [0.5])], context_seed=7)
+    specs = [AgentSpec("random", "m:A", "a"), AgentSpec("random-tools", "m:B", "b")]
+    with pytest.raises(ValueError, match="context seed 2026 .* and 7"):
+        aggregate.collect(tmp_path, "test", specs, ["Launch"], [0], 1, paper_only_rows=False)
+
+
+# --- honest aggregation ------------------------------------------------------------------------------------------
+def test_failed_contexts_count_at_their_regret_so_far_and_are_listed(tmp_path):
+    contexts = [context(0, [0.9]), context(1, [0.2, 0.6], status="failed"), context(2, [], status="failed")]
+    write_unit(tmp_path, "dqn", "Launch", contexts)
+    [row] = aggregate.collect(tmp_path, "test", [AgentSpec("dqn", "m:A", "a")], ["Launch"], [0], 3,
+                              paper_only_rows=False)
+    cell = row.cells["Launch"]
+    assert cell.regret_by_context == pytest.approx({0: 0.1, 1: 0.4, 2: results.NO_TRIAL_REGRET})
+    assert cell.regret_mean == pytest.approx((0.1 + 0.4 + 1.0) / 3) and cell.failed == 2
+    assert cell.success_rate == pytest.approx(1 / 3)
+    assert list(cell.regret_curve) == pytest.approx([(0.1 + 0.8 + 1.0) / 3] + [(0.1 + 0.4 + 1.0) / 3] * 4)
+    text = report.render_markdown([row], ["Launch"], "test", 3, [0], "test")
+    line = next(line for line in text.splitlines() if line.startswith("| dqn | reference |"))
+    assert "(2/3 failed)" in line and "| 2 of 3 |" in line  # marked in the cell, counted in a column
+    listed = text.split("## Failed contexts")[1]
+    assert "context 1 (seed 0, regret 0.40)" in listed and "context 2 (seed 0, regret 1.00)" in listed
+
+
+# --- the paper's claims -------------------------------------------------------------------------------------------
+def claim_rows(tmp_path: Path) -> list[aggregate.AgentRow]:
+    """PhyPlan (regret 0.2, 0.1 s per trial), DQN (0.4), PPO (0.5), MBPO (0.8, 0.3 s per trial) on one task."""
+    for name, paper_name, reward, seconds, tools in [("phyplan", "PhyPlan", 0.8, 0.1, True),
+                                                     ("dqn", "DQN", 0.6, 0.01, False), ("ppo", "PPO", 0.5, 0.01, False),
+                                                     ("mbpo", "MBPO", 0.2, 0.3, False)]:
+        write_unit(tmp_path, name, "Bounce", [context(i, [reward] * 5, seconds=seconds) for i in range(2)],
+                   paper_name=paper_name, chooses_tools=tools)
+    specs = [AgentSpec(name, f"m:{name}", name, paper_name=paper)
+             for name, paper in [("phyplan", "PhyPlan"), ("dqn", "DQN"), ("ppo", "PPO"), ("mbpo", "MBPO")]]
+    return aggregate.collect(tmp_path, "test", specs, ["Bounce"], [0], 2, paper_only_rows=False)
+
+
+def test_the_headline_claims_are_computed_from_the_rows(tmp_path):
+    found = {claim.name: claim for claim in claims.headline_claims(claim_rows(tmp_path), ["Bounce"])}
+    assert found["regret_vs_best_control_only"].ours == pytest.approx(1 - 0.2 / 0.4)  # dqn is the best control-only
+    assert "dqn" in found["regret_vs_best_control_only"].text and found["regret_vs_best_control_only"].paper == 0.45
+    assert found["regret_vs_mbpo"].ours == pytest.approx(1 - 0.2 / 0.8)
+    assert found["speedup_vs_mbpo"].ours == pytest.approx(3.0)  # 5 x 0.3 s against 5 x 0.1 s per context
+    assert found["success_phyplan"].ours == 0 and "success_dqn" in found and "success_mbpo" in found
+
+
+def test_missing_agents_make_a_claim_say_what_it_needs(tmp_path):
+    rows = [row for row in claim_rows(tmp_path) if row.name != "mbpo"]
+    found = {claim.name: claim for claim in claims.headline_claims(rows, ["Bounce"])}
+    assert math.isnan(found["regret_vs_mbpo"].ours) and "needs results" in found["regret_vs_mbpo"].text
+    text = report.render_markdown(rows, ["Bounce"], "test", 2, [0], "test")
+    assert "## The paper's headline claims, recomputed" in text and "50 % lower than that of the best" in text
+
+
+# --- committed results and the README --------------------------------------------------------------------------
+def test_the_readme_block_is_what_the_result_files_give(tmp_path):
+    rows = claim_rows(tmp_path)
+    summary = leaderboard.summary_markdown({"ideal": rows, "realistic": rows}, ["Bounce"])
+    readme = f"# title\n\ntext\n{leaderboard.README_BEGIN}\nstale table\n{leaderboard.README_END}\nmore\n"
+    updated = leaderboard.replace_readme_block(readme, summary)
+    assert leaderboard.readme_block(updated) == summary and updated.endswith(f"{leaderboard.README_END}\nmore\n")
+    assert "| setting |" in summary.splitlines()[0] and "Headline claims, realistic setting:" in summary
+    # The CLI writes the same from the files alone.
+    readme_path = tmp_path / "README.md"
+    readme_path.write_text(readme)
+    names = ["phyplan", "dqn", "ppo", "mbpo"]
+    code = leaderboard.main(["--collect", "--agents", *names, "--tasks", "Bounce", "--contexts", "2", "--setting",
+                             "ideal", "--results", str(tmp_path), "--out", str(tmp_path / "out"),
+                             "--readme", str(readme_path)])
+    assert code == 0
+    expected = leaderboard.summary_markdown(
+        {"ideal": aggregate.collect(tmp_path, "test", [get_agent(name) for name in names], ["Bounce"], [0], 2,
+                                    paper_only_rows=False)}, ["Bounce"])
+    assert leaderboard.readme_block(readme_path.read_text()) == expected == (tmp_path / "out" / "summary.md").read_text()
+    with pytest.raises(ValueError, match="must hold the lines"):
+        leaderboard.replace_readme_block("no markers", summary)
+
+
+def test_the_readme_table_equals_the_committed_results():
+    readme = (REPO / "README.md").read_text()
+    committed = REPO / COMMITTED_ROOT
+    if leaderboard.README_BEGIN not in readme or not any(committed.glob("**/seed*.json")):
+        pytest.skip("no committed results yet (leaderboard_results/): nothing to compare the README with")
+    preset = PRESETS["paper"]
+    agents = registered_agents()
+    tasks = parse_tasks(["all"])
+    rows = {setting: aggregate.collect(results.setting_root(committed, setting), "test", agents, tasks, preset.seeds,
+                                       preset.contexts, unregistered=True) for setting in preset.settings}
+    assert leaderboard.readme_block(readme) == leaderboard.summary_markdown(rows, tasks)
+
+
+# --- Fig. 11 -------------------------------------------------------------------------------------------------------
+def test_the_adaptation_command_runs_any_agents_on_one_context(tmp_path):
+    code = adaptation.main(["--agents", "random", "random-tools", "--task", "Launch", "--trials", "3",
+                            "--setting", "ideal", "--results", str(tmp_path)])
+    assert code == 0
+    with open(tmp_path / "adaptation.csv") as file:
+        rows = list(csv.DictReader(file))
+    assert [(row["agent"], row["trial"]) for row in rows] == [(a, str(t)) for a in ("random", "random-tools")
+                                                              for t in (1, 2, 3)]
+    assert (tmp_path / "adaptation.png").read_bytes()[:4] == b"\x89PNG"
+    unit = adaptation.units(["random"], "Launch", ["ideal"], 3, 0, "test", str(tmp_path))[0]
+    assert json.loads(unit.path.read_text())["header"]["trials"] == 3
