@@ -19,6 +19,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import os
 import re
 from collections.abc import Mapping
 from typing import Any
@@ -31,7 +32,8 @@ HASH_LENGTH = 12
 
 
 def _json_ready(value: Any) -> Any:
-    """``value`` with tuples as lists, numpy scalars as numbers, and anything else exotic as its repr."""
+    """``value`` with tuples as lists, paths as text, numpy scalars as numbers, callables as
+    ``module:name`` and anything else exotic as its repr."""
     if dataclasses.is_dataclass(value) and not isinstance(value, type):
         return _json_ready(dataclasses.asdict(value))
     if isinstance(value, Mapping):
@@ -40,6 +42,8 @@ def _json_ready(value: Any) -> Any:
         return [_json_ready(item) for item in value]
     if value is None or isinstance(value, (bool, int, float, str)):
         return value
+    if isinstance(value, os.PathLike):
+        return os.fspath(value)
     if hasattr(value, "item"):  # a numpy scalar
         return value.item()
     if callable(value):

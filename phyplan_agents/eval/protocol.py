@@ -62,7 +62,9 @@ class Agent(abc.ABC):
     Subclasses set :attr:`capabilities` and implement :meth:`reset` and :meth:`act`; they may
     override :meth:`observe` (feedback after each trial) and, when ``capabilities.trains``,
     :meth:`fit`. An agent with a proxy simulator adds the number of proxy calls it makes to
-    :attr:`proxy_calls`; the harness records how many each trial cost.
+    :attr:`proxy_calls`; the harness records how many each trial cost. An agent that keeps its
+    hyperparameters in a dataclass attribute ``config`` has it recorded in each result file, and
+    hashed (:mod:`phyplan_agents.eval.configuration`).
     """
 
     capabilities: ClassVar[AgentCapabilities]

@@ -140,7 +140,7 @@ def test_success_stops_the_context_early_and_keeps_its_regret(tmp_path, monkeypa
     env.reset(options={"goal": (2.0, 2.0)})  # out of the way: the ball flies freely
     _, _, _, _, info = env.step(controls.action(0.5 * (controls.low + controls.high)))
     landing = info["outcome"]
-    monkeypatch.setattr(harness, "context_goal", lambda task, split, index: landing.copy())
+    monkeypatch.setattr(harness, "context_goal", lambda task, split, index, seed: landing.copy())
     data = results.read_json(run_unit(unit(tmp_path, MidRangeAgent, contexts=1)))
     context = data["contexts"][0]
     assert len(context["trials"]) == 1 and context["trials"][0]["success"]
