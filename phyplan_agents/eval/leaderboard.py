@@ -4,8 +4,9 @@ A preset (:mod:`phyplan_agents.eval.presets`) fixes the protocol: ``quick`` (the
 minutes) or ``paper`` (Table 1's: 30 test contexts per task, 1000 real samples per fit, both
 settings, results in the committed ``leaderboard_results/``). ``--contexts``, ``--seeds``,
 ``--fit-budget``, ``--setting`` and ``--test-seed`` override it. Each setting is tabulated apart,
-in the output folder (default ``<results>/leaderboard/``; with several settings, one subfolder
-each):
+in its results folder's ``leaderboard/`` (``<results>/leaderboard/`` for the ideal setting,
+``<results>/realistic/leaderboard/`` for the realistic one), or in ``--out`` (one subfolder per
+setting when there are several):
 
 - ``leaderboard.md``: the paper's Table 1 layout (regret after the budget, mean +- SE over
   contexts, the paper's figure in brackets, failed runs counted), the paper's headline claims
@@ -15,7 +16,8 @@ each):
 - ``regret_vs_trial.png``: best-so-far regret after each trial, per task;
 - ``regret_vs_time.png``: regret against cumulative reasoning time, averaged over tasks (paper Fig. 9).
 
-``summary.md`` in the output folder holds the table of every setting and the claims: what the
+``summary.md`` (in ``--out``, else beside the first setting's tables) holds the table of every
+setting and the claims: what the
 README shows (``--readme README.md`` rewrites the README's block from it). ``--collect`` only
 reads results already on disk.
 """
@@ -117,6 +119,14 @@ def readme_block(readme: str) -> str:
     return readme.split(README_BEGIN + "\n", 1)[1].split(README_END, 1)[0]
 
 
+def _out_folder(args: argparse.Namespace, setting: str, several: bool) -> Path:
+    """Where one setting's tables go: ``--out`` (a subfolder per setting when there are several),
+    else the setting's results folder's ``leaderboard/``."""
+    if args.out:
+        return Path(args.out) / setting if several else Path(args.out)
+    return results.setting_root(args.results, setting) / "leaderboard"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """``phyplan-leaderboard`` (and ``python -m phyplan_agents.eval.leaderboard``); returns the exit status."""
     parser = argparse.ArgumentParser(prog="phyplan-leaderboard", description=DESCRIPTION, epilog=EXAMPLES,
@@ -150,7 +160,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     errors = [] if executor is None else run_units(args, units, executor)
     everything = args.agents is None
     command = " ".join(["phyplan-leaderboard", *(sys.argv[1:] if argv is None else argv)])
-    out = Path(args.out) if args.out else Path(args.results) / "leaderboard"
     rows_by_setting = {}
     for setting in settings:
         try:
@@ -160,13 +169,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         except ValueError as error:  # results of two configurations or context streams: no table
             print(f"phyplan-leaderboard: {setting} setting: {error}", file=sys.stderr)
             return 2
-        folder = out if len(settings) == 1 else out / setting
+        folder = _out_folder(args, setting, len(settings) > 1)
         for path in write_leaderboard(folder, rows, tasks, args.split, args.contexts, args.seeds, command, setting,
                                       preset.name):
             print(f"wrote {path}")
     summary = summary_markdown(rows_by_setting, tasks)
-    (out / "summary.md").write_text(summary)
-    print(f"wrote {out / 'summary.md'}")
+    summary_path = (Path(args.out) if args.out else _out_folder(args, settings[0], False)) / "summary.md"
+    summary_path.write_text(summary)
+    print(f"wrote {summary_path}")
     if args.readme:
         readme = Path(args.readme)
         readme.write_text(replace_readme_block(readme.read_text(), summary))
