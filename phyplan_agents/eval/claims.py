@@ -44,12 +44,12 @@ def headline_claims(rows: Sequence[AgentRow], tasks: Sequence[str]) -> list[Clai
     mbpo = _find(rows, "MBPO", tasks)
     control_only = [row for row in rows if row.status == "ok" and row.tools == "reference" and row.complete(tasks)]
     best = min(control_only, key=lambda row: row.mean_regret(tasks)[0]) if control_only else None
-    missing = "needs results on every task for " + "{}"
+    missing = "{}: needs results on every task for {}"
     paper_best, paper_reduction = PAPER_CLAIMS["regret_vs_best_control_only"]
     claims = []
     if phyplan is None or best is None:
         claims.append(Claim("regret_vs_best_control_only",
-                            missing.format("PhyPlan and a control-only baseline"), math.nan, paper_reduction))
+                            missing.format("regret against the best control-only baseline", "PhyPlan and a control-only baseline"), math.nan, paper_reduction))
     else:
         ours, theirs = phyplan.mean_regret(tasks)[0], best.mean_regret(tasks)[0]
         reduction = _lower(ours, theirs)
@@ -58,10 +58,10 @@ def headline_claims(rows: Sequence[AgentRow], tasks: Sequence[str]) -> list[Clai
                             f"control-only baseline, {best.name} ({ours:.2f} vs {theirs:.2f}; the paper: "
                             f"{100 * paper_reduction:.0f} % lower than {paper_best})", reduction, paper_reduction))
     if phyplan is None or mbpo is None:
-        claims.append(Claim("regret_vs_mbpo", missing.format("PhyPlan and MBPO"), math.nan,
+        claims.append(Claim("regret_vs_mbpo", missing.format("regret against MBPO", "PhyPlan and MBPO"), math.nan,
                             PAPER_CLAIMS["regret_vs_mbpo"]))
-        claims.append(Claim("speedup_vs_mbpo", missing.format("PhyPlan and MBPO"), math.nan,
-                            PAPER_CLAIMS["speedup_vs_mbpo"]))
+        claims.append(Claim("speedup_vs_mbpo", missing.format("reasoning time against MBPO", "PhyPlan and MBPO"),
+                            math.nan, PAPER_CLAIMS["speedup_vs_mbpo"]))
     else:
         ours, theirs = phyplan.mean_regret(tasks)[0], mbpo.mean_regret(tasks)[0]
         reduction = _lower(ours, theirs)

@@ -173,6 +173,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         for path in write_leaderboard(folder, rows, tasks, args.split, args.contexts, args.seeds, command, setting,
                                       preset.name):
             print(f"wrote {path}")
+    for setting, rows in rows_by_setting.items():
+        print(f"The paper's headline claims, {setting} setting:", *claims_lines(rows, tasks), sep="\n")
     summary = summary_markdown(rows_by_setting, tasks)
     summary_path = (Path(args.out) if args.out else _out_folder(args, settings[0], False)) / "summary.md"
     summary_path.write_text(summary)

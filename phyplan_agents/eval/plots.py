@@ -43,12 +43,13 @@ def plot_regret_vs_trial(path: Path, rows: Sequence[AgentRow], tasks: Sequence[s
 
 def plot_regret_vs_time(path: Path, rows: Sequence[AgentRow], tasks: Sequence[str]) -> None:
     """The paper's Fig. 9: regret after t trials against the cumulative reasoning time, both averaged
-    over the tasks (an agent is drawn when it has results on every task)."""
+    over the tasks (an agent is drawn when it has results, and a completed context to time, on
+    every task)."""
     plt = pyplot()
     figure, axis = plt.subplots(figsize=(5, 3.6))
     for row in rows:
         cells = [row.cells[task] for task in tasks]
-        if not all(cell.has_results for cell in cells):
+        if not (row.complete(tasks) and all(len(cell.cumulative_reasoning_s) for cell in cells)):
             continue
         time = np.mean([cell.cumulative_reasoning_s for cell in cells], axis=0)
         regret = np.mean([cell.regret_curve for cell in cells], axis=0)

@@ -189,7 +189,7 @@ def test_missing_agents_make_a_claim_say_what_it_needs(tmp_path):
 
 
 # --- committed results and the README --------------------------------------------------------------------------
-def test_the_readme_block_is_what_the_result_files_give(tmp_path):
+def test_the_readme_block_is_what_the_result_files_give(tmp_path, capsys):
     rows = claim_rows(tmp_path)
     summary = leaderboard.summary_markdown({"ideal": rows, "realistic": rows}, ["Bounce"])
     readme = f"# title\n\ntext\n{leaderboard.README_BEGIN}\nstale table\n{leaderboard.README_END}\nmore\n"
@@ -204,6 +204,8 @@ def test_the_readme_block_is_what_the_result_files_give(tmp_path):
                              "ideal", "--results", str(tmp_path), "--out", str(tmp_path / "out"),
                              "--readme", str(readme_path)])
     assert code == 0
+    printed = capsys.readouterr().out  # the claims are printed too
+    assert "headline claims, ideal setting:\n- phyplan's regret is 50 % lower than that of the best" in printed
     expected = leaderboard.summary_markdown(
         {"ideal": aggregate.collect(tmp_path, "test", [get_agent(name) for name in names], ["Bounce"], [0], 2,
                                     paper_only_rows=False)}, ["Bounce"])
@@ -237,3 +239,14 @@ def test_the_adaptation_command_runs_any_agents_on_one_context(tmp_path):
     assert (tmp_path / "adaptation.png").read_bytes()[:4] == b"\x89PNG"
     unit = adaptation.units(["random"], "Launch", ["ideal"], 3, 0, "test", str(tmp_path))[0]
     assert json.loads(unit.path.read_text())["header"]["trials"] == 3
+
+
+def test_the_plots_take_failed_contexts_and_an_agent_that_failed_everywhere(tmp_path):
+    write_unit(tmp_path, "dqn", "Launch", [context(0, [0.5, 0.7]), context(1, [0.2], status="failed")])
+    write_unit(tmp_path, "mbpo", "Launch", [context(0, [], status="failed")])  # nothing completed: nothing to time
+    specs = [AgentSpec("dqn", "m:A", "a"), AgentSpec("mbpo", "m:B", "b")]
+    rows = aggregate.collect(tmp_path, "test", specs, ["Launch"], [0], 2, paper_only_rows=False)
+    paths = leaderboard.write_leaderboard(tmp_path / "out", rows, ["Launch"], "test", 2, [0], "test")
+    assert [path.name for path in paths][2:] == ["regret_vs_trial.png", "regret_vs_time.png"]
+    assert all(path.stat().st_size > 10_000 for path in paths[2:])
+    assert "| mbpo | reference | 1.00 ± – (1/1 failed)" in paths[0].read_text()
