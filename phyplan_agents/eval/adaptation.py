@@ -97,7 +97,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help=f"real trials on the context (default: {PAPER_TRIALS}, as in the paper)")
     parser.add_argument("--seed", type=int, default=0, help="evaluation seed (default: 0)")
     parser.add_argument("--split", choices=results.SPLITS, default="test", help="context stream (default: test)")
-    parser.add_argument("--test-seed", type=int, default=CONTEXT_SEED, help=f"test stream seed (default: {CONTEXT_SEED})")
+    parser.add_argument("--test-seed", type=int, default=CONTEXT_SEED,
+                        help=f"the test split's context stream (default: {CONTEXT_SEED})")
     parser.add_argument("--trial-timeout", type=float, default=600.0,
                         help="seconds each reset/act/observe call may take (default: 600)")
     parser.add_argument("--results", default=str(DEFAULT_ROOT), help=f"results folder (default: {DEFAULT_ROOT})")

@@ -38,6 +38,11 @@ def _lower(ours: float, theirs: float) -> float:
     return 1.0 - ours / theirs if theirs > 0 else math.nan
 
 
+def _relative(reduction: float) -> str:
+    """A regret reduction in words: "41 % lower" or, when ours is worse, "20 % higher"."""
+    return f"{100 * abs(reduction):.0f} % {'lower' if reduction >= 0 else 'higher'}"
+
+
 def headline_claims(rows: Sequence[AgentRow], tasks: Sequence[str]) -> list[Claim]:
     """The paper's headline comparisons recomputed from ``rows`` (one split and setting)."""
     phyplan = _find(rows, "PhyPlan", tasks)
@@ -49,12 +54,13 @@ def headline_claims(rows: Sequence[AgentRow], tasks: Sequence[str]) -> list[Clai
     claims = []
     if phyplan is None or best is None:
         claims.append(Claim("regret_vs_best_control_only",
-                            missing.format("regret against the best control-only baseline", "PhyPlan and a control-only baseline"), math.nan, paper_reduction))
+                            missing.format("regret against the best control-only baseline",
+                                           "PhyPlan and a control-only baseline"), math.nan, paper_reduction))
     else:
         ours, theirs = phyplan.mean_regret(tasks)[0], best.mean_regret(tasks)[0]
         reduction = _lower(ours, theirs)
         claims.append(Claim("regret_vs_best_control_only",
-                            f"{phyplan.name}'s regret is {100 * reduction:.0f} % lower than that of the best "
+                            f"{phyplan.name}'s regret is {_relative(reduction)} than that of the best "
                             f"control-only baseline, {best.name} ({ours:.2f} vs {theirs:.2f}; the paper: "
                             f"{100 * paper_reduction:.0f} % lower than {paper_best})", reduction, paper_reduction))
     if phyplan is None or mbpo is None:
@@ -65,7 +71,7 @@ def headline_claims(rows: Sequence[AgentRow], tasks: Sequence[str]) -> list[Clai
     else:
         ours, theirs = phyplan.mean_regret(tasks)[0], mbpo.mean_regret(tasks)[0]
         reduction = _lower(ours, theirs)
-        claims.append(Claim("regret_vs_mbpo", f"{phyplan.name}'s regret is {100 * reduction:.0f} % lower than "
+        claims.append(Claim("regret_vs_mbpo", f"{phyplan.name}'s regret is {_relative(reduction)} than "
                             f"{mbpo.name}'s ({ours:.2f} vs {theirs:.2f}; the paper: 70 % lower)", reduction,
                             PAPER_CLAIMS["regret_vs_mbpo"]))
         ours_s, theirs_s = phyplan.mean_reasoning_s(tasks), mbpo.mean_reasoning_s(tasks)

@@ -382,8 +382,8 @@ def run_unit(unit: UnitSpec, force: bool = False, progress: bool = False) -> Pat
             stored.contexts[index] = _play_context(session, env, unit, index)
             results.write_json_atomic(results.context_file(path, index), stored.contexts[index])
             stored.capabilities = session.capabilities or stored.capabilities
-            results.write_json_atomic(partial / "agent.json", {"fits": session.fits, "capabilities": stored.capabilities,
-                                                               "configuration": session.configuration})
+            results.write_json_atomic(partial / "agent.json", {
+                "fits": session.fits, "capabilities": stored.capabilities, "configuration": session.configuration})
     finally:
         session.close()
         env.close()

@@ -209,7 +209,8 @@ def test_the_readme_block_is_what_the_result_files_give(tmp_path, capsys):
     expected = leaderboard.summary_markdown(
         {"ideal": aggregate.collect(tmp_path, "test", [get_agent(name) for name in names], ["Bounce"], [0], 2,
                                     paper_only_rows=False)}, ["Bounce"])
-    assert leaderboard.readme_block(readme_path.read_text()) == expected == (tmp_path / "out" / "summary.md").read_text()
+    assert leaderboard.readme_block(readme_path.read_text()) == expected
+    assert (tmp_path / "out" / "summary.md").read_text() == expected
     with pytest.raises(ValueError, match="must hold the lines"):
         leaderboard.replace_readme_block("no markers", summary)
 
@@ -250,3 +251,12 @@ def test_the_plots_take_failed_contexts_and_an_agent_that_failed_everywhere(tmp_
     assert [path.name for path in paths][2:] == ["regret_vs_trial.png", "regret_vs_time.png"]
     assert all(path.stat().st_size > 10_000 for path in paths[2:])
     assert "| mbpo | reference | 1.00 ± – (1/1 failed)" in paths[0].read_text()
+
+
+def test_a_claim_that_does_not_hold_says_higher(tmp_path):
+    write_unit(tmp_path, "phyplan", "Bounce", [context(0, [0.4])], paper_name="PhyPlan", chooses_tools=True)
+    write_unit(tmp_path, "dqn", "Bounce", [context(0, [0.5])], paper_name="DQN")
+    specs = [AgentSpec("phyplan", "m:P", "p", paper_name="PhyPlan"), AgentSpec("dqn", "m:D", "d", paper_name="DQN")]
+    rows = aggregate.collect(tmp_path, "test", specs, ["Bounce"], [0], 1, paper_only_rows=False)
+    [claim] = [c for c in claims.headline_claims(rows, ["Bounce"]) if c.name == "regret_vs_best_control_only"]
+    assert claim.ours == pytest.approx(1 - 0.6 / 0.5) and "20 % higher than that of the best" in claim.text
