@@ -6,6 +6,7 @@ import pytest
 
 import phyplan_envs
 from phyplan_envs.catalog import tool_variant
+from phyplan_envs.description import TOOL_GEOMETRY
 
 G = 9.81
 FAR_GOAL = (4.5, 4.5)
@@ -73,24 +74,31 @@ def bounce():
     return phyplan_envs.PhyPlanEnv("Bounce")
 
 
+def first_contact_height(radius: float) -> float:
+    """Ball centre height when it first touches a wedge's incline above the wedge's centre."""
+    wedge = TOOL_GEOMETRY["wedge"]
+    angle = wedge["incline_angle"]
+    return wedge["plate_thickness"] + wedge["incline_half_span"] * math.tan(angle) + radius / math.cos(angle)
+
+
 @pytest.mark.parametrize("option", [2, 4, 6])
-@pytest.mark.parametrize("yaw", [-2.5, -0.7, 0.4, 2.0])
-def test_bounce_exit_direction_and_distance(bounce, option, yaw):
-    height = 1.6
+@pytest.mark.parametrize("height", [0.4, 1.6, 3.4])  # the drop-height range's ends and middle
+@pytest.mark.parametrize("yaw", [-2.5, 0.4])
+def test_bounce_exit_direction_and_distance(bounce, option, height, yaw):
     info = trial(bounce, [option], [yaw, -0.5, 1.0, 0.0, height])
+    assert info["event"] == "floor"
     outcome = info["outcome"]
     direction = np.array([math.sin(yaw), -math.cos(yaw)])
     assert angle_degrees(outcome, direction) < 3.0
-    # Frictionless 45-degree bounce, then free fall from the impact point to the floor contact.
-    e = 0.5 * (tool_variant(option).material.restitution + 0.5)
-    impact_z = 0.16 + 0.02 * math.sqrt(2)  # ball centre when it touches the incline above the origin
+    # Rigid frictionless 45-degree bounce where the ball first touches the incline, then free fall
+    # until the ball touches the floor.
+    radius = bounce.task.object.radius
+    e = 0.5 * (tool_variant(option).material.restitution + bounce.task.object.material.restitution)
+    impact_z = first_contact_height(radius)
     v = math.sqrt(2 * G * (height - impact_z))
     horizontal, down = (1 + e) / 2 * v, (1 - e) / 2 * v
-    fall = impact_z - 0.02
-    t = (-down + math.sqrt(down ** 2 + 2 * G * fall)) / G
-    # The ball leaves the incline displaced sideways by its radius along the normal.
-    expected = horizontal * t + 0.02 / math.sqrt(2)
-    assert np.linalg.norm(outcome) == pytest.approx(expected, rel=0.10)
+    t = (-down + math.sqrt(down ** 2 + 2 * G * (impact_z - radius))) / G
+    assert np.linalg.norm(outcome) == pytest.approx(horizontal * t, rel=0.05)
 
 
 def test_bridge_gap_cannot_be_jumped():
@@ -107,16 +115,22 @@ def test_bridge_gap_cannot_be_jumped():
         assert not on_platform.any(), plane
 
 
-def test_ricochet_goals_lie_beside_the_pillar_where_one_rebound_reaches():
-    # docs/tasks.md: pi/20 clear of the -y axis (a pendulum alone), pi/12 clear of the +x axis.
+def test_ricochet_goals_cover_the_far_half_plane_but_the_pendulum_strip():
+    # docs/tasks.md: a ~ U(-pi, -pi/20), pi/20 clear of the -y axis (where a pendulum alone would do).
     task = phyplan_envs.TASKS["Ricochet"]()
     rng = np.random.default_rng(0)
     goals = np.array([task.sample_goal(rng) for _ in range(2000)])
     distance = np.linalg.norm(goals, axis=1)
     from_minus_y = np.arctan2(goals[:, 0], -goals[:, 1])
     assert (distance >= 0.3).all() and (distance <= 0.6).all()
-    assert (from_minus_y >= math.pi / 20).all() and (from_minus_y <= math.pi / 2 - math.pi / 12).all()
-    assert from_minus_y.min() < math.pi / 20 + 0.01 and from_minus_y.max() > 5 * math.pi / 12 - 0.01
+    assert (from_minus_y >= math.pi / 20).all() and (from_minus_y <= math.pi).all()
+    assert from_minus_y.min() < math.pi / 20 + 0.01 and from_minus_y.max() > math.pi - 0.01
+    assert (goals[:, 1] > 0).mean() > 0.4  # behind the pillar as often as the uniform angle says (~47 %)
+
+
+def test_ricochet_ball_is_elastic_and_the_other_balls_are_not():
+    assert phyplan_envs.TASKS["Ricochet"].object.material.restitution == 1.0
+    assert phyplan_envs.TASKS["Launch"].object.material.restitution == 0.5
 
 
 def test_ricochet_pendulum_alone_stays_in_the_far_half_plane():
