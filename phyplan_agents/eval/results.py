@@ -25,7 +25,7 @@ import phyplan_envs
 from phyplan_envs.files import atomic_write
 
 #: Bump when the layout of a result file changes.
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2  # 2: the preset and the agent's configuration (and its hash); the test seed
 SPLITS = ("dev", "test")
 DEFAULT_ROOT = Path("results")
 
@@ -90,18 +90,24 @@ def remove_unit(unit_file: Path) -> None:
 
 
 # --- reading the metrics of a context record -------------------------------------------------------
-def regret_curve(context: dict, budget: int) -> list[float | None]:
+#: The regret of a context before any trial (no reward yet): what a context that failed before its
+#: first trial counts at.
+NO_TRIAL_REGRET = 1.0
+
+
+def regret_curve(context: dict, budget: int) -> list[float]:
     """Best-so-far regret after 1..budget trials (``1 - max_{j<=t} R_j``).
 
-    A context that succeeded early keeps its regret for the trials it did not need; a failed
-    context has ``None`` where it has no trial.
+    A context that ended early (a success, or a failure) keeps its regret so far for the trials it
+    did not play: a failed context counts, at the regret it had reached (:data:`NO_TRIAL_REGRET`
+    if it played no trial), so an agent that crashes on hard contexts is not flattered.
     """
-    curve: list[float | None] = []
+    curve: list[float] = []
     best = -math.inf
     for trial in context["trials"]:
         best = max(best, trial["reward"])
         curve.append(1.0 - best)
-    filler = curve[-1] if context["status"] == "ok" and curve else None
+    filler = curve[-1] if curve else NO_TRIAL_REGRET
     return (curve + [filler] * budget)[:budget]
 
 
