@@ -89,7 +89,7 @@ class TaskReport:
 
 def evaluate(task: str, n_random: int, n_good: int, max_good_tries: int, seed: int) -> TaskReport:
     rng = np.random.default_rng(seed)
-    env = gym.make(f"phyplan/{task}-v0", max_trials=10 ** 9)
+    env = gym.make(phyplan_envs.ENV_ID_OF[task], max_trials=10 ** 9)
     env.reset(seed=seed)
     description = env.unwrapped.description
     sampler = env.unwrapped.task.sample_goal

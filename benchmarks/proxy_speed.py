@@ -149,8 +149,8 @@ def _single(action, goal: np.ndarray) -> Call:
 def play_contexts(task: str, contexts: int) -> tuple[list[list[Call]], list[RealAction], list[RealAction], int]:
     """PhyPlan on ``contexts`` dev contexts: its proxy calls per context, its candidates' plans at
     ``reset`` and the actions it played (with their real outcomes), and the contexts it solved."""
-    env = gym.make(f"phyplan/{task}-v0")
-    plan_env = gym.make(f"phyplan/{task}-v0", max_trials=10 ** 9)  # runs the plans it did not play
+    env = gym.make(phyplan_envs.ENV_ID_OF[task])
+    plan_env = gym.make(phyplan_envs.ENV_ID_OF[task], max_trials=10 ** 9)  # runs the plans it did not play
     plan_env.reset(seed=0)
     description = env.unwrapped.description
     agent = PhyPlanAgent()
@@ -183,7 +183,7 @@ def measure(task: str, contexts: int, repeats: int, real_sample: int, seed: int)
     per_context, planned, played, solved = play_contexts(task, contexts)
     calls = [call for context in per_context for call in context]
     sizes = np.array([call.rows for call in calls])
-    env = gym.make(f"phyplan/{task}-v0", max_trials=10 ** 9)
+    env = gym.make(phyplan_envs.ENV_ID_OF[task], max_trials=10 ** 9)
     env.reset(seed=seed)
     proxy = make_proxy(env.unwrapped.description)
 

@@ -42,7 +42,7 @@ def main() -> None:
     print(f"{'task':9s} {'median ms':>9s} {'p90 ms':>7s} {'cpu ms':>6s} {'trials/s':>8s} {'sim s/trial':>11s} "
           f"{'MuJoCo steps/s':>14s} {'target ms':>9s}  ok")
     for name in phyplan_envs.TASK_NAMES:
-        env = ReferenceTools(gym.make(f"phyplan/{name}-v0", max_trials=args.trials))
+        env = ReferenceTools(gym.make(phyplan_envs.ENV_ID_OF[name], max_trials=args.trials))
         env.reset(seed=args.seed)
         times, cpu_times, sim_times = [], [], []
         for _ in range(args.trials):

@@ -28,7 +28,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-import phyplan_envs  # noqa: E402, F401  (registers the envs)
+import phyplan_envs  # noqa: E402
 from phyplan_agents import TaskDescription, results  # noqa: E402
 from phyplan_agents.eval.harness import context_goal  # noqa: E402
 from phyplan_agents.phyplan.agent import PhyPlanAgent, PhyPlanNoAdaptAgent  # noqa: E402
@@ -44,7 +44,7 @@ def construction_name(task: TaskDescription, construction) -> str:
 
 
 def _start(task_name: str, index: int, trials: int = 5):
-    env = gym.make(f"phyplan/{task_name}-v0", max_trials=trials)
+    env = gym.make(phyplan_envs.ENV_ID_OF[task_name], max_trials=trials)
     goal = context_goal(task_name, "test", index)
     obs, _ = env.reset(options={"goal": goal})
     return env, goal, obs
@@ -95,7 +95,7 @@ def _outcomes(agent, task_name: str, index: int, trials: int, seed: int) -> np.n
 def adaptation_figure(out: Path, task_name: str, contexts: int, trials: int, seed: int) -> Path:
     """Fig. 11: outcomes relative to the goal over the trials, with and without the GP correction."""
     figure, axes = plt.subplots(1, 2, figsize=(10, 5), sharex=True, sharey=True)
-    half = gym.make(f"phyplan/{task_name}-v0").unwrapped.description.goal.half_size
+    half = gym.make(phyplan_envs.ENV_ID_OF[task_name]).unwrapped.description.goal.half_size
     for axis, (label, agent) in zip(axes, [("PhyPlan (GP adaptation)", PhyPlanAgent()),
                                            ("PhyPlan-NoAdapt", PhyPlanNoAdaptAgent())]):
         for index in range(contexts):

@@ -26,7 +26,7 @@ def landing_trial(task: str, contexts: int, trials: int, seed: int) -> tuple[np.
     """The goal and action of PhyPlan's first trial that lands in the goal square, or None."""
     from phyplan_agents.phyplan.agent import PhyPlanAgent
 
-    env = gym.make(f"phyplan/{task}-v0", max_trials=trials)
+    env = gym.make(phyplan_envs.ENV_ID_OF[task], max_trials=trials)
     try:
         for index in range(contexts):
             goal = context_goal(task, "test", index)
@@ -52,7 +52,7 @@ def record_gif(task: str, goal: np.ndarray, action: dict, path: Path, width: int
     """Replay ``action`` in the context of ``goal`` and write its frames to ``path``; returns the frame count."""
     import imageio.v2 as imageio  # optional dependency: the ``video`` extra
 
-    env = gym.make(f"phyplan/{task}-v0", render_mode="rgb_array", record_trials=True, width=width, height=height)
+    env = gym.make(phyplan_envs.ENV_ID_OF[task], render_mode="rgb_array", record_trials=True, width=width, height=height)
     fps = env.metadata["render_fps"]
     try:
         env.reset(options={"goal": goal})

@@ -62,7 +62,7 @@ def main() -> None:
     args = parser.parse_args()
     import imageio.v2 as imageio  # optional dependency: only this example needs it
 
-    env = ReferenceTools(gym.make(f"phyplan/{args.task}-v0"))
+    env = ReferenceTools(gym.make(phyplan_envs.ENV_ID_OF[args.task]))
     _, reset_info = env.reset(seed=args.seed)
     if args.controls:
         controls = np.array(args.controls)

@@ -24,12 +24,13 @@ with warnings.catch_warnings():
 
 TASK_NAMES = tuple(TASKS)
 SETTING_NAMES = tuple(SETTINGS)  # the env's ``setting`` argument: "ideal", "realistic"
-ENV_IDS = tuple(f"phyplan/{name}-v{cls.version}" for name, cls in TASKS.items())
+#: Task name -> its registered env id (the version is the task's: ``ENV_ID_OF["Ricochet"]`` is ``"phyplan/Ricochet-v1"``).
+ENV_ID_OF = {name: f"phyplan/{name}-v{cls.version}" for name, cls in TASKS.items()}
+ENV_IDS = tuple(ENV_ID_OF.values())
 
-for _name, _cls in TASKS.items():
-    _env_id = f"phyplan/{_name}-v{_cls.version}"
+for _name, _env_id in ENV_ID_OF.items():
     if _env_id not in gym.registry:
         gym.register(id=_env_id, entry_point="phyplan_envs.env:PhyPlanEnv", kwargs={"task": _name})
 
-__all__ = ["ENV_IDS", "SETTING_NAMES", "__version__", "TASKS", "TASK_NAMES", "TOOL_CATALOG", "PhyPlanEnv", "RealismConfig",
+__all__ = ["ENV_IDS", "ENV_ID_OF", "SETTING_NAMES", "__version__", "TASKS", "TASK_NAMES", "TOOL_CATALOG", "PhyPlanEnv", "RealismConfig",
            "TaskDescription", "ToolKind", "reward", "tool_variant"]

@@ -15,7 +15,7 @@ from phyplan_agents import ConstructionControls, TaskDescription
 @functools.cache
 def first_context(task: str) -> tuple[TaskDescription, dict]:
     """A task's description and first observation (building an env takes most of a second: once per task)."""
-    env = gym.make(f"phyplan/{task}-v0")
+    env = gym.make(phyplan_envs.ENV_ID_OF[task])
     obs, _ = env.reset(seed=3)
     env.close()
     return env.unwrapped.description, obs

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import torch
 
-import phyplan_envs  # noqa: F401  (registers the envs)
+import phyplan_envs
 from baselines.mcts_tool_control import MCTSToolControlAgent
 from phyplan_agents import UnitSpec, get_agent, run_unit
 from phyplan_agents.eval import results
@@ -59,7 +59,7 @@ def _tiny(config: PhyPlanConfig) -> PhyPlanConfig:
 def _play(agent, task: str, goal, trials: int = 5, rewards=None):
     """Play one context; ``rewards`` (optional) replaces the env's reward fed back to the agent, and
     then every trial is played (the env is reset to the same goal after a success)."""
-    env = gym.make(f"phyplan/{task}-v0", max_trials=trials)
+    env = gym.make(phyplan_envs.ENV_ID_OF[task], max_trials=trials)
     obs, _ = env.reset(options={"goal": np.asarray(goal)})
     agent.reset(env.unwrapped.description, obs, seed=0)
     actions = []

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import torch
 
-import phyplan_envs  # noqa: F401  (registers the envs)
+import phyplan_envs
 from phyplan_agents.phyplan.proxy import make_proxy
 from phyplan_agents.phyplan.proxy.geometry import DTYPE, ConvexShape, PlacedShape, first_touch
 
@@ -16,7 +16,7 @@ TASKS = ("Launch", "Slide", "Bounce", "Bridge", "Ricochet")
 @pytest.fixture(scope="module")
 def envs():
     torch.set_num_threads(1)
-    made = {name: gym.make(f"phyplan/{name}-v0", max_trials=1000) for name in TASKS}
+    made = {name: gym.make(phyplan_envs.ENV_ID_OF[name], max_trials=1000) for name in TASKS}
     yield made
     for env in made.values():
         env.close()

@@ -20,7 +20,7 @@ def play(agent, env, seed, steps=20):
 
 @pytest.mark.parametrize("task", phyplan_envs.TASK_NAMES)
 def test_random_plays_uniform_controls_on_the_reference_construction(task):
-    env = gym.make(f"phyplan/{task}-v0")
+    env = gym.make(phyplan_envs.ENV_ID_OF[task])
     description = env.unwrapped.description
     capabilities = check_agent(RandomAgent())
     actions = play(RandomAgent(), env, seed=0, steps=200)

@@ -17,7 +17,7 @@ WEDGE, PENDULUM, BRIDGE = (options_of_kind(kind)[0] for kind in (ToolKind.WEDGE,
 
 @pytest.fixture(scope="module")
 def descriptions() -> dict[str, TaskDescription]:
-    return {name: gym.make(f"phyplan/{name}-v0").unwrapped.description for name in phyplan_envs.TASK_NAMES}
+    return {name: gym.make(phyplan_envs.ENV_ID_OF[name]).unwrapped.description for name in phyplan_envs.TASK_NAMES}
 
 
 # --- ControlLayout ------------------------------------------------------------------------------
@@ -96,7 +96,7 @@ def test_construction_counts_of_each_task(descriptions, name, counts, size):
     every = space.enumerate()
     assert every.shape == (size, len(counts)) and len({tuple(c) for c in every}) == size
     assert all(space.is_valid(c) for c in every)
-    assert tuple(gym.make(f"phyplan/{name}-v0").action_space["tools"].nvec) == counts
+    assert tuple(gym.make(phyplan_envs.ENV_ID_OF[name]).action_space["tools"].nvec) == counts
 
 
 def test_same_tool_twice_is_the_only_invalid_in_range_construction(descriptions):

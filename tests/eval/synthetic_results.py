@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import phyplan_envs
 from phyplan_agents.eval import results
 from phyplan_agents.eval.harness import CONTEXT_SEED
 
@@ -28,7 +29,7 @@ def write_unit(root: Path, agent: str, task: str, contexts: list[dict], *, confi
     """Write one unit's result file under ``root`` (the ideal setting's folder layout) and return its path."""
     path = results.unit_path(root, "test", agent, task, seed)
     results.write_json_atomic(path, {
-        "header": {"schema": results.SCHEMA_VERSION, "agent": agent, "task": task, "env_id": f"phyplan/{task}-v0",
+        "header": {"schema": results.SCHEMA_VERSION, "agent": agent, "task": task, "env_id": phyplan_envs.ENV_ID_OF[task],
                    "split": "test", "setting": setting, "seed": seed, "trials": trials, "context_seed": context_seed,
                    "fit_budget": 0},
         "run": {"software": {"phyplan": "0.1.0", "git_commit": None, "python": "3.11"}},
