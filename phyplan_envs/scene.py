@@ -15,6 +15,7 @@ from dm_control import mjcf
 from phyplan_envs import catalog, contacts
 from phyplan_envs.builder import Fixture, SceneBuilder
 from phyplan_envs.catalog import ToolKind
+from phyplan_envs.perception import look_at_axes
 from phyplan_envs.task import Task
 from phyplan_envs.tools import ToolEntity, add_geom, build_tool
 
@@ -22,6 +23,7 @@ PARKING_DEPTH = -3.0  # unused tools wait below the floor, out of every camera's
 PARKING_SPACING = 1.0
 
 _GOAL_COLOUR = (0.85, 0.1, 0.1, 1.0)
+WORKSPACE_CAMERA = "workspace"  # the fixed RGB-D camera of ``perception="camera"``
 
 
 @dataclasses.dataclass
@@ -50,6 +52,7 @@ class CompiledScene:
     terminal_geoms: frozenset[int]
     tools: list[dict[int, ToolSlotEntry]]  # per slot: option -> entry
     material_choice_pairs: list[list[int]]  # per material choice: the pair ids it re-frictions
+    workspace_camera: int  # camera id of the task's fixed RGB-D camera
 
 
 def _add_floor(scene: SceneBuilder) -> None:
@@ -83,6 +86,13 @@ def _add_goal(scene: SceneBuilder, task: Task) -> mjcf.Element:
     add_geom(body, name="goal_floor_marker", type="box", size=[h, h, 0.0005], pos=[0, 0, 0.0005],
              rgba=(0.95, 0.6, 0.6, 1.0))
     return body
+
+
+def _add_workspace_camera(scene: SceneBuilder, task: Task) -> None:
+    placement = task.workspace_camera
+    x_axis, y_axis = look_at_axes(placement.position, placement.target)
+    scene.arena.worldbody.add("camera", name=WORKSPACE_CAMERA, pos=list(placement.position),
+                              xyaxes=[*x_axis, *y_axis], fovy=placement.fovy)
 
 
 def _add_object(scene: SceneBuilder, task: Task) -> tuple[mjcf.Element, mjcf.Element, mjcf.Element]:
@@ -131,6 +141,7 @@ def build_scene(task: Task) -> CompiledScene:
     goal_body = _add_goal(scene, task)
     object_body, object_geom, strike_face = _add_object(scene, task)
     tools = _add_tools(scene, task)
+    _add_workspace_camera(scene, task)
 
     pair_fixtures = []
     for index, touch in enumerate(scene.contact_geoms):
@@ -179,4 +190,5 @@ def build_scene(task: Task) -> CompiledScene:
         terminal_geoms=terminal,
         tools=tool_index,
         material_choice_pairs=choice_pairs,
+        workspace_camera=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, WORKSPACE_CAMERA),
     )

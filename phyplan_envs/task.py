@@ -102,6 +102,21 @@ class Goal:
         return cls("box", height, sampler=sampler, wall_height=0.02, wall_half_thickness=0.0025)
 
 
+@dataclasses.dataclass(frozen=True)
+class CameraPlacement:
+    """Where a task's fixed RGB-D workspace camera stands, what it looks at and its sensor format.
+
+    The camera looks from ``position`` at ``target`` with the image's up direction towards +z; the
+    defaults are those of a common 640 x 480 structured-light / stereo depth camera.
+    """
+
+    position: tuple[float, float, float]
+    target: tuple[float, float, float]
+    fovy: float = 50.0  # vertical field of view, degrees
+    width: int = 640
+    height: int = 480
+
+
 ACTION_TABLE_MARKER = "{action_space_table}"
 
 
@@ -158,6 +173,8 @@ class Task:
     reference_construction: ClassVar[tuple[int, ...]]
     #: Free-camera settings for rendering: lookat, distance, azimuth, elevation.
     camera: ClassVar[dict]
+    #: The fixed RGB-D camera that ``perception="camera"`` estimates the goal and object start from.
+    workspace_camera: ClassVar[CameraPlacement]
 
     @property
     def env_id(self) -> str:

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from phyplan_envs import catalog
-from phyplan_envs.task import Control, Goal, MovingObject, Slot, Task
+from phyplan_envs.task import CameraPlacement, Control, Goal, MovingObject, Slot, Task
 
 DROP_HEIGHT = Control("drop_height", "m", 0.4, 3.4, "height of the ball centre above the floor when dropped")
 GOAL_HALF_RANGE = 0.45
@@ -62,6 +62,7 @@ class Bounce(Task):
     goal = Goal.open_box(0.0, sampler="gx ~ U(-0.45, 0.45), gy ~ U(-0.45, 0), resampled until |gx|, |gy| > 0.15")
     reference_construction = (6,)
     camera = {"lookat": (0.0, -0.2, 0.4), "distance": 2.4, "azimuth": 200.0, "elevation": -25.0}
+    workspace_camera = CameraPlacement((1.5, 1.3, 1.9), (0.0, -0.2, 0.95), fovy=58.0)
 
     def build_fixtures(self, scene) -> None:
         pass  # the floor and the goal box are added for every task

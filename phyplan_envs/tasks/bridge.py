@@ -8,7 +8,7 @@ import numpy as np
 from phyplan_envs import catalog
 from phyplan_envs.catalog import Material
 from phyplan_envs.builder import annulus_sector_pieces
-from phyplan_envs.task import Control, Goal, MovingObject, Slot, Task, polar_goal
+from phyplan_envs.task import CameraPlacement, Control, Goal, MovingObject, Slot, Task, polar_goal
 
 LAUNCH_TABLE_RADIUS = 0.25
 # The bridge deck top is 0.31 (tool geometry). TASKS.md puts the launch table 0.01 above it and the
@@ -83,6 +83,7 @@ class Bridge(Task):
     goal = Goal("marker", PLATFORM_TOP, sampler="g = (-d sin a, -d cos a), a ~ U(0, pi/2), d ~ U(0.65, 1.35)")
     reference_construction = (12, 13)
     camera = {"lookat": (-0.6, -0.6, 0.25), "distance": 2.4, "azimuth": 225.0, "elevation": -45.0}
+    workspace_camera = CameraPlacement((0.8, 0.8, 1.8), (-0.55, -0.55, 0.3))
 
     def build_fixtures(self, scene) -> None:
         scene.add_cylinder("launch_table", (0.0, 0.0, LAUNCH_TABLE_TOP / 2), LAUNCH_TABLE_RADIUS,

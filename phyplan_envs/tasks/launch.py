@@ -6,7 +6,7 @@ import math
 import numpy as np
 
 from phyplan_envs import catalog
-from phyplan_envs.task import Goal, MovingObject, Slot, Task, polar_goal
+from phyplan_envs.task import CameraPlacement, Goal, MovingObject, Slot, Task, polar_goal
 
 PILLAR_HALF_SIZE = (0.025, 0.025, 0.155)  # 0.05 x 0.05 x 0.31, top at z = 0.31
 BALL_ON_PILLAR = (0.0, 0.0, 0.33)
@@ -72,6 +72,7 @@ class Launch(Task):
     goal = Goal.open_box(0.0, sampler="g = (-d sin a, -d cos a), a ~ U(0, pi/2), d ~ U(0.3, 0.6)")
     reference_construction = (12,)
     camera = {"lookat": (-0.25, -0.25, 0.15), "distance": 1.6, "azimuth": 225.0, "elevation": -30.0}
+    workspace_camera = CameraPlacement((0.45, 0.45, 1.05), (-0.3, -0.3, 0.1))
 
     def build_fixtures(self, scene) -> None:
         add_pillar(scene)

@@ -6,7 +6,7 @@ import math
 import numpy as np
 
 from phyplan_envs import catalog
-from phyplan_envs.task import Control, Goal, MovingObject, Slot, Task, polar_goal
+from phyplan_envs.task import CameraPlacement, Control, Goal, MovingObject, Slot, Task, polar_goal
 from phyplan_envs.tasks.launch import BALL_ON_PILLAR, STRIKER_SLOT, add_pillar
 
 # Goal polar angles a (g = (-d sin a, -d cos a)): pi/20 clear of the -y axis, along which a pendulum
@@ -81,6 +81,7 @@ class Ricochet(Task):
     goal = Goal("marker", 0.0, sampler="g = (-d sin a, -d cos a), a ~ U(-5 pi/12, -pi/20), d ~ U(0.3, 0.6)")
     reference_construction = (12, 6)
     camera = {"lookat": (-0.1, -0.2, 0.15), "distance": 2.2, "azimuth": 180.0, "elevation": -40.0}
+    workspace_camera = CameraPlacement((-1.2, 0.4, 1.4), (0.25, -0.1, 0.05))
 
     def build_fixtures(self, scene) -> None:
         add_pillar(scene)

@@ -7,7 +7,7 @@ import numpy as np
 
 from phyplan_envs import catalog
 from phyplan_envs.catalog import Material
-from phyplan_envs.task import Goal, MaterialChoice, MovingObject, Slot, Task, polar_goal
+from phyplan_envs.task import CameraPlacement, Goal, MaterialChoice, MovingObject, Slot, Task, polar_goal
 
 TABLE_TOP = 0.31
 TABLE_HALF_SIZE = (1.0, 1.0, TABLE_TOP / 2)
@@ -67,6 +67,7 @@ class Slide(Task):
     goal = Goal("marker", TABLE_TOP, sampler="g = (-d sin a, -d cos a), a ~ U(0, pi/2), d ~ U(0.45, 1.6)")
     reference_construction = (12, 0)
     camera = {"lookat": (-0.7, -0.7, 0.3), "distance": 2.6, "azimuth": 225.0, "elevation": -45.0}
+    workspace_camera = CameraPlacement((0.8, 0.8, 1.9), (-0.65, -0.65, 0.31))
 
     def build_fixtures(self, scene) -> None:
         nominal = Material(catalog.SLIDE_TABLE_FRICTIONS[0], 0.5)

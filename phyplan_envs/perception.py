@@ -1,0 +1,362 @@
+"""Camera perception: a fixed RGB-D workspace camera, a depth-sensor noise model and a classical
+pipeline that estimates the goal centre and the object's start from one RGB-D frame.
+
+The pieces, each usable on its own (``docs/perception.md`` explains them and their constants):
+
+* :class:`CameraModel`: pinhole intrinsics and world <- camera extrinsics, ``project`` and
+  ``back_project`` (MuJoCo's convention: the camera looks along its -z axis, +y is image up).
+* :class:`SensorNoise`: what a structured-light / stereo depth camera does to a perfect image
+  (axial noise growing with the square of the range, millimetre quantisation, dropped pixels,
+  a range window, RGB read noise), drawn from a :class:`numpy.random.Generator` the caller passes.
+* :class:`RGBDSensor`: renders a compiled scene's fixed camera as RGB + depth (metres).
+* :func:`perceive`: ``segmenter`` masks -> back-projected points -> model fits that know the shapes
+  (a square of known size for the goal, the ball's sphere or the puck's cylinder for the object).
+
+No learned vision model is used (no weights can be downloaded here): :class:`ColourSegmenter`
+thresholds colours. Anything with a ``segment(rgb, depth, description) -> SceneMasks`` method, a
+learned detector for instance, can replace it.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Protocol
+
+import mujoco
+import numpy as np
+from scipy import optimize
+
+from phyplan_envs.description import TaskDescription
+
+
+class PerceptionError(RuntimeError):
+    """The camera sees too little of the goal or the object to estimate it."""
+
+
+def look_at_axes(position, target) -> tuple[np.ndarray, np.ndarray]:
+    """The camera's x (image right) and y (image up) axes in world coordinates for a camera at
+    ``position`` looking at ``target`` with the world's +z up in the image (MuJoCo's ``xyaxes``)."""
+    forward = np.asarray(target, dtype=float) - np.asarray(position, dtype=float)
+    norm = np.linalg.norm(forward)
+    right = np.cross(forward, (0.0, 0.0, 1.0))
+    if norm == 0 or np.linalg.norm(right) < 1e-9 * norm:
+        raise ValueError(f"a camera at {position} cannot look at {target}: the view direction must be "
+                         "non-zero and not vertical")
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward / norm)
+    return right, up
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class CameraModel:
+    """A pinhole camera: intrinsics (pixels) and extrinsics (world <- camera).
+
+    Image coordinates (u, v) run right along columns and down along rows; the pixel in row i,
+    column j covers [j, j + 1) x [i, i + 1), so its centre is (j + 0.5, i + 0.5). The camera
+    frame is MuJoCo's (OpenGL's): x right, y up, looking along -z; ``depth`` is the distance of a
+    point in front of the camera along the optical axis (what MuJoCo renders), not along its ray.
+    """
+
+    fx: float
+    fy: float
+    cx: float
+    cy: float
+    width: int
+    height: int
+    position: np.ndarray  # (3,) the optical centre in world coordinates
+    rotation: np.ndarray  # (3, 3) world <- camera: its columns are the camera's x, y, z axes
+
+    def __post_init__(self):
+        for name in ("position", "rotation"):
+            value = np.array(getattr(self, name), dtype=float)
+            value.flags.writeable = False
+            object.__setattr__(self, name, value)
+        if self.position.shape != (3,) or self.rotation.shape != (3, 3):
+            raise ValueError(f"position must be (3,) and rotation (3, 3), got {self.position.shape} and "
+                             f"{self.rotation.shape}")
+
+    @classmethod
+    def from_mujoco(cls, model: mujoco.MjModel, data: mujoco.MjData, camera_id: int, width: int,
+                    height: int) -> "CameraModel":
+        """The camera ``camera_id`` of a model (after ``mj_forward``) rendered at ``width`` x ``height``.
+
+        MuJoCo's ``fovy`` fixes the vertical focal length; pixels are square, so fx = fy.
+        """
+        focal = 0.5 * height / math.tan(math.radians(model.cam_fovy[camera_id]) / 2)
+        return cls(focal, focal, width / 2, height / 2, width, height, data.cam_xpos[camera_id].copy(),
+                   data.cam_xmat[camera_id].reshape(3, 3).copy())
+
+    def project(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """World points (n, 3) -> image coordinates (n, 2) and depths (n,)."""
+        local = (np.asarray(points, dtype=float) - self.position) @ self.rotation
+        depth = -local[:, 2]
+        uv = np.stack([self.cx + self.fx * local[:, 0] / depth, self.cy - self.fy * local[:, 1] / depth], axis=1)
+        return uv, depth
+
+    def back_project(self, uv: np.ndarray, depth: np.ndarray) -> np.ndarray:
+        """Image coordinates (n, 2) and depths (n,) -> world points (n, 3); the inverse of ``project``."""
+        uv, depth = np.asarray(uv, dtype=float), np.asarray(depth, dtype=float)
+        local = np.stack([(uv[:, 0] - self.cx) / self.fx * depth, -(uv[:, 1] - self.cy) / self.fy * depth, -depth],
+                         axis=1)
+        return self.position + local @ self.rotation.T
+
+    def back_project_image(self, depth: np.ndarray) -> np.ndarray:
+        """A depth image (height, width) -> the world point of every pixel centre (height, width, 3)."""
+        if depth.shape != (self.height, self.width):
+            raise ValueError(f"depth image is {depth.shape}, the camera is {(self.height, self.width)}")
+        rows, cols = np.mgrid[0:self.height, 0:self.width]
+        uv = np.stack([cols.ravel() + 0.5, rows.ravel() + 0.5], axis=1)
+        return self.back_project(uv, depth.ravel()).reshape(self.height, self.width, 3)
+
+
+@dataclasses.dataclass(frozen=True)
+class SensorNoise:
+    """What a consumer structured-light / stereo RGB-D camera does to a perfect image.
+
+    Depth: Gaussian axial noise sigma(z) = sigma_near + growth * (z - min_range)^2 (the quadratic
+    growth of triangulation sensors; the default constants are the axial model measured for the
+    Kinect v1, about 1.2 mm at 0.4 m, 6 mm at 2 m, 13 mm at 2.8 m), then quantisation to
+    ``resolution`` (a 16-bit millimetre depth image), then invalid pixels (depth 0): each pixel
+    drops out with probability ``dropout``, and everything outside [min_range, max_range].
+    RGB: Gaussian read noise of ``rgb_sigma`` grey levels, rounded and clipped to uint8.
+    """
+
+    sigma_near: float = 0.0012  # m
+    growth: float = 0.0019  # m / m^2
+    min_range: float = 0.4  # m
+    max_range: float = 6.0  # m
+    resolution: float = 0.001  # m
+    dropout: float = 0.005
+    rgb_sigma: float = 2.0  # grey levels of 255
+
+    def depth_sigma(self, depth: np.ndarray) -> np.ndarray:
+        """The axial standard deviation (m) at range ``depth`` (m)."""
+        return self.sigma_near + self.growth * (np.asarray(depth) - self.min_range) ** 2
+
+    def apply(self, rgb: np.ndarray, depth: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+        """A noisy copy of a perfect (rgb uint8, depth float metres) pair."""
+        noisy = depth + self.depth_sigma(depth) * rng.standard_normal(depth.shape)
+        noisy = np.round(noisy / self.resolution) * self.resolution
+        invalid = (depth < self.min_range) | (depth > self.max_range) | (rng.random(depth.shape) < self.dropout)
+        noisy[invalid] = 0.0
+        colour = np.clip(np.round(rgb + self.rgb_sigma * rng.standard_normal(rgb.shape)), 0, 255)
+        return colour.astype(np.uint8), noisy.astype(np.float32)
+
+
+class RGBDSensor:
+    """A compiled scene's fixed camera rendered as an RGB-D sensor (optionally with its noise).
+
+    :param model: the compiled MuJoCo model.
+    :param camera_id: the id of the fixed camera.
+    :param width: image width in pixels.
+    :param height: image height in pixels.
+    :param noise: the sensor's noise model; ``None`` gives perfect images.
+    """
+
+    def __init__(self, model: mujoco.MjModel, camera_id: int, width: int, height: int,
+                 noise: SensorNoise | None = None):
+        self.model, self.camera_id, self.noise = model, camera_id, noise
+        self.width, self.height = int(width), int(height)
+        self._renderer: mujoco.Renderer | None = None
+
+    def camera(self, data: mujoco.MjData) -> CameraModel:
+        """The camera's model in the state ``data`` (fixed cameras: the same in every state)."""
+        return CameraModel.from_mujoco(self.model, data, self.camera_id, self.width, self.height)
+
+    def capture(self, data: mujoco.MjData, rng: np.random.Generator | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """RGB (height, width, 3) uint8 and depth (height, width) float32 metres of the scene in ``data``.
+
+        With a noise model, ``rng`` draws the noise (required); depth 0 marks an invalid pixel.
+        """
+        if self._renderer is None:
+            self._renderer = mujoco.Renderer(self.model, height=self.height, width=self.width)
+        renderer = self._renderer
+        renderer.update_scene(data, camera=self.camera_id)
+        rgb = renderer.render().copy()
+        renderer.enable_depth_rendering()
+        try:
+            depth = renderer.render().astype(np.float64)
+        finally:
+            renderer.disable_depth_rendering()
+        if self.noise is None:
+            return rgb, depth.astype(np.float32)
+        if rng is None:
+            raise ValueError("a noisy sensor needs an rng (numpy.random.Generator) to draw its noise from")
+        return self.noise.apply(rgb, depth, rng)
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+
+# --- segmentation ---------------------------------------------------------------------------------
+@dataclasses.dataclass(frozen=True)
+class SceneMasks:
+    """Per-pixel masks (height, width bool) of what the estimators need."""
+
+    goal: np.ndarray  # every visible part of the goal (a marker, or a box's walls and floor)
+    object: np.ndarray  # the moving object
+
+
+class Segmenter(Protocol):
+    """What finds the goal and the object in an image; a learned detector can take this place."""
+
+    def segment(self, rgb: np.ndarray, depth: np.ndarray, description: TaskDescription) -> SceneMasks: ...
+
+
+def hsv(rgb: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Hue (degrees in [0, 360)), saturation and value (in [0, 1]) of a uint8 RGB image."""
+    colour = rgb.astype(np.float64) / 255.0
+    value = colour.max(axis=-1)
+    spread = value - colour.min(axis=-1)
+    saturation = np.where(value > 0, spread / np.maximum(value, 1e-12), 0.0)
+    r, g, b = np.moveaxis(colour, -1, 0)
+    safe = np.maximum(spread, 1e-12)
+    hue = np.select([spread == 0, value == r, value == g],
+                    [0.0, ((g - b) / safe) % 6.0, (b - r) / safe + 2.0], (r - g) / safe + 4.0) * 60.0
+    return hue, saturation, value
+
+
+@dataclasses.dataclass(frozen=True)
+class ColourSegmenter:
+    """Classical segmentation by colour thresholds in HSV, for the scenes' known paint.
+
+    The goal is red (a box's floor inside its red walls is pink: the same hue, paler); the ball is
+    yellow; the puck is a dark blue-grey, darker and more saturated than any shadow of the grey
+    floor or the beige fixtures.
+    """
+
+    red_hue: float = 20.0  # degrees either side of 0
+    goal_saturation: float = 0.25
+    goal_value: float = 0.3
+    yellow_hue: tuple[float, float] = (45.0, 75.0)
+    yellow_saturation: float = 0.5
+    puck_hue: tuple[float, float] = (200.0, 280.0)
+    puck_saturation: float = 0.12
+    puck_value: float = 0.35
+
+    def segment(self, rgb: np.ndarray, depth: np.ndarray, description: TaskDescription) -> SceneMasks:
+        hue, saturation, value = hsv(rgb)
+        red = (np.minimum(hue, 360.0 - hue) <= self.red_hue) & (saturation >= self.goal_saturation) \
+            & (value >= self.goal_value)
+        if description.object.kind == "ball":
+            obj = (hue >= self.yellow_hue[0]) & (hue <= self.yellow_hue[1]) & (saturation >= self.yellow_saturation)
+        else:
+            obj = (hue >= self.puck_hue[0]) & (hue <= self.puck_hue[1]) & (saturation >= self.puck_saturation) \
+                & (value <= self.puck_value)
+        return SceneMasks(goal=red, object=obj)
+
+
+# --- estimation -----------------------------------------------------------------------------------
+MIN_GOAL_PIXELS = 30
+MIN_OBJECT_PIXELS = 10
+GOAL_SEARCH_HALF_WIDTH = 0.08  # m: how far the centre may lie from the visible pixels' median
+GOAL_SEARCH_STEP = 0.002  # m
+SURFACE_TOLERANCE = 0.015  # m: a point this close to the goal's surface height lies on that surface
+EDGE_TOLERANCE = 0.006  # m: point scatter allowed across the goal's edges (depth noise, mixed pixels)
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class Estimates:
+    """What :func:`perceive` estimates from one RGB-D frame."""
+
+    goal: np.ndarray  # (2,) the goal square's centre (x, y)
+    object_start: np.ndarray  # (3,) the object's centre
+    goal_spread: np.ndarray  # (2,) half-extent (m) of the goal centres equally consistent with the image
+    goal_pixels: int  # goal pixels with a valid depth
+    object_pixels: int  # object pixels with a valid depth
+
+
+def _axis_hits(values: np.ndarray, centres: np.ndarray, half: float) -> np.ndarray:
+    """(n, m) float: value i lies within ``half`` of centre j."""
+    return (np.abs(values[:, None] - centres[None, :]) <= half).astype(np.float64)
+
+
+def estimate_goal(points: np.ndarray, goal_mask: np.ndarray, valid: np.ndarray,
+                  description: TaskDescription) -> tuple[np.ndarray, np.ndarray]:
+    """The goal square's centre (and its spread) from the back-projected image ``points`` (h, w, 3).
+
+    The goal's visible footprint is a square of known half-size s lying on the surface at the known
+    height. Every centre c on a grid around the goal pixels is scored by the goal points inside the
+    square around c minus the other surface points (floor, table) inside it; the other points seen
+    on that surface are free space where the goal is not. Occluded parts of the goal give neither:
+    a centre that puts the hidden part behind an occluder scores as well as the truth, so the
+    estimate is the mean of the best-scoring centres and ``goal_spread`` their half-extent.
+    """
+    goal = description.goal
+    half = goal.half_size + 2 * goal.wall_half_thickness  # a box's walls stand outside its square
+    seen = goal_mask & valid
+    goal_points = points[seen]
+    top = goal.height + goal.wall_height
+    goal_points = goal_points[(goal_points[:, 2] > goal.height - SURFACE_TOLERANCE)
+                              & (goal_points[:, 2] < top + SURFACE_TOLERANCE)]
+    if len(goal_points) < MIN_GOAL_PIXELS:
+        raise PerceptionError(f"the goal is not visible: {len(goal_points)} goal pixels with a valid depth "
+                              f"at its height, at least {MIN_GOAL_PIXELS} are needed")
+    centre0 = np.median(goal_points[:, :2], axis=0)
+    reach = GOAL_SEARCH_HALF_WIDTH + half
+    surface = points[valid & ~goal_mask]
+    surface = surface[(np.abs(surface[:, 2] - goal.height) < SURFACE_TOLERANCE)
+                      & np.all(np.abs(surface[:, :2] - centre0) < reach, axis=1)]
+    offsets = np.arange(-GOAL_SEARCH_HALF_WIDTH, GOAL_SEARCH_HALF_WIDTH + GOAL_SEARCH_STEP / 2, GOAL_SEARCH_STEP)
+    cx, cy = centre0[0] + offsets, centre0[1] + offsets
+    support = _axis_hits(goal_points[:, 0], cx, half + EDGE_TOLERANCE).T @ _axis_hits(goal_points[:, 1], cy,
+                                                                                      half + EDGE_TOLERANCE)
+    conflict = _axis_hits(surface[:, 0], cx, half - EDGE_TOLERANCE).T @ _axis_hits(surface[:, 1], cy,
+                                                                                   half - EDGE_TOLERANCE)
+    score = support - conflict
+    ix, iy = np.nonzero(score >= score.max())
+    best = np.stack([cx[ix], cy[iy]], axis=1)
+    return best.mean(axis=0), 0.5 * (best.max(axis=0) - best.min(axis=0))
+
+
+def _shape_distance(offsets: np.ndarray, kind: str, radius: float, half_height: float) -> np.ndarray:
+    """Signed distance of points (n, 3), relative to the centre, to a sphere or an upright cylinder."""
+    if kind == "ball":
+        return np.linalg.norm(offsets, axis=1) - radius
+    radial = np.linalg.norm(offsets[:, :2], axis=1) - radius
+    axial = np.abs(offsets[:, 2]) - half_height
+    outside = np.hypot(np.maximum(radial, 0.0), np.maximum(axial, 0.0))
+    return np.minimum(np.maximum(radial, axial), 0.0) + outside
+
+
+def estimate_object(points: np.ndarray, object_mask: np.ndarray, valid: np.ndarray, camera: CameraModel,
+                    description: TaskDescription) -> tuple[np.ndarray, int]:
+    """The object's centre: its known shape fitted to its back-projected surface points (robust loss)."""
+    spec = description.object
+    cloud = points[object_mask & valid]
+    if len(cloud) < MIN_OBJECT_PIXELS:
+        raise PerceptionError(f"the {spec.kind} is not visible: {len(cloud)} pixels with a valid depth, at least "
+                              f"{MIN_OBJECT_PIXELS} are needed")
+    middle = np.median(cloud, axis=0)
+    cloud = cloud[np.linalg.norm(cloud - middle, axis=1) < 3 * max(spec.radius, spec.half_height)]
+    away = middle - camera.position
+    start = middle + spec.radius * away / np.linalg.norm(away)  # the seen surface faces the camera
+    fit = optimize.least_squares(lambda c: _shape_distance(cloud - c, spec.kind, spec.radius, spec.half_height),
+                                 start, loss="soft_l1", f_scale=0.005)
+    return fit.x, len(cloud)
+
+
+def perceive(rgb: np.ndarray, depth: np.ndarray, camera: CameraModel, description: TaskDescription,
+             segmenter: Segmenter | None = None) -> Estimates:
+    """Estimate the goal centre and the object's centre from one RGB-D frame.
+
+    :param rgb: (height, width, 3) uint8 image.
+    :param depth: (height, width) depth along the optical axis in metres; 0 marks an invalid pixel.
+    :param camera: the camera that took them.
+    :param description: the task's public description (goal size and surface height, object shape).
+    :param segmenter: finds the goal and object pixels; :class:`ColourSegmenter` by default.
+    :raises PerceptionError: when too little of the goal or the object is visible.
+    """
+    rgb, depth = np.asarray(rgb), np.asarray(depth, dtype=np.float64)
+    if rgb.shape != (camera.height, camera.width, 3) or rgb.dtype != np.uint8:
+        raise ValueError(f"rgb must be a ({camera.height}, {camera.width}, 3) uint8 image, got {rgb.shape} "
+                         f"{rgb.dtype}")
+    masks = (segmenter or ColourSegmenter()).segment(rgb, depth, description)
+    valid = depth > 0
+    points = camera.back_project_image(depth)
+    goal, spread = estimate_goal(points, masks.goal, valid, description)
+    start, object_pixels = estimate_object(points, masks.object, valid, camera, description)
+    return Estimates(goal=goal, object_start=start, goal_spread=spread,
+                     goal_pixels=int(np.count_nonzero(masks.goal & valid)), object_pixels=object_pixels)
