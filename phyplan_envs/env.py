@@ -1,6 +1,7 @@
 """The one generic environment class: a task's scene, one set-and-release trial per ``step``."""
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any
 
@@ -12,6 +13,7 @@ from gymnasium import spaces
 from phyplan_envs import catalog
 from phyplan_envs.actions import ParsedAction, action_space, duplicate_tool, parse_action
 from phyplan_envs.description import TaskDescription, describe
+from phyplan_envs.perception import Estimates, RGBDSensor, SensorNoise, perceive
 from phyplan_envs.physics import Trajectory, TrialResult, TrialSimulator
 from phyplan_envs.scene import build_scene
 from phyplan_envs.task import Task
@@ -21,6 +23,7 @@ from phyplan_envs.tasks import TASKS
 # observation bounds below are never reached; they are finite to please RL libraries.
 OUTCOME_BOUND = 20.0
 REWARD_BOUND = 200.0  # 1 - (OUTCOME_BOUND + goal distance) / (smallest goal distance ~ 0.2 m)
+PERCEPTION_MODES = ("exact", "camera")
 
 
 def reward(outcome: np.ndarray, goal: np.ndarray, start: np.ndarray) -> float:
@@ -40,12 +43,18 @@ class PhyPlanEnv(gym.Env):
     :param record_trials: render every trial at ``render_fps`` into ``info["frames"]``.
     :param width: rendered image width in pixels.
     :param height: rendered image height in pixels.
+    :param perception: ``"exact"`` (default): ``obs`` and the description carry the true goal and
+        object start; ``"camera"``: they carry what :func:`phyplan_envs.perception.perceive` estimates
+        from the task's RGB-D workspace camera (noisy) at reset. The reward always uses the truth.
+    :param image_observations: add the workspace camera's ``rgb`` (H, W, 3) uint8 and ``depth``
+        (H, W) float32 metres (0: invalid pixel) taken at reset to ``obs``, for pixel-based agents.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
 
     def __init__(self, task: str | Task = "Launch", max_trials: int = 5, render_mode: str | None = None,
-                 record_trials: bool = False, width: int = 480, height: int = 360):
+                 record_trials: bool = False, width: int = 480, height: int = 360, perception: str | None = None,
+                 image_observations: bool = False):
         if isinstance(task, str):
             if task not in TASKS:
                 raise ValueError(f"unknown task {task!r}; tasks are {sorted(TASKS)}")
@@ -54,8 +63,12 @@ class PhyPlanEnv(gym.Env):
             raise ValueError(f"max_trials must be a positive integer, got {max_trials!r}")
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        perception = "exact" if perception is None else perception
+        if perception not in PERCEPTION_MODES:
+            raise ValueError(f"perception must be one of {PERCEPTION_MODES}, got {perception!r}")
         self._init_kwargs = dict(task=task, max_trials=int(max_trials), render_mode=render_mode,
-                                 record_trials=record_trials, width=width, height=height)
+                                 record_trials=record_trials, width=width, height=height, perception=perception,
+                                 image_observations=image_observations)
         self.task = task
         self.max_trials = int(max_trials)
         self.render_mode = render_mode
@@ -72,6 +85,7 @@ class PhyPlanEnv(gym.Env):
             "last_reward": spaces.Box(-REWARD_BOUND, 1.0, (1,), np.float32),
             "trials_left": spaces.Box(0.0, float(self.max_trials), (1,), np.float32),
         })
+        self._set_up_perception(perception, bool(image_observations))
         self._renderer: mujoco.Renderer | None = None
         self._camera = mujoco.MjvCamera()
         for key, value in task.camera.items():
@@ -104,6 +118,7 @@ class PhyPlanEnv(gym.Env):
         self._last_reward = 0.0
         self._episode_over = False
         self._show_empty_scene()
+        self._sense_context()
         return self._observation(), {"goal": self._goal.copy()}
 
     def step(self, action):
@@ -143,12 +158,14 @@ class PhyPlanEnv(gym.Env):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+        if self._sensor is not None:
+            self._sensor.close()
 
     # --- pickling: rebuild the compiled model rather than serialise it ----------------------------
     def __getstate__(self):
         state = {name: getattr(self, name) for name in
                  ("_goal", "_start", "_trials_used", "_best_reward", "_last_outcome", "_last_reward",
-                  "_episode_over")}
+                  "_episode_over", "_perceived", "_images")}
         return {"init_kwargs": self._init_kwargs, "episode": state,
                 "rng": None if self._np_random is None else self._np_random.bit_generator.state,
                 "seed": self._np_random_seed}
@@ -157,6 +174,7 @@ class PhyPlanEnv(gym.Env):
         self.__init__(**state["init_kwargs"])
         for name, value in state["episode"].items():
             setattr(self, name, value)
+        self._describe_perceived()
         if state["rng"] is not None:
             self._np_random, _ = gym.utils.seeding.np_random()
             self._np_random.bit_generator.state = state["rng"]
@@ -169,13 +187,56 @@ class PhyPlanEnv(gym.Env):
         return self._goal.copy()
 
     def _observation(self) -> dict[str, np.ndarray]:
-        return {
-            "goal": self._goal.astype(np.float32),
-            "object_start": np.asarray(self.task.object.start, dtype=np.float32),
+        observation = {
+            "goal": (self._goal if self._perceived is None else self._perceived.goal).astype(np.float32),
+            "object_start": np.asarray(self.description.object.start, dtype=np.float32),
             "last_outcome": self._last_outcome.astype(np.float32),
             "last_reward": np.array([self._last_reward], dtype=np.float32),
             "trials_left": np.array([self.max_trials - self._trials_used], dtype=np.float32),
         }
+        if self.image_observations:
+            observation["rgb"], observation["depth"] = self._images
+        return observation
+
+    # --- perception: the workspace camera and what it estimates -----------------------------------
+    def _set_up_perception(self, perception: str, image_observations: bool) -> None:
+        self.perception = perception
+        self.image_observations = image_observations
+        self._exact_description = self.description
+        self._perceived: Estimates | None = None
+        placement = self.task.workspace_camera
+        self._images = (np.zeros((placement.height, placement.width, 3), np.uint8),
+                        np.zeros((placement.height, placement.width), np.float32))
+        self._sensor: RGBDSensor | None = None
+        if perception == "camera" or image_observations:
+            noise = SensorNoise() if perception == "camera" else None
+            self._sensor = RGBDSensor(self._scene.model, self._scene.workspace_camera, placement.width,
+                                      placement.height, noise)
+        if image_observations:
+            # Noise can push a reading past the sensor's range by a few centimetres.
+            depth_bound = 2 * self._sensor.depth_range[1]
+            self.observation_space["rgb"] = spaces.Box(0, 255, (placement.height, placement.width, 3), np.uint8)
+            self.observation_space["depth"] = spaces.Box(0.0, depth_bound, (placement.height, placement.width),
+                                                         np.float32)
+
+    def _sense_context(self) -> None:
+        """At reset: take the workspace camera's images and, with camera perception, the estimates."""
+        if self._sensor is None:
+            return
+        self._images = self._sensor.capture(self._simulator.data, self.np_random)
+        if self.perception == "camera":
+            camera = self._sensor.camera(self._simulator.data)
+            self._perceived = perceive(*self._images, camera, self._exact_description)
+        self._describe_perceived()
+
+    def _describe_perceived(self) -> None:
+        """The description agents see: the object's start as perceived (exact without estimates)."""
+        if self._perceived is None:
+            self.description = self._exact_description
+            return
+        start = tuple(float(v) for v in self._perceived.object_start)
+        self.description = dataclasses.replace(
+            self._exact_description, object=dataclasses.replace(self._exact_description.object, start=start))
 
     def _material_frictions(self, parsed: ParsedAction) -> tuple[float, ...]:
         return tuple(choice.frictions[i] for choice, i in zip(self.task.material_choices, parsed.material_indices))

@@ -100,62 +100,65 @@ class CameraModel:
                          axis=1)
         return self.position + local @ self.rotation.T
 
-    def back_project_image(self, depth: np.ndarray) -> np.ndarray:
-        """A depth image (height, width) -> the world point of every pixel centre (height, width, 3)."""
-        if depth.shape != (self.height, self.width):
-            raise ValueError(f"depth image is {depth.shape}, the camera is {(self.height, self.width)}")
-        rows, cols = np.mgrid[0:self.height, 0:self.width]
-        uv = np.stack([cols.ravel() + 0.5, rows.ravel() + 0.5], axis=1)
-        return self.back_project(uv, depth.ravel()).reshape(self.height, self.width, 3)
+    def back_project_pixels(self, depth: np.ndarray, mask: np.ndarray) -> np.ndarray:
+        """The world points (n, 3) of the pixel centres where ``mask`` (height, width) is true."""
+        if depth.shape != (self.height, self.width) or mask.shape != depth.shape:
+            raise ValueError(f"depth {depth.shape} and mask {mask.shape} must be the camera's {(self.height, self.width)}")
+        rows, cols = np.nonzero(mask)
+        return self.back_project(np.stack([cols + 0.5, rows + 0.5], axis=1), depth[rows, cols])
 
 
 @dataclasses.dataclass(frozen=True)
 class SensorNoise:
     """What a consumer structured-light / stereo RGB-D camera does to a perfect image.
 
-    Depth: Gaussian axial noise sigma(z) = sigma_near + growth * (z - min_range)^2 (the quadratic
-    growth of triangulation sensors; the default constants are the axial model measured for the
-    Kinect v1, about 1.2 mm at 0.4 m, 6 mm at 2 m, 13 mm at 2.8 m), then quantisation to
-    ``resolution`` (a 16-bit millimetre depth image), then invalid pixels (depth 0): each pixel
-    drops out with probability ``dropout``, and everything outside [min_range, max_range].
+    Depth: Gaussian axial noise sigma(z) = sigma_near + growth * (z - near)^2 (the quadratic growth
+    of triangulation sensors; the default constants are the axial model measured for the Kinect v1,
+    about 1.2 mm at 0.4 m, 6 mm at 2 m, 13 mm at 2.8 m), then quantisation to ``resolution`` (a
+    16-bit millimetre depth image), then dropped pixels (depth 0) with probability ``dropout``.
     RGB: Gaussian read noise of ``rgb_sigma`` grey levels, rounded and clipped to uint8.
     """
 
     sigma_near: float = 0.0012  # m
     growth: float = 0.0019  # m / m^2
-    min_range: float = 0.4  # m
-    max_range: float = 6.0  # m
+    near: float = 0.4  # m
     resolution: float = 0.001  # m
     dropout: float = 0.005
     rgb_sigma: float = 2.0  # grey levels of 255
 
     def depth_sigma(self, depth: np.ndarray) -> np.ndarray:
         """The axial standard deviation (m) at range ``depth`` (m)."""
-        return self.sigma_near + self.growth * (np.asarray(depth) - self.min_range) ** 2
+        return self.sigma_near + self.growth * (np.asarray(depth) - self.near) ** 2
 
     def apply(self, rgb: np.ndarray, depth: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-        """A noisy copy of a perfect (rgb uint8, depth float metres) pair."""
+        """A noisy copy of an (rgb uint8, depth metres) pair; invalid (0) depth pixels stay invalid."""
         noisy = depth + self.depth_sigma(depth) * rng.standard_normal(depth.shape)
         noisy = np.round(noisy / self.resolution) * self.resolution
-        invalid = (depth < self.min_range) | (depth > self.max_range) | (rng.random(depth.shape) < self.dropout)
-        noisy[invalid] = 0.0
-        colour = np.clip(np.round(rgb + self.rgb_sigma * rng.standard_normal(rgb.shape)), 0, 255)
-        return colour.astype(np.uint8), noisy.astype(np.float32)
+        noisy[(depth <= 0) | (rng.random(depth.shape, dtype=np.float32) < self.dropout)] = 0.0
+        colour = rgb + self.rgb_sigma * rng.standard_normal(rgb.shape, dtype=np.float32)
+        return np.clip(np.round(colour), 0, 255).astype(np.uint8), noisy.astype(np.float32)
 
 
 class RGBDSensor:
     """A compiled scene's fixed camera rendered as an RGB-D sensor (optionally with its noise).
+
+    Depth is returned only inside the sensor's working range (0.3-6 m by default, that of common
+    structured-light cameras); pixels outside it, the sky included, read 0 (invalid).
 
     :param model: the compiled MuJoCo model.
     :param camera_id: the id of the fixed camera.
     :param width: image width in pixels.
     :param height: image height in pixels.
     :param noise: the sensor's noise model; ``None`` gives perfect images.
+    :param depth_range: (min, max) range in metres the sensor measures.
     """
 
     def __init__(self, model: mujoco.MjModel, camera_id: int, width: int, height: int,
-                 noise: SensorNoise | None = None):
+                 noise: SensorNoise | None = None, depth_range: tuple[float, float] = (0.3, 6.0)):
+        if not 0 < depth_range[0] < depth_range[1]:
+            raise ValueError(f"depth_range must be (min, max) with 0 < min < max, got {depth_range!r}")
         self.model, self.camera_id, self.noise = model, camera_id, noise
+        self.depth_range = (float(depth_range[0]), float(depth_range[1]))
         self.width, self.height = int(width), int(height)
         self._renderer: mujoco.Renderer | None = None
 
@@ -178,6 +181,7 @@ class RGBDSensor:
             depth = renderer.render().astype(np.float64)
         finally:
             renderer.disable_depth_rendering()
+        depth[(depth < self.depth_range[0]) | (depth > self.depth_range[1])] = 0.0
         if self.noise is None:
             return rgb, depth.astype(np.float32)
         if rng is None:
@@ -207,15 +211,14 @@ class Segmenter(Protocol):
 
 def hsv(rgb: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Hue (degrees in [0, 360)), saturation and value (in [0, 1]) of a uint8 RGB image."""
-    colour = rgb.astype(np.float64) / 255.0
+    colour = rgb.astype(np.float32) / np.float32(255.0)
     value = colour.max(axis=-1)
     spread = value - colour.min(axis=-1)
     saturation = np.where(value > 0, spread / np.maximum(value, 1e-12), 0.0)
     r, g, b = np.moveaxis(colour, -1, 0)
     safe = np.maximum(spread, 1e-12)
-    hue = np.select([spread == 0, value == r, value == g],
-                    [0.0, ((g - b) / safe) % 6.0, (b - r) / safe + 2.0], (r - g) / safe + 4.0) * 60.0
-    return hue, saturation, value
+    hue = np.where(value == r, ((g - b) / safe) % 6.0, np.where(value == g, (b - r) / safe + 2.0, (r - g) / safe + 4.0))
+    return np.where(spread == 0, 0.0, 60.0 * hue), saturation, value
 
 
 @dataclasses.dataclass(frozen=True)
@@ -228,7 +231,7 @@ class ColourSegmenter:
     """
 
     red_hue: float = 20.0  # degrees either side of 0
-    goal_saturation: float = 0.25
+    goal_saturation: float = 0.12
     goal_value: float = 0.3
     yellow_hue: tuple[float, float] = (45.0, 75.0)
     yellow_saturation: float = 0.5
@@ -268,14 +271,28 @@ class Estimates:
     object_pixels: int  # object pixels with a valid depth
 
 
-def _axis_hits(values: np.ndarray, centres: np.ndarray, half: float) -> np.ndarray:
-    """(n, m) float: value i lies within ``half`` of centre j."""
-    return (np.abs(values[:, None] - centres[None, :]) <= half).astype(np.float64)
+def _square_counts(xy: np.ndarray, origin: np.ndarray, n: int, half: float) -> np.ndarray:
+    """(n, n): how many points ``xy`` lie in the square of half-size ``half`` around each centre
+    ``origin + GOAL_SEARCH_STEP * (i, j)``, points and half-size rounded to the grid.
+
+    The points are binned on the grid and summed over each square with an integral image.
+    """
+    reach = int(round(half / GOAL_SEARCH_STEP))
+    size = n + 2 * reach
+    index = np.floor((xy - origin) / GOAL_SEARCH_STEP + 0.5).astype(int) + reach
+    index = index[np.all((index >= 0) & (index < size), axis=1)]
+    histogram = np.bincount(index[:, 0] * size + index[:, 1], minlength=size * size).reshape(size, size)
+    integral = np.zeros((size + 1, size + 1))
+    integral[1:, 1:] = histogram.cumsum(axis=0).cumsum(axis=1)
+    low = np.arange(n)
+    high = low + 2 * reach + 1
+    return integral[np.ix_(high, high)] - integral[np.ix_(low, high)] - integral[np.ix_(high, low)] \
+        + integral[np.ix_(low, low)]
 
 
-def estimate_goal(points: np.ndarray, goal_mask: np.ndarray, valid: np.ndarray,
+def estimate_goal(depth: np.ndarray, goal_mask: np.ndarray, camera: CameraModel,
                   description: TaskDescription) -> tuple[np.ndarray, np.ndarray]:
-    """The goal square's centre (and its spread) from the back-projected image ``points`` (h, w, 3).
+    """The goal square's centre (and its spread) from the goal's pixels and the depth image.
 
     The goal's visible footprint is a square of known half-size s lying on the surface at the known
     height. Every centre c on a grid around the goal pixels is scored by the goal points inside the
@@ -286,8 +303,8 @@ def estimate_goal(points: np.ndarray, goal_mask: np.ndarray, valid: np.ndarray,
     """
     goal = description.goal
     half = goal.half_size + 2 * goal.wall_half_thickness  # a box's walls stand outside its square
-    seen = goal_mask & valid
-    goal_points = points[seen]
+    valid = depth > 0
+    goal_points = camera.back_project_pixels(depth, goal_mask & valid)
     top = goal.height + goal.wall_height
     goal_points = goal_points[(goal_points[:, 2] > goal.height - SURFACE_TOLERANCE)
                               & (goal_points[:, 2] < top + SURFACE_TOLERANCE)]
@@ -296,18 +313,19 @@ def estimate_goal(points: np.ndarray, goal_mask: np.ndarray, valid: np.ndarray,
                               f"at its height, at least {MIN_GOAL_PIXELS} are needed")
     centre0 = np.median(goal_points[:, :2], axis=0)
     reach = GOAL_SEARCH_HALF_WIDTH + half
-    surface = points[valid & ~goal_mask]
+    corners = centre0 + reach * np.array([[-1, -1], [-1, 1], [1, -1], [1, 1]])
+    uv, _ = camera.project(np.column_stack([corners, np.full(4, goal.height)]))
+    (u0, v0), (u1, v1) = np.clip(np.floor(uv.min(axis=0)), 0, None).astype(int), np.ceil(uv.max(axis=0)).astype(int)
+    window = np.zeros_like(valid)
+    window[v0:v1 + 1, u0:u1 + 1] = True  # the pixels that can see the floor or table around the goal
+    surface = camera.back_project_pixels(depth, window & valid & ~goal_mask)
     surface = surface[(np.abs(surface[:, 2] - goal.height) < SURFACE_TOLERANCE)
                       & np.all(np.abs(surface[:, :2] - centre0) < reach, axis=1)]
-    offsets = np.arange(-GOAL_SEARCH_HALF_WIDTH, GOAL_SEARCH_HALF_WIDTH + GOAL_SEARCH_STEP / 2, GOAL_SEARCH_STEP)
-    cx, cy = centre0[0] + offsets, centre0[1] + offsets
-    support = _axis_hits(goal_points[:, 0], cx, half + EDGE_TOLERANCE).T @ _axis_hits(goal_points[:, 1], cy,
-                                                                                      half + EDGE_TOLERANCE)
-    conflict = _axis_hits(surface[:, 0], cx, half - EDGE_TOLERANCE).T @ _axis_hits(surface[:, 1], cy,
-                                                                                   half - EDGE_TOLERANCE)
-    score = support - conflict
-    ix, iy = np.nonzero(score >= score.max())
-    best = np.stack([cx[ix], cy[iy]], axis=1)
+    n = 2 * int(round(GOAL_SEARCH_HALF_WIDTH / GOAL_SEARCH_STEP)) + 1
+    origin = centre0 - GOAL_SEARCH_HALF_WIDTH
+    score = _square_counts(goal_points[:, :2], origin, n, half + EDGE_TOLERANCE) \
+        - _square_counts(surface[:, :2], origin, n, half - EDGE_TOLERANCE)
+    best = origin + GOAL_SEARCH_STEP * np.argwhere(score >= score.max())
     return best.mean(axis=0), 0.5 * (best.max(axis=0) - best.min(axis=0))
 
 
@@ -321,11 +339,11 @@ def _shape_distance(offsets: np.ndarray, kind: str, radius: float, half_height: 
     return np.minimum(np.maximum(radial, axial), 0.0) + outside
 
 
-def estimate_object(points: np.ndarray, object_mask: np.ndarray, valid: np.ndarray, camera: CameraModel,
+def estimate_object(depth: np.ndarray, object_mask: np.ndarray, camera: CameraModel,
                     description: TaskDescription) -> tuple[np.ndarray, int]:
     """The object's centre: its known shape fitted to its back-projected surface points (robust loss)."""
     spec = description.object
-    cloud = points[object_mask & valid]
+    cloud = camera.back_project_pixels(depth, object_mask & (depth > 0))
     if len(cloud) < MIN_OBJECT_PIXELS:
         raise PerceptionError(f"the {spec.kind} is not visible: {len(cloud)} pixels with a valid depth, at least "
                               f"{MIN_OBJECT_PIXELS} are needed")
@@ -353,10 +371,10 @@ def perceive(rgb: np.ndarray, depth: np.ndarray, camera: CameraModel, descriptio
     if rgb.shape != (camera.height, camera.width, 3) or rgb.dtype != np.uint8:
         raise ValueError(f"rgb must be a ({camera.height}, {camera.width}, 3) uint8 image, got {rgb.shape} "
                          f"{rgb.dtype}")
+    if depth.shape != (camera.height, camera.width):
+        raise ValueError(f"depth must be a ({camera.height}, {camera.width}) image, got {depth.shape}")
     masks = (segmenter or ColourSegmenter()).segment(rgb, depth, description)
-    valid = depth > 0
-    points = camera.back_project_image(depth)
-    goal, spread = estimate_goal(points, masks.goal, valid, description)
-    start, object_pixels = estimate_object(points, masks.object, valid, camera, description)
+    goal, spread = estimate_goal(depth, masks.goal, camera, description)
+    start, object_pixels = estimate_object(depth, masks.object, camera, description)
     return Estimates(goal=goal, object_start=start, goal_spread=spread,
-                     goal_pixels=int(np.count_nonzero(masks.goal & valid)), object_pixels=object_pixels)
+                     goal_pixels=int(np.count_nonzero(masks.goal & (depth > 0))), object_pixels=object_pixels)

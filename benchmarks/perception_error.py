@@ -1,0 +1,75 @@
+"""Error of camera perception per task: the estimated goal centre and object start against the truth.
+
+    python benchmarks/perception_error.py                  # every task, 50 goals each (docs/perception.md)
+    python benchmarks/perception_error.py --tasks Launch --goals 10
+
+For each task, an env with ``perception="camera"`` is reset ``--goals`` times (seeds 0, 1, ...: goals
+from the task's distribution, a fresh sensor-noise draw each); the estimates it puts in the
+observation are compared with ``info["goal"]`` and the true start. Reported per task: median and 90th
+percentile of the goal and object-start errors (cm, on xy for the goal and in 3-D for the start),
+the worst goal error, and the share of goals that the scene hid in part (the goal's pixels counted
+against the area of its square projected into the image).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+
+import numpy as np
+
+# Rendering without a display needs an offscreen backend; the package itself sets none at import.
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from phyplan_envs import TASK_NAMES, PhyPlanEnv  # noqa: E402
+
+OCCLUDED = 0.9  # a goal with fewer visible pixels than this share of its projected square is part-hidden
+
+
+def projected_area(env: PhyPlanEnv, goal: np.ndarray) -> float:
+    """Pixels covered by the goal's footprint square (its outer edge) projected into the camera."""
+    spec = env.task.goal
+    half = spec.half_size + 2 * spec.wall_half_thickness
+    corners = np.array([[goal[0] + sx * half, goal[1] + sy * half, spec.height]
+                        for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))])
+    uv, _ = env.unwrapped._sensor.camera(env.unwrapped._simulator.data).project(corners)
+    x, y = uv[:, 0], uv[:, 1]
+    return 0.5 * abs(np.dot(x, np.roll(y, 1)) - np.dot(y, np.roll(x, 1)))
+
+
+def measure(task: str, goals: int) -> dict:
+    env = PhyPlanEnv(task, perception="camera")
+    goal_errors, start_errors, occluded = [], [], 0
+    for seed in range(goals):
+        obs, info = env.reset(seed=seed)
+        goal_errors.append(100 * np.linalg.norm(obs["goal"] - info["goal"]))
+        start_errors.append(100 * np.linalg.norm(obs["object_start"] - np.asarray(env.task.object.start)))
+        occluded += env._perceived.goal_pixels < OCCLUDED * projected_area(env, info["goal"])
+    env.close()
+    goal_errors, start_errors = np.array(goal_errors), np.array(start_errors)
+    return {"task": task, "goals": goals,
+            "goal_median_cm": float(np.median(goal_errors)), "goal_p90_cm": float(np.percentile(goal_errors, 90)),
+            "goal_max_cm": float(goal_errors.max()),
+            "start_median_cm": float(np.median(start_errors)), "start_p90_cm": float(np.percentile(start_errors, 90)),
+            "part_hidden": occluded / goals}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--tasks", nargs="+", default=list(TASK_NAMES), choices=TASK_NAMES)
+    parser.add_argument("--goals", type=int, default=50)
+    parser.add_argument("--json", help="also write the rows to this file")
+    args = parser.parse_args()
+    rows = [measure(task, args.goals) for task in args.tasks]
+    print("| Task | Goal error median (cm) | Goal p90 | Goal max | Start median (cm) | Start p90 | Goals part-hidden |")
+    print("|---|---|---|---|---|---|---|")
+    for row in rows:
+        print(f"| {row['task']} | {row['goal_median_cm']:.2f} | {row['goal_p90_cm']:.2f} | {row['goal_max_cm']:.2f} | "
+              f"{row['start_median_cm']:.2f} | {row['start_p90_cm']:.2f} | {row['part_hidden']:.0%} |")
+    if args.json:
+        with open(args.json, "w") as handle:
+            json.dump(rows, handle, indent=2)
+
+
+if __name__ == "__main__":
+    main()
