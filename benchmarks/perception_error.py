@@ -14,14 +14,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 
 import numpy as np
 
-# Rendering without a display needs an offscreen backend; the package itself sets none at import.
-os.environ.setdefault("MUJOCO_GL", "egl")
-
-from phyplan_envs import TASK_NAMES, PhyPlanEnv  # noqa: E402
+from phyplan_envs import TASK_NAMES, PhyPlanEnv
 
 OCCLUDED = 0.9  # a goal with fewer visible pixels than this share of its projected square is part-hidden
 

@@ -1,0 +1,188 @@
+"""Camera perception: the camera model's conventions against MuJoCo's renderer, the depth noise model,
+the estimators on every task's frames (occlusion included) and the env's ``perception`` switch."""
+import mujoco
+import numpy as np
+import pytest
+
+import phyplan_envs
+from phyplan_envs import PhyPlanEnv
+from phyplan_envs.perception import (CameraModel, ColourSegmenter, PerceptionError, RGBDSensor, SceneMasks,
+                                     SensorNoise, perceive)
+from tests.support.actions import reference_action
+
+# Bounds from benchmarks/perception_error.py (50 goals a task: goal p90 <= 0.7 cm, worst 0.9 cm; start
+# p90 <= 0.5 cm), with margin for the few seeds drawn here.
+GOAL_BOUND = 0.015
+START_BOUND = 0.012
+
+
+def clean_frame(env: PhyPlanEnv):
+    """The workspace camera's noise-free RGB-D frame of the env's current scene and its camera model."""
+    scene, placement = env._scene, env.task.workspace_camera
+    sensor = RGBDSensor(scene.model, scene.workspace_camera, placement.width, placement.height)
+    rgb, depth = sensor.capture(env._simulator.data)
+    camera = sensor.camera(env._simulator.data)
+    sensor.close()
+    return rgb, depth, camera
+
+
+def geom_masks(env: PhyPlanEnv) -> SceneMasks:
+    """Ground-truth masks from MuJoCo's segmentation rendering (geom ids) of the workspace camera."""
+    scene, placement, model = env._scene, env.task.workspace_camera, env._scene.model
+    renderer = mujoco.Renderer(model, height=placement.height, width=placement.width)
+    renderer.enable_segmentation_rendering()
+    renderer.update_scene(env._simulator.data, camera=scene.workspace_camera)
+    ids = renderer.render()[..., 0]
+    renderer.close()
+    goal_body = model.body("goal").id
+    goal_geoms = [g for g in range(model.ngeom) if model.geom_bodyid[g] == goal_body]
+    return SceneMasks(goal=np.isin(ids, goal_geoms), object=ids == env._scene.object_geom)
+
+
+def test_projection_round_trip():
+    camera = CameraModel.from_mujoco(PhyPlanEnv("Launch")._scene.model, *_launch_state(), width=640, height=480)
+    assert camera.fx == pytest.approx(240 / np.tan(np.radians(25.0)))  # fovy 50 degrees over 480 rows
+    points = np.random.default_rng(0).uniform((-0.6, -0.6, 0.0), (0.2, 0.2, 0.4), (50, 3))
+    uv, depth = camera.project(points)
+    assert np.all(depth > 0)
+    np.testing.assert_allclose(camera.back_project(uv, depth), points, atol=1e-9)
+
+
+def _launch_state():
+    env = PhyPlanEnv("Launch")
+    env.reset(seed=0)
+    return env._simulator.data, env._scene.workspace_camera
+
+
+def test_camera_conventions_match_the_rendered_image():
+    """A known world point lands on its pixel, and depth is the distance along the optical axis."""
+    env = PhyPlanEnv("Launch")
+    env.reset(seed=0)
+    rgb, depth, camera = clean_frame(env)
+    ball = geom_masks(env).object
+    rows, cols = np.nonzero(ball)
+    (u, v), = camera.project(np.array([env.task.object.start]))[0]
+    assert abs(cols.mean() + 0.5 - u) < 1.0 and abs(rows.mean() + 0.5 - v) < 1.0
+    # The bottom corners of the image see the floor 25+ degrees off the axis, where a range along the ray
+    # would differ from the axial depth by over 10%: back-projected, they must lie on the floor.
+    corners = np.zeros_like(depth, dtype=bool)
+    corners[-20:, :20] = corners[-20:, -20:] = True
+    floor = camera.back_project_pixels(depth.astype(float), corners)
+    np.testing.assert_allclose(floor[:, 2], 0.0, atol=0.002)
+
+
+def test_depth_noise_grows_with_range_as_documented():
+    noise = SensorNoise()
+    rng = np.random.default_rng(0)
+    rgb = np.full((200, 200, 3), 128, np.uint8)
+    spreads = []
+    for distance in (1.0, 2.0, 3.0):
+        _, noisy = noise.apply(rgb, np.full((200, 200), distance), rng)
+        valid = noisy > 0
+        assert abs(1 - valid.mean() - noise.dropout) < 0.002
+        np.testing.assert_allclose(noisy[valid] / noise.resolution, np.round(noisy[valid] / noise.resolution),
+                                   atol=1e-3)  # millimetre steps
+        spread = np.std(noisy[valid] - distance)
+        assert spread == pytest.approx(float(noise.depth_sigma(distance)), rel=0.05)
+        spreads.append(spread)
+    assert spreads[0] < spreads[1] < spreads[2]
+
+
+@pytest.mark.parametrize("task", phyplan_envs.TASK_NAMES)
+def test_workspace_camera_sees_the_object_and_the_whole_goal_distribution(task):
+    env = PhyPlanEnv(task)
+    env.reset(seed=0)
+    placement = env.task.workspace_camera
+    camera = CameraModel.from_mujoco(env._scene.model, env._simulator.data, env._scene.workspace_camera,
+                                     placement.width, placement.height)
+    rng = np.random.default_rng(0)
+    spec = env.task.goal
+    half = spec.half_size + 2 * spec.wall_half_thickness
+    corners = [(gx + sx * half, gy + sy * half, spec.height) for gx, gy in (env.task.sample_goal(rng) for _ in range(300))
+               for sx in (-1, 1) for sy in (-1, 1)]
+    uv, depth = camera.project(np.array(corners + [env.task.object.start]))
+    assert np.all(depth > 0.5)
+    assert np.all((uv >= 10) & (uv <= (placement.width - 10, placement.height - 10)))
+
+
+@pytest.mark.parametrize("task", phyplan_envs.TASK_NAMES)
+def test_estimates_of_every_task_within_bounds(task):
+    env = PhyPlanEnv(task, perception="camera")
+    for seed in range(3):
+        obs, info = env.reset(seed=seed)
+        assert np.linalg.norm(obs["goal"] - info["goal"]) < GOAL_BOUND
+        assert np.linalg.norm(obs["object_start"] - np.asarray(env.task.object.start)) < START_BOUND
+        assert not np.array_equal(obs["goal"], info["goal"].astype(np.float32))  # an estimate, not the truth
+    env.close()
+
+
+def test_colour_masks_match_the_rendered_segmentation_and_a_plugged_in_segmenter_works():
+    env = PhyPlanEnv("Launch")
+    env.reset(seed=1)
+    rgb, depth, camera = clean_frame(env)
+    truth = geom_masks(env)
+    colour = ColourSegmenter().segment(rgb, depth, env.description)
+    for found, true in ((colour.goal, truth.goal), (colour.object, truth.object)):
+        assert np.count_nonzero(found & true) / np.count_nonzero(found | true) > 0.85
+
+    class GroundTruthSegmenter:
+        def segment(self, rgb, depth, description):
+            return truth
+
+    estimates = perceive(rgb, depth, camera, env.description, segmenter=GroundTruthSegmenter())
+    assert np.linalg.norm(estimates.goal - env.goal) < GOAL_BOUND
+
+
+def test_partly_occluded_goal_is_still_estimated():
+    """A Ricochet goal seen past the pillar and the ball: a good part of it is hidden."""
+    env = PhyPlanEnv("Ricochet", perception="camera")
+    goal = np.array([0.3, -0.1])  # behind the pillar as the camera sees it
+    obs, _ = env.reset(seed=0, options={"goal": goal})
+    half = env.task.goal.half_size
+    corners = np.array([[goal[0] + sx * half, goal[1] + sy * half, 0.0] for sx, sy in ((-1, -1), (1, -1), (1, 1),
+                                                                                     (-1, 1))])
+    uv, _ = env._sensor.camera(env._simulator.data).project(corners)
+    area = 0.5 * abs(np.dot(uv[:, 0], np.roll(uv[:, 1], 1)) - np.dot(uv[:, 1], np.roll(uv[:, 0], 1)))
+    assert env._perceived.goal_pixels < 0.5 * area  # 114 of 394 pixels are seen
+    assert np.linalg.norm(obs["goal"] - goal) < GOAL_BOUND
+
+
+def test_invisible_goal_raises():
+    env = PhyPlanEnv("Slide")
+    env.reset(seed=0)
+    rgb, depth, camera = clean_frame(env)
+    grey = np.full_like(rgb, 128)
+    with pytest.raises(PerceptionError, match="goal is not visible"):
+        perceive(grey, depth, camera, env.description)
+
+
+def test_camera_setting_is_deterministic_and_rewards_use_the_truth():
+    camera_envs = [PhyPlanEnv("Launch", perception="camera", image_observations=True) for _ in range(2)]
+    exact = PhyPlanEnv("Launch")
+    first, second = (env.reset(seed=7) for env in camera_envs)
+    for key in ("goal", "object_start", "rgb", "depth"):
+        np.testing.assert_array_equal(first[0][key], second[0][key])
+    assert camera_envs[0].observation_space.contains(first[0])
+    assert first[0]["rgb"].dtype == np.uint8 and first[0]["depth"].dtype == np.float32
+    _, exact_info = exact.reset(seed=7)
+    np.testing.assert_array_equal(first[1]["goal"], exact_info["goal"])
+    np.testing.assert_array_equal(np.float32(camera_envs[0].description.object.start), first[0]["object_start"])
+    action = reference_action(exact)
+    _, camera_reward, *_, camera_info = camera_envs[0].step(action)
+    _, exact_reward, *_, exact_info = exact.step(action)
+    assert camera_reward == exact_reward
+    np.testing.assert_array_equal(camera_info["goal"], exact_info["goal"])
+
+
+def test_exact_perception_is_untouched():
+    env = PhyPlanEnv("Slide")
+    obs, info = env.reset(seed=3)
+    assert set(obs) == {"goal", "object_start", "last_outcome", "last_reward", "trials_left"}
+    np.testing.assert_array_equal(obs["goal"], info["goal"].astype(np.float32))
+    assert env.description.object.start == env.task.object.start
+    assert env._sensor is None  # no camera is rendered
+
+
+def test_bad_perception_mode_is_rejected():
+    with pytest.raises(ValueError, match="'lidar'"):
+        PhyPlanEnv("Launch", perception="lidar")
