@@ -2,13 +2,16 @@
 
     python benchmarks/perception_error.py                  # every task, 50 goals each (docs/perception.md)
     python benchmarks/perception_error.py --tasks Launch --goals 10
+    python benchmarks/perception_error.py --goals 0 --figure docs/img/perception_views.png
 
 For each task, an env with ``perception="camera"`` is reset ``--goals`` times (seeds 0, 1, ...: goals
 from the task's distribution, a fresh sensor-noise draw each); the estimates it puts in the
 observation are compared with ``info["goal"]`` and the true start. Reported per task: median and 90th
 percentile of the goal and object-start errors (cm, on xy for the goal and in 3-D for the start),
 the worst goal error, and the share of goals that the scene hid in part (the goal's pixels counted
-against the area of its square projected into the image).
+against the area of its square projected into the image). ``--figure`` saves each task's first
+frame (seed 0) at half size with the goal pixels tinted green, the object's blue, and the estimated
+goal square outlined in white.
 """
 from __future__ import annotations
 
@@ -33,6 +36,40 @@ def projected_area(env: PhyPlanEnv, goal: np.ndarray) -> float:
     return 0.5 * abs(np.dot(x, np.roll(y, 1)) - np.dot(y, np.roll(x, 1)))
 
 
+def goal_outline(env: PhyPlanEnv, centre: np.ndarray) -> np.ndarray:
+    """Image coordinates of the goal footprint's corners (closed) around ``centre``."""
+    spec = env.task.goal
+    half = spec.half_size + 2 * spec.wall_half_thickness
+    corners = [[centre[0] + sx * half, centre[1] + sy * half, spec.height]
+               for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1), (-1, -1))]
+    return env._sensor.camera(env._simulator.data).project(np.array(corners))[0]
+
+
+def frame_figure(path: str, tasks: list[str]) -> None:
+    """Each task's seed-0 frame, half size, side by side, with the segmentation and the estimate."""
+    from PIL import Image, ImageDraw
+
+    from phyplan_envs.perception import ColourSegmenter
+
+    tiles = []
+    for task in tasks:
+        env = PhyPlanEnv(task, perception="camera", image_observations=True)
+        obs, _ = env.reset(seed=0)
+        masks = ColourSegmenter().segment(obs["rgb"], obs["depth"], env.description)
+        frame = obs["rgb"].astype(float)
+        frame[masks.goal] = 0.5 * frame[masks.goal] + (0, 127, 0)
+        frame[masks.object] = 0.5 * frame[masks.object] + (0, 0, 127)
+        image = Image.fromarray(frame.astype(np.uint8))
+        ImageDraw.Draw(image).line([tuple(p) for p in goal_outline(env, obs["goal"])], fill=(255, 255, 255))
+        ImageDraw.Draw(image).text((8, 8), task, fill=(0, 0, 0))
+        tiles.append(image.resize((image.width // 2, image.height // 2), Image.LANCZOS))
+        env.close()
+    figure = Image.new("RGB", (sum(t.width for t in tiles), tiles[0].height))
+    for index, tile in enumerate(tiles):
+        figure.paste(tile, (index * tile.width, 0))
+    figure.quantize(colors=255, method=Image.Quantize.FASTOCTREE).save(path, optimize=True)
+
+
 def measure(task: str, goals: int) -> dict:
     env = PhyPlanEnv(task, perception="camera")
     goal_errors, start_errors, occluded = [], [], 0
@@ -55,7 +92,12 @@ def main() -> None:
     parser.add_argument("--tasks", nargs="+", default=list(TASK_NAMES), choices=TASK_NAMES)
     parser.add_argument("--goals", type=int, default=50)
     parser.add_argument("--json", help="also write the rows to this file")
+    parser.add_argument("--figure", help="save the tasks' first frames with the estimates to this PNG")
     args = parser.parse_args()
+    if args.figure:
+        frame_figure(args.figure, args.tasks)
+    if args.goals == 0:
+        return
     rows = [measure(task, args.goals) for task in args.tasks]
     print("| Task | Goal error median (cm) | Goal p90 | Goal max | Start median (cm) | Start p90 | Goals part-hidden |")
     print("|---|---|---|---|---|---|---|")

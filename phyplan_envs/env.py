@@ -207,9 +207,8 @@ class PhyPlanEnv(gym.Env):
         self.image_observations = image_observations
         self._exact_description = self.description
         self._perceived: Estimates | None = None
+        self._images: tuple[np.ndarray, np.ndarray] | None = None  # kept only for image observations
         placement = self.task.workspace_camera
-        self._images = (np.zeros((placement.height, placement.width, 3), np.uint8),
-                        np.zeros((placement.height, placement.width), np.float32))
         self._sensor: RGBDSensor | None = None
         if perception == "camera" or image_observations:
             noise = SensorNoise() if perception == "camera" else None
@@ -226,10 +225,10 @@ class PhyPlanEnv(gym.Env):
         """At reset: take the workspace camera's images and, with camera perception, the estimates."""
         if self._sensor is None:
             return
-        self._images = self._sensor.capture(self._simulator.data, self.np_random)
+        rgb, depth = self._sensor.capture(self._simulator.data, self.np_random)
+        self._images = (rgb, depth) if self.image_observations else None
         if self.perception == "camera":
-            camera = self._sensor.camera(self._simulator.data)
-            self._perceived = perceive(*self._images, camera, self._exact_description)
+            self._perceived = perceive(rgb, depth, self._sensor.camera(self._simulator.data), self._exact_description)
         self._describe_perceived()
 
     def _describe_perceived(self) -> None:
