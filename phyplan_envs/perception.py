@@ -103,7 +103,8 @@ class CameraModel:
     def back_project_pixels(self, depth: np.ndarray, mask: np.ndarray) -> np.ndarray:
         """The world points (n, 3) of the pixel centres where ``mask`` (height, width) is true."""
         if depth.shape != (self.height, self.width) or mask.shape != depth.shape:
-            raise ValueError(f"depth {depth.shape} and mask {mask.shape} must be the camera's {(self.height, self.width)}")
+            raise ValueError(f"depth {depth.shape} and mask {mask.shape} must be the camera's "
+                             f"{(self.height, self.width)}")
         rows, cols = np.nonzero(mask)
         return self.back_project(np.stack([cols + 0.5, rows + 0.5], axis=1), depth[rows, cols])
 

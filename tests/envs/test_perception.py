@@ -40,18 +40,14 @@ def geom_masks(env: PhyPlanEnv) -> SceneMasks:
 
 
 def test_projection_round_trip():
-    camera = CameraModel.from_mujoco(PhyPlanEnv("Launch")._scene.model, *_launch_state(), width=640, height=480)
-    assert camera.fx == pytest.approx(240 / np.tan(np.radians(25.0)))  # fovy 50 degrees over 480 rows
+    env = PhyPlanEnv("Launch")
+    env.reset(seed=0)
+    camera = CameraModel.from_mujoco(env._scene.model, env._simulator.data, env._scene.workspace_camera, 640, 480)
+    assert camera.fx == camera.fy == pytest.approx(240 / np.tan(np.radians(25.0)))  # fovy 50 degrees, 480 rows
     points = np.random.default_rng(0).uniform((-0.6, -0.6, 0.0), (0.2, 0.2, 0.4), (50, 3))
     uv, depth = camera.project(points)
     assert np.all(depth > 0)
     np.testing.assert_allclose(camera.back_project(uv, depth), points, atol=1e-9)
-
-
-def _launch_state():
-    env = PhyPlanEnv("Launch")
-    env.reset(seed=0)
-    return env._simulator.data, env._scene.workspace_camera
 
 
 def test_camera_conventions_match_the_rendered_image():
@@ -98,8 +94,8 @@ def test_workspace_camera_sees_the_object_and_the_whole_goal_distribution(task):
     rng = np.random.default_rng(0)
     spec = env.task.goal
     half = spec.half_size + 2 * spec.wall_half_thickness
-    corners = [(gx + sx * half, gy + sy * half, spec.height) for gx, gy in (env.task.sample_goal(rng) for _ in range(300))
-               for sx in (-1, 1) for sy in (-1, 1)]
+    goals = [env.task.sample_goal(rng) for _ in range(300)]
+    corners = [(gx + sx * half, gy + sy * half, spec.height) for gx, gy in goals for sx in (-1, 1) for sy in (-1, 1)]
     uv, depth = camera.project(np.array(corners + [env.task.object.start]))
     assert np.all(depth > 0.5)
     assert np.all((uv >= 10) & (uv <= (placement.width - 10, placement.height - 10)))
