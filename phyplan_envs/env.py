@@ -197,8 +197,8 @@ class PhyPlanEnv(gym.Env):
             "last_reward": np.array([self._last_reward], dtype=np.float32),
             "trials_left": np.array([self.max_trials - self._trials_used], dtype=np.float32),
         }
-        if self.image_observations:
-            observation["rgb"], observation["depth"] = self._images
+        if self.image_observations:  # copies: a caller may keep or change what it was given
+            observation["rgb"], observation["depth"] = (image.copy() for image in self._images)
         return observation
 
     # --- perception: the workspace camera and what it estimates -----------------------------------

@@ -1,8 +1,11 @@
 """Camera perception: the camera model's conventions against MuJoCo's renderer, the depth noise model,
 the estimators on every task's frames (occlusion included) and the env's ``perception`` switch."""
+import warnings
+
 import mujoco
 import numpy as np
 import pytest
+from gymnasium.utils.env_checker import check_env
 
 import phyplan_envs
 from phyplan_envs import PhyPlanEnv
@@ -168,6 +171,12 @@ def test_camera_setting_is_deterministic_and_rewards_use_the_truth():
     _, exact_reward, *_, exact_info = exact.step(action)
     assert camera_reward == exact_reward
     np.testing.assert_array_equal(camera_info["goal"], exact_info["goal"])
+
+
+def test_gymnasium_check_env_with_camera_perception_and_images():
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        check_env(PhyPlanEnv("Bridge", perception="camera", image_observations=True), skip_render_check=True)
 
 
 def test_exact_perception_is_untouched():
