@@ -9,9 +9,14 @@ from the task's distribution, a fresh sensor-noise draw each); the estimates it 
 observation are compared with ``info["goal"]`` and the true start. Reported per task: median and 90th
 percentile of the goal and object-start errors (cm, on xy for the goal and in 3-D for the start),
 the worst goal error, and the share of goals that the scene hid in part (the goal's pixels counted
-against the area of its square projected into the image). ``--figure`` saves each task's first
-frame (seed 0) at half size with the goal pixels tinted green, the object's blue, and the estimated
-goal square outlined in white.
+against the area of its square projected into the image).
+
+Then, for the tasks with a pillar (Launch, Ricochet), ``--hidden`` goals placed behind it as the
+camera sees it (0.1-0.35 m beyond the pillar along the camera's view, up to 3 cm either side), where
+the pillar and the ball hide most of the goal: the visible share of the goal and the goal error.
+
+``--figure`` saves each task's first frame (seed 0) at half size with the goal pixels tinted green,
+the object's blue, and the estimated goal square outlined in white.
 """
 from __future__ import annotations
 
@@ -23,26 +28,22 @@ import numpy as np
 from phyplan_envs import TASK_NAMES, PhyPlanEnv
 
 OCCLUDED = 0.9  # a goal with fewer visible pixels than this share of its projected square is part-hidden
-
-
-def projected_area(env: PhyPlanEnv, goal: np.ndarray) -> float:
-    """Pixels covered by the goal's footprint square (its outer edge) projected into the camera."""
-    spec = env.task.goal
-    half = spec.half_size + 2 * spec.wall_half_thickness
-    corners = np.array([[goal[0] + sx * half, goal[1] + sy * half, spec.height]
-                        for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))])
-    uv, _ = env.unwrapped._sensor.camera(env.unwrapped._simulator.data).project(corners)
-    x, y = uv[:, 0], uv[:, 1]
-    return 0.5 * abs(np.dot(x, np.roll(y, 1)) - np.dot(y, np.roll(x, 1)))
+PILLAR_TASKS = ("Launch", "Ricochet")  # their pillar stands at the origin
 
 
 def goal_outline(env: PhyPlanEnv, centre: np.ndarray) -> np.ndarray:
-    """Image coordinates of the goal footprint's corners (closed) around ``centre``."""
+    """Image coordinates (5, 2) of the goal footprint's corners around ``centre``, the first repeated."""
     spec = env.task.goal
     half = spec.half_size + 2 * spec.wall_half_thickness
     corners = [[centre[0] + sx * half, centre[1] + sy * half, spec.height]
                for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1), (-1, -1))]
     return env._sensor.camera(env._simulator.data).project(np.array(corners))[0]
+
+
+def projected_area(env: PhyPlanEnv, goal: np.ndarray) -> float:
+    """Pixels covered by the goal's footprint square projected into the camera (shoelace formula)."""
+    x, y = goal_outline(env, goal)[:4].T
+    return 0.5 * abs(np.dot(x, np.roll(y, 1)) - np.dot(y, np.roll(x, 1)))
 
 
 def frame_figure(path: str, tasks: list[str]) -> None:
@@ -87,10 +88,29 @@ def measure(task: str, goals: int) -> dict:
             "part_hidden": occluded / goals}
 
 
+def measure_hidden(task: str, goals: int) -> dict:
+    env = PhyPlanEnv(task, perception="camera")
+    camera = np.asarray(env.task.workspace_camera.position[:2])
+    away = -camera / np.linalg.norm(camera)
+    side = np.array([-away[1], away[0]])
+    rng = np.random.default_rng(0)
+    errors, visible = [], []
+    for seed in range(goals):
+        goal = rng.uniform(0.1, 0.35) * away + rng.uniform(-0.03, 0.03) * side
+        obs, _ = env.reset(seed=seed, options={"goal": goal})
+        errors.append(100 * np.linalg.norm(obs["goal"] - goal))
+        visible.append(env._perceived.goal_pixels / projected_area(env, goal))
+    env.close()
+    return {"task": task, "goals": goals, "visible_median": float(np.median(visible)),
+            "goal_median_cm": float(np.median(errors)), "goal_p90_cm": float(np.percentile(errors, 90)),
+            "goal_max_cm": float(np.max(errors))}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--tasks", nargs="+", default=list(TASK_NAMES), choices=TASK_NAMES)
     parser.add_argument("--goals", type=int, default=50)
+    parser.add_argument("--hidden", type=int, default=20, help="goals behind the pillar per task with one")
     parser.add_argument("--json", help="also write the rows to this file")
     parser.add_argument("--figure", help="save the tasks' first frames with the estimates to this PNG")
     args = parser.parse_args()
@@ -104,9 +124,17 @@ def main() -> None:
     for row in rows:
         print(f"| {row['task']} | {row['goal_median_cm']:.2f} | {row['goal_p90_cm']:.2f} | {row['goal_max_cm']:.2f} | "
               f"{row['start_median_cm']:.2f} | {row['start_p90_cm']:.2f} | {row['part_hidden']:.0%} |")
+    hidden = [measure_hidden(task, args.hidden) for task in args.tasks if task in PILLAR_TASKS and args.hidden > 0]
+    if hidden:
+        print("\n| Task (goals behind the pillar) | Visible share (median) | Goal error median (cm) | Goal p90 | "
+              "Goal max |")
+        print("|---|---|---|---|---|")
+        for row in hidden:
+            print(f"| {row['task']} | {row['visible_median']:.0%} | {row['goal_median_cm']:.2f} | "
+                  f"{row['goal_p90_cm']:.2f} | {row['goal_max_cm']:.2f} |")
     if args.json:
         with open(args.json, "w") as handle:
-            json.dump(rows, handle, indent=2)
+            json.dump({"distribution": rows, "behind_the_pillar": hidden}, handle, indent=2)
 
 
 if __name__ == "__main__":
