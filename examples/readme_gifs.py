@@ -79,9 +79,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--height", type=int, default=360)
     parser.add_argument("--out-dir", type=Path, default=OUT_DIR)
     args = parser.parse_args(argv)
-    from phyplan_agents.runtime import hide_triton_without_gpu
+    from phyplan_agents.runtime import setup_runtime
 
-    hide_triton_without_gpu()
+    setup_runtime()
     args.out_dir.mkdir(parents=True, exist_ok=True)
     missing = []
     for task in args.tasks:
