@@ -14,6 +14,7 @@ from phyplan_envs import catalog
 from phyplan_envs.description import ParsedAction, TaskDescription, TrialStatus, describe, parse_action, reward
 from phyplan_envs.perception import Estimates, RGBDSensor, SensorNoise, perceive
 from phyplan_envs.physics import Trajectory, TrialResult, TrialSimulator
+from phyplan_envs.realism import Actuation, ContextSeeds, RealismConfig, ScenePhysics, draw_physics, nominal_physics, resolve_setting
 from phyplan_envs.rendering import make_renderer
 from phyplan_envs.scene import build_scene
 from phyplan_envs.task import Task
@@ -23,7 +24,6 @@ from phyplan_envs.tasks import TASKS
 # observation bounds below are never reached; they are finite to please RL libraries.
 OUTCOME_BOUND = 20.0
 REWARD_BOUND = 200.0  # 1 - (OUTCOME_BOUND + goal distance) / (smallest goal distance ~ 0.2 m)
-PERCEPTION_MODES = ("exact", "camera")
 
 
 def action_space(description: TaskDescription) -> spaces.Dict:
@@ -48,9 +48,18 @@ class PhyPlanEnv(gym.Env):
     :param record_trials: render every trial at ``render_fps`` into ``info["frames"]``.
     :param width: rendered image width in pixels.
     :param height: rendered image height in pixels.
-    :param perception: ``"exact"`` (default): ``obs`` and the description carry the true goal and
-        object start; ``"camera"``: they carry what :func:`phyplan_envs.perception.perceive` estimates
-        from the task's RGB-D workspace camera (noisy) at reset. The reward always uses the truth.
+    :param setting: ``"ideal"`` (exact perception, exact execution, catalog physics) or
+        ``"realistic"`` (the paper's: camera perception, actuation noise and per-context physics at
+        their default magnitudes); see ``docs/realistic.md``.
+    :param perception: ``"exact"`` or ``"camera"``; ``None`` takes the setting's. ``"exact"``: ``obs``
+        and the description carry the true goal and object start; ``"camera"``: they carry what
+        :func:`phyplan_envs.perception.perceive` estimates from the task's RGB-D workspace camera
+        (noisy) at reset (``docs/perception.md``). The reward always uses the truth.
+    :param actuation_noise: scale of the execution error (0 off, 1 default); ``None``: the setting's.
+    :param physics_variation: scale of the per-context draw of the true materials and bob masses
+        around the catalog's (0 off, 1 default); ``None``: the setting's.
+    :param terminate_on_success: end the episode at the first trial that reaches the goal (the
+        RL convention); ``False`` plays all ``max_trials`` trials, as the paper's evaluation does.
     :param image_observations: add the workspace camera's ``rgb`` (H, W, 3) uint8 and ``depth``
         (H, W) float32 metres (0: invalid pixel) taken at reset to ``obs``, for pixel-based agents.
     """
@@ -58,7 +67,9 @@ class PhyPlanEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
 
     def __init__(self, task: str | Task = "Launch", max_trials: int = 5, render_mode: str | None = None,
-                 record_trials: bool = False, width: int = 480, height: int = 360, perception: str | None = None,
+                 record_trials: bool = False, width: int = 480, height: int = 360, setting: str = "ideal",
+                 perception: str | None = None, actuation_noise: float | None = None,
+                 physics_variation: float | None = None, terminate_on_success: bool = True,
                  image_observations: bool = False):
         if isinstance(task, str):
             if task not in TASKS:
@@ -68,11 +79,14 @@ class PhyPlanEnv(gym.Env):
             raise ValueError(f"max_trials must be a positive integer, got {max_trials!r}")
         if render_mode not in (None, *self.metadata["render_modes"]):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        perception = "exact" if perception is None else perception
-        if perception not in PERCEPTION_MODES:
-            raise ValueError(f"perception must be one of {PERCEPTION_MODES}, got {perception!r}")
+        if not isinstance(terminate_on_success, (bool, np.bool_)):
+            raise ValueError(f"terminate_on_success must be True or False, got {terminate_on_success!r}")
+        self.realism: RealismConfig = resolve_setting(setting, perception, actuation_noise, physics_variation)
+        self.terminate_on_success = bool(terminate_on_success)
         self._init_kwargs = dict(task=task, max_trials=int(max_trials), render_mode=render_mode,
-                                 record_trials=record_trials, width=width, height=height, perception=perception,
+                                 record_trials=record_trials, width=width, height=height, setting=setting,
+                                 perception=perception, actuation_noise=actuation_noise,
+                                 physics_variation=physics_variation, terminate_on_success=terminate_on_success,
                                  image_observations=image_observations)
         self.task = task
         self.max_trials = int(max_trials)
@@ -90,7 +104,7 @@ class PhyPlanEnv(gym.Env):
             "last_reward": spaces.Box(-REWARD_BOUND, 1.0, (1,), np.float32),
             "trials_left": spaces.Box(0.0, float(self.max_trials), (1,), np.float32),
         })
-        self._set_up_perception(perception, bool(image_observations))
+        self._set_up_perception(bool(image_observations))
         self._renderer: mujoco.Renderer | None = None
         self._camera = mujoco.MjvCamera()
         for key, value in task.camera.items():
@@ -102,6 +116,12 @@ class PhyPlanEnv(gym.Env):
         self._last_outcome = np.zeros(2)
         self._last_reward = 0.0
         self._episode_over = True
+        self._first_success_trial: int | None = None
+        # The realistic setting's per-context state (see _draw_context).
+        self._context_root: np.random.SeedSequence | None = None
+        self._context: ContextSeeds | None = None
+        self._physics: ScenePhysics = nominal_physics(self._scene)
+        self._actuation: Actuation | None = None
 
     # --- Gymnasium API ----------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
@@ -122,6 +142,9 @@ class PhyPlanEnv(gym.Env):
         self._last_outcome = np.zeros(2)
         self._last_reward = 0.0
         self._episode_over = False
+        self._first_success_trial = None
+        if not self.realism.ideal:
+            self._draw_context(seed)
         self._show_empty_scene()
         self._sense_context()
         return self._observation(), {"goal": self._goal.copy()}
@@ -130,13 +153,13 @@ class PhyPlanEnv(gym.Env):
         if self._episode_over:
             raise RuntimeError("the episode is over (success or trial budget spent): call reset()")
         parsed = parse_action(self.description, action)
-        executed = self._executed_controls(parsed)
+        executed, placement_offsets = self._execute(parsed)
         frames: list[np.ndarray] = []
         duplicate = self.description.constructions.duplicate(parsed.tool_options)
         if duplicate is not None:
             result, invalid = None, f"tool option {duplicate} is used in two slots: one tool cannot be in two places"
         else:
-            result, invalid = self._simulate(parsed, executed, frames), None
+            result, invalid = self._simulate(parsed, executed, placement_offsets, frames), None
         status = TrialStatus.INVALID if result is None else result.event
         outcome = self._start[:2].copy() if result is None else result.outcome
         value = float(reward(outcome, self._goal, self._start[:2])) if status.has_outcome() else 0.0
@@ -145,10 +168,14 @@ class PhyPlanEnv(gym.Env):
         self._last_outcome, self._last_reward = outcome.copy(), value
         half = self.task.goal.half_size
         success = status.has_outcome() and bool(np.all(np.abs(outcome - self._goal) <= half))
-        terminated = success
-        truncated = not success and self._trials_used >= self.max_trials
+        if success and self._first_success_trial is None:
+            self._first_success_trial = self._trials_used
+        terminated = success and self.terminate_on_success
+        truncated = not terminated and self._trials_used >= self.max_trials
         self._episode_over = terminated or truncated
         info = self._trial_info(parsed, executed, result, status, outcome, success, invalid)
+        info["placement_offsets"] = (np.zeros((len(self.task.slots), 2)) if placement_offsets is None
+                                     else placement_offsets.copy())
         if self.record_trials:
             info["frames"] = frames
         return self._observation(), value, terminated, truncated, info
@@ -169,7 +196,8 @@ class PhyPlanEnv(gym.Env):
     def __getstate__(self):
         state = {name: getattr(self, name) for name in
                  ("_goal", "_start", "_trials_used", "_best_reward", "_last_outcome", "_last_reward",
-                  "_episode_over", "_perceived", "_images")}
+                  "_episode_over", "_first_success_trial", "_context_root", "_context", "_perceived",
+                  "_images")}
         return {"init_kwargs": self._init_kwargs, "episode": state,
                 "rng": None if self._np_random is None else self._np_random.bit_generator.state,
                 "seed": self._np_random_seed}
@@ -183,6 +211,8 @@ class PhyPlanEnv(gym.Env):
             self._np_random, _ = gym.utils.seeding.np_random()
             self._np_random.bit_generator.state = state["rng"]
             self._np_random_seed = state["seed"]
+        if self._context is not None:
+            self._apply_context()
 
     # --- internals --------------------------------------------------------------------------------
     @property
@@ -203,16 +233,16 @@ class PhyPlanEnv(gym.Env):
         return observation
 
     # --- perception: the workspace camera and what it estimates -----------------------------------
-    def _set_up_perception(self, perception: str, image_observations: bool) -> None:
-        self.perception = perception
+    def _set_up_perception(self, image_observations: bool) -> None:
+        camera_perception = self.realism.perception == "camera"
         self.image_observations = image_observations
         self._exact_description = self.description
         self._perceived: Estimates | None = None
         self._images: tuple[np.ndarray, np.ndarray] | None = None  # kept only for image observations
         placement = self.task.workspace_camera
         self._sensor: RGBDSensor | None = None
-        if perception == "camera" or image_observations:
-            noise = SensorNoise() if perception == "camera" else None
+        if camera_perception or image_observations:
+            noise = SensorNoise() if camera_perception else None
             self._sensor = RGBDSensor(self._scene.model, self._scene.workspace_camera, placement.width,
                                       placement.height, noise)
         if image_observations:
@@ -226,9 +256,12 @@ class PhyPlanEnv(gym.Env):
         """At reset: take the workspace camera's images and, with camera perception, the estimates."""
         if self._sensor is None:
             return
-        rgb, depth = self._sensor.capture(self._simulator.data, self.np_random)
+        camera_perception = self.realism.perception == "camera"
+        # The context's own noise stream: the same frame for every agent, whatever it did before.
+        rng = self._context.perception() if camera_perception else None
+        rgb, depth = self._sensor.capture(self._simulator.data, rng)
         self._images = (rgb, depth) if self.image_observations else None
-        if self.perception == "camera":
+        if camera_perception:
             self._perceived = perceive(rgb, depth, self._sensor.camera(self._simulator.data), self._exact_description)
         self._describe_perceived()
 
@@ -241,16 +274,41 @@ class PhyPlanEnv(gym.Env):
         self.description = dataclasses.replace(
             self._exact_description, object=dataclasses.replace(self._exact_description.object, start=start))
 
+    def _draw_context(self, seed: int | None) -> None:
+        """Split the context's seed into its streams and draw what stays fixed within the context.
+
+        ``reset(seed=s)`` restarts the sequence of context seeds at ``s``; each later ``reset()``
+        takes the next one. The draws never touch ``np_random``, so the goals are the ideal
+        setting's.
+        """
+        if seed is not None or self._context_root is None:
+            self._context_root = ContextSeeds.root(seed, self.task.name)
+        self._context = ContextSeeds(self._context_root.spawn(1)[0])
+        self._apply_context()
+
+    def _apply_context(self) -> None:
+        """The context's true physics (set on the model) and its actuation offsets."""
+        realism, seeds = self.realism, self._context
+        if realism.physics_variation > 0:
+            self._physics = draw_physics(self._scene, seeds.physics(), realism.physics_variation)
+            self._simulator.set_physics(self._physics)
+        if realism.actuation_noise > 0:
+            self._actuation = Actuation(self._scene, self.description.layout, seeds, realism.actuation_noise)
+
     def _material_frictions(self, parsed: ParsedAction) -> tuple[float, ...]:
-        return tuple(choice.frictions[i] for choice, i in zip(self.task.material_choices, parsed.material_indices))
+        return tuple(frictions[i] for frictions, i in zip(self._physics.choice_frictions, parsed.material_indices))
 
-    def _executed_controls(self, parsed: ParsedAction) -> np.ndarray:
-        """The controls the trial simulates for the commanded (clipped) ones: the only place where
-        what the robot does may differ from what it was told (ideal actuation: they are equal)."""
-        return parsed.controls.copy()
+    def _execute(self, parsed: ParsedAction) -> tuple[np.ndarray, np.ndarray | None]:
+        """(executed controls, placement offsets or None) for the commanded (clipped) controls: the
+        only place where what the robot does may differ from what it was told (ideal: they are equal)."""
+        if self._actuation is None:
+            return parsed.controls.copy(), None
+        return self._actuation.execute(parsed.controls, self._trials_used)
 
-    def _simulate(self, parsed: ParsedAction, executed: np.ndarray, frames: list[np.ndarray]) -> TrialResult:
-        self._simulator.set_up(self._goal, parsed.tool_options, self._material_frictions(parsed), executed)
+    def _simulate(self, parsed: ParsedAction, executed: np.ndarray, placement_offsets: np.ndarray | None,
+                  frames: list[np.ndarray]) -> TrialResult:
+        self._simulator.set_up(self._goal, parsed.tool_options, self._material_frictions(parsed), executed,
+                               placement_offsets)
         self._start = self._simulator.object_position()
         if not self.record_trials:
             return self._simulator.run()
@@ -267,17 +325,19 @@ class PhyPlanEnv(gym.Env):
 
     def _trial_info(self, parsed: ParsedAction, executed: np.ndarray, result: TrialResult | None,
                     status: TrialStatus, outcome: np.ndarray, success: bool, invalid: str | None) -> dict[str, Any]:
-        task = self.task
+        task, physics = self.task, self._physics
         tools = []
         for slot, option in zip(task.slots, parsed.tool_options):
             variant = catalog.tool_variant(option)
-            entry = {"slot": slot.name, "option": option, "tool": variant.name, **variant.parameters()}
+            entry = {"slot": slot.name, "option": option, "tool": variant.name}
             if variant.kind is not catalog.ToolKind.EMPTY:
-                entry["pair_friction"] = 0.5 * (variant.material.friction + task.object.material.friction)
-                entry["pair_restitution"] = 0.5 * (variant.material.restitution + task.object.material.restitution)
+                material = physics.tool(option)
+                entry.update(friction=material.friction, restitution=material.restitution)
+                if variant.kind is catalog.ToolKind.PENDULUM:
+                    entry["bob_mass"] = physics.bob_masses[option]
+                entry["pair_friction"], entry["pair_restitution"] = physics.pair(material)
             tools.append(entry)
-        materials = {choice.name: choice.frictions[i]
-                     for choice, i in zip(task.material_choices, parsed.material_indices)}
+        materials = dict(zip((choice.name for choice in task.material_choices), self._material_frictions(parsed)))
         return {
             "trial": self._trials_used,
             "goal": self._goal.copy(),
@@ -294,8 +354,9 @@ class PhyPlanEnv(gym.Env):
             "clipped": parsed.clipped,
             "tool_params": tools,
             "material_params": materials,
-            "object_params": {"mass": task.object.mass, "friction": task.object.material.friction,
-                              "restitution": task.object.material.restitution},
+            "first_success_trial": self._first_success_trial,
+            "object_params": {"mass": task.object.mass, "friction": physics.object.friction,
+                              "restitution": physics.object.restitution},
             "trajectory": Trajectory.from_rows([]) if result is None else result.trajectory,
             "sim_time": 0.0 if result is None else result.sim_time,
         }

@@ -27,6 +27,7 @@ import numpy as np
 from scipy import optimize
 
 from phyplan_envs.description import TaskDescription
+from phyplan_envs.rendering import make_renderer
 
 
 class PerceptionError(RuntimeError):
@@ -173,7 +174,7 @@ class RGBDSensor:
         With a noise model, ``rng`` draws the noise (required); depth 0 marks an invalid pixel.
         """
         if self._renderer is None:
-            self._renderer = mujoco.Renderer(self.model, height=self.height, width=self.width)
+            self._renderer = make_renderer(self.model, height=self.height, width=self.width)
         renderer = self._renderer
         renderer.update_scene(data, camera=self.camera_id)
         rgb = renderer.render().copy()
