@@ -171,6 +171,11 @@ def test_camera_setting_is_deterministic_and_rewards_use_the_truth():
     _, exact_reward, *_, exact_info = exact.step(action)
     assert camera_reward == exact_reward
     np.testing.assert_array_equal(camera_info["goal"], exact_info["goal"])
+    # The next context's frame comes from that context's own stream: one env played a trial, the
+    # other none, and both see the same noise.
+    next_first, next_second = (env.reset()[0] for env in camera_envs)
+    for key in ("goal", "depth"):
+        np.testing.assert_array_equal(next_first[key], next_second[key])
 
 
 def test_gymnasium_check_env_with_camera_perception_and_images():
