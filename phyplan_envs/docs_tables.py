@@ -71,11 +71,25 @@ ARGUMENTS: tuple[Argument, ...] = (
              "render every trial at ``metadata['render_fps']`` (30) into ``info['frames']``"),
     Argument("width", "int", "480", "rendered image width, pixels"),
     Argument("height", "int", "360", "rendered image height, pixels"),
+    Argument("setting", "str", "'ideal'", '``"ideal"`` or ``"realistic"`` (camera perception, actuation noise '
+             'and per-context physics at their defaults; docs/realistic.md)'),
+    Argument("perception", "str or None", "None", '``"exact"`` or ``"camera"`` (obs and description carry '
+             "estimates from an RGB-D camera; docs/perception.md); ``None``: the setting's"),
+    Argument("actuation_noise", "float or None", "None",
+             "scale of the execution error (0 off, 1 the defaults); ``None``: the setting's"),
+    Argument("physics_variation", "float or None", "None",
+             "scale of the per-context draw of true materials and bob masses (0 off, 1 the defaults); "
+             "``None``: the setting's"),
+    Argument("terminate_on_success", "bool", "True",
+             "end the episode at the first success; ``False`` plays all ``max_trials`` trials (the paper's)"),
+    Argument("image_observations", "bool", "False",
+             'add the workspace camera\'s frame at reset: ``"rgb"`` (480, 640, 3) uint8 and ``"depth"`` '
+             "(480, 640) float32 m"),
 )
 
-#: Arguments being added with the realistic setting (docs/tasks.md section 8). Their rows move into
-#: ``ARGUMENTS`` when the env takes them; the test fails as soon as the env has an undocumented one.
-PENDING_ARGUMENTS = ("setting", "perception", "actuation_noise", "physics_variation", "terminate_on_success")
+#: Arguments the env is being given whose rows are not written yet (the test fails as soon as the
+#: env takes one that is neither here nor in ``ARGUMENTS``).
+PENDING_ARGUMENTS: tuple[str, ...] = ()
 
 RESET_INFO_KEYS: tuple[InfoKey, ...] = (
     InfoKey("goal", "ndarray (2,)", "the context's true goal centre (x, y)"),
@@ -97,6 +111,9 @@ STEP_INFO_KEYS: tuple[InfoKey, ...] = (
     InfoKey("commanded_controls", "ndarray", "the controls vector as commanded, after clipping to the bounds"),
     InfoKey("executed_controls", "ndarray", "the controls the trial simulated (the commanded ones in the ideal "
             "setting; with actuation noise, what the robot did)"),
+    InfoKey("placement_offsets", "ndarray (slots, 2)", "per slot, the (dx, dy) error in m of a tool whose place is "
+            "fixed (zeros without actuation noise)"),
+    InfoKey("first_success_trial", "int or None", "the 1-based trial that first reached the goal square, else None"),
     InfoKey("clipped", "dict", "control name -> (given, used) for every control clipped to its bounds"),
     InfoKey("tool_params", "list[dict]", "per slot: option, tool name, true friction, restitution, bob mass, "
             "and the object/tool contact pair's friction and restitution"),
@@ -139,7 +156,7 @@ def arguments_table(task: "Task") -> list[str]:
     rows = [(f"``{a.name}``", a.type, a.default or f'"{task.name}"', a.description) for a in ARGUMENTS]
     pending = ", ".join(f"``{name}``" for name in PENDING_ARGUMENTS)
     return (_table(("Parameter", "Type", "Default", "Description"), rows)
-            + ["", "Being added with the realistic setting (docs/tasks.md section 8):", f"{pending}.", ""]
+            + (["", f"Being added: {pending}."] if PENDING_ARGUMENTS else []) + [""]
             + MAKE_AND_SEED.format(name=task.name, version=task.version).splitlines())
 
 
