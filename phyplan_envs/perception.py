@@ -7,13 +7,14 @@ The pieces, each usable on its own (``docs/perception.md`` explains them and the
   ``back_project`` (MuJoCo's convention: the camera looks along its -z axis, +y is image up).
 * :class:`SensorNoise`: what a structured-light / stereo depth camera does to a perfect image
   (axial noise growing with the square of the range, millimetre quantisation, dropped pixels,
-  a range window, RGB read noise), drawn from a :class:`numpy.random.Generator` the caller passes.
-* :class:`RGBDSensor`: renders a compiled scene's fixed camera as RGB + depth (metres).
+  RGB read noise), drawn from a :class:`numpy.random.Generator` the caller passes.
+* :class:`RGBDSensor`: renders a compiled scene's fixed camera as RGB + depth (metres) within the
+  sensor's working range.
 * :func:`perceive`: ``segmenter`` masks -> back-projected points -> model fits that know the shapes
   (a square of known size for the goal, the ball's sphere or the puck's cylinder for the object).
 
-No learned vision model is used (no weights can be downloaded here): :class:`ColourSegmenter`
-thresholds colours. Anything with a ``segment(rgb, depth, description) -> SceneMasks`` method, a
+No learned vision model is used (the project ships and downloads no model weights):
+:class:`ColourSegmenter` thresholds colours. Anything with a ``segment(rgb, depth, description) -> SceneMasks`` method, a
 learned detector for instance, can replace it.
 """
 from __future__ import annotations
