@@ -25,7 +25,6 @@ from typing import Protocol
 
 import mujoco
 import numpy as np
-from scipy import optimize
 
 from phyplan_envs.description import TaskDescription
 from phyplan_envs.rendering import make_renderer
@@ -342,6 +341,29 @@ def _shape_distance(offsets: np.ndarray, kind: str, radius: float, half_height: 
     return np.minimum(np.maximum(radial, axial), 0.0) + outside
 
 
+def _robust_fit(residuals, start: np.ndarray, scale: float, iterations: int = 30) -> np.ndarray:
+    """Parameters minimising sum(soft_l1(residuals / scale)), by iteratively reweighted Gauss-Newton.
+
+    The soft-L1 loss 2 (sqrt(1 + z^2) - 1) weighs a residual z by 1 / sqrt(1 + z^2): points far off
+    the model (mis-segmented pixels, dropouts' neighbours) pull little. The Jacobian is taken by
+    forward differences (a handful of parameters), with a little damping for the flat directions.
+    """
+    params = np.asarray(start, dtype=float).copy()
+    step_size = 1e-6
+    for _ in range(iterations):
+        value = residuals(params)
+        jacobian = np.stack([(residuals(params + step_size * e) - value) / step_size
+                             for e in np.eye(len(params))], axis=1)
+        weights = 1.0 / np.sqrt(1.0 + (value / scale) ** 2)
+        normal = jacobian.T @ (weights[:, None] * jacobian)
+        step = np.linalg.solve(normal + 1e-9 * np.trace(normal) * np.eye(len(params)),
+                               -jacobian.T @ (weights * value))
+        params += step
+        if np.linalg.norm(step) < 1e-7:
+            break
+    return params
+
+
 def estimate_object(depth: np.ndarray, object_mask: np.ndarray, camera: CameraModel,
                     description: TaskDescription) -> tuple[np.ndarray, int]:
     """The object's centre: its known shape fitted to its back-projected surface points (robust loss)."""
@@ -354,9 +376,9 @@ def estimate_object(depth: np.ndarray, object_mask: np.ndarray, camera: CameraMo
     cloud = cloud[np.linalg.norm(cloud - middle, axis=1) < 3 * max(spec.radius, spec.half_height)]
     away = middle - camera.position
     start = middle + spec.radius * away / np.linalg.norm(away)  # the seen surface faces the camera
-    fit = optimize.least_squares(lambda c: _shape_distance(cloud - c, spec.kind, spec.radius, spec.half_height),
-                                 start, loss="soft_l1", f_scale=0.005)
-    return fit.x, len(cloud)
+    centre = _robust_fit(lambda c: _shape_distance(cloud - c, spec.kind, spec.radius, spec.half_height), start,
+                         scale=0.005)
+    return centre, len(cloud)
 
 
 def perceive(rgb: np.ndarray, depth: np.ndarray, camera: CameraModel, description: TaskDescription,
