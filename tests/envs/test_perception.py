@@ -142,7 +142,7 @@ def test_partly_occluded_goal_is_still_estimated():
                                                                                      (-1, 1))])
     uv, _ = env._sensor.camera(env._simulator.data).project(corners)
     area = 0.5 * abs(np.dot(uv[:, 0], np.roll(uv[:, 1], 1)) - np.dot(uv[:, 1], np.roll(uv[:, 0], 1)))
-    assert env._perceived.goal_pixels < 0.5 * area  # 114 of 394 pixels are seen
+    assert env._perceived.goal_pixels < 0.5 * area  # 119 of 394 pixels are seen
     assert np.linalg.norm(obs["goal"] - goal) < GOAL_BOUND
 
 
