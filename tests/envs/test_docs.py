@@ -39,7 +39,7 @@ def bound(text: str, max_trials: int) -> float:
 
 @pytest.fixture(scope="module", params=TASK_NAMES)
 def made(request):
-    env = gym.make(f"phyplan/{request.param}-v0")
+    env = gym.make(phyplan_envs.TASKS[request.param]().env_id)  # each task at its current version
     yield request.param, env
     env.close()
 
