@@ -140,7 +140,7 @@ def test_a_context_plays_every_trial_after_a_success(tmp_path, monkeypatch):
     env.reset(options={"goal": (2.0, 2.0)})  # out of the way: the ball flies freely
     _, _, _, _, info = env.step(controls.action(0.5 * (controls.low + controls.high)))
     landing = info["outcome"]
-    monkeypatch.setattr(harness, "context_goal", lambda task, split, index: landing.copy())
+    monkeypatch.setattr(harness, "context_goal", lambda task, split, index, seed: landing.copy())
     data = results.read_json(run_unit(unit(tmp_path, MidRangeAgent, contexts=1)))
     context = data["contexts"][0]
     budget = data["header"]["trials"]
