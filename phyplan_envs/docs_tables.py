@@ -73,13 +73,16 @@ ARGUMENTS: tuple[Argument, ...] = (
     Argument("height", "int", "360", "rendered image height, pixels"),
     Argument("setting", "str", '"ideal"', '``"ideal"`` (exact perception and execution, catalog physics) or '
              '``"realistic"`` (camera perception, actuation noise, per-context physics: docs/realistic.md)'),
-    Argument("perception", "str or None", "None", '``"exact"`` or ``"camera"``; ``None``: the setting\'s'),
+    Argument("perception", "str or None", "None", '``"exact"`` or ``"camera"`` (obs and description carry '
+             "estimates from an RGB-D camera: docs/perception.md); ``None``: the setting's"),
     Argument("actuation_noise", "float or None", "None", "scale of the execution error (0 off, 1 the default "
              "magnitudes); ``None``: the setting's"),
     Argument("physics_variation", "float or None", "None", "scale of the per-context draw of the true materials "
              "and bob masses (0 off, 1 the default); ``None``: the setting's"),
     Argument("terminate_on_success", "bool", "True", "end the episode at the first success; ``False`` plays all "
              "``max_trials`` trials, as the paper's evaluation does"),
+    Argument("image_observations", "bool", "False", 'add the workspace camera\'s frame taken at reset to obs: '
+             '``"rgb"`` (480, 640, 3) uint8 and ``"depth"`` (480, 640) float32 m'),
 )
 
 RESET_INFO_KEYS: tuple[InfoKey, ...] = (

@@ -1,6 +1,7 @@
 """The one generic environment class: a task's scene, one set-and-release trial per ``step``."""
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any
 
@@ -11,6 +12,7 @@ from gymnasium import spaces
 
 from phyplan_envs import catalog
 from phyplan_envs.description import ParsedAction, TaskDescription, TrialStatus, describe, parse_action, reward
+from phyplan_envs.perception import Estimates, RGBDSensor, SensorNoise, perceive
 from phyplan_envs.physics import Trajectory, TrialResult, TrialSimulator
 from phyplan_envs.realism import Actuation, ContextSeeds, RealismConfig, ScenePhysics, draw_physics, nominal_physics, resolve_setting
 from phyplan_envs.rendering import make_renderer
@@ -49,12 +51,17 @@ class PhyPlanEnv(gym.Env):
     :param setting: ``"ideal"`` (exact perception, exact execution, catalog physics) or
         ``"realistic"`` (the paper's: camera perception, actuation noise and per-context physics at
         their default magnitudes); see ``docs/realistic.md``.
-    :param perception: ``"exact"`` or ``"camera"``; ``None`` takes the setting's.
+    :param perception: ``"exact"`` or ``"camera"``; ``None`` takes the setting's. ``"exact"``: ``obs``
+        and the description carry the true goal and object start; ``"camera"``: they carry what
+        :func:`phyplan_envs.perception.perceive` estimates from the task's RGB-D workspace camera
+        (noisy) at reset (``docs/perception.md``). The reward always uses the truth.
     :param actuation_noise: scale of the execution error (0 off, 1 default); ``None``: the setting's.
     :param physics_variation: scale of the per-context draw of the true materials and bob masses
         around the catalog's (0 off, 1 default); ``None``: the setting's.
     :param terminate_on_success: end the episode at the first trial that reaches the goal (the
         RL convention); ``False`` plays all ``max_trials`` trials, as the paper's evaluation does.
+    :param image_observations: add the workspace camera's ``rgb`` (H, W, 3) uint8 and ``depth``
+        (H, W) float32 metres (0: invalid pixel) taken at reset to ``obs``, for pixel-based agents.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
@@ -62,7 +69,8 @@ class PhyPlanEnv(gym.Env):
     def __init__(self, task: str | Task = "Launch", max_trials: int = 5, render_mode: str | None = None,
                  record_trials: bool = False, width: int = 480, height: int = 360, setting: str = "ideal",
                  perception: str | None = None, actuation_noise: float | None = None,
-                 physics_variation: float | None = None, terminate_on_success: bool = True):
+                 physics_variation: float | None = None, terminate_on_success: bool = True,
+                 image_observations: bool = False):
         if isinstance(task, str):
             if task not in TASKS:
                 raise ValueError(f"unknown task {task!r}; tasks are {sorted(TASKS)}")
@@ -78,7 +86,8 @@ class PhyPlanEnv(gym.Env):
         self._init_kwargs = dict(task=task, max_trials=int(max_trials), render_mode=render_mode,
                                  record_trials=record_trials, width=width, height=height, setting=setting,
                                  perception=perception, actuation_noise=actuation_noise,
-                                 physics_variation=physics_variation, terminate_on_success=terminate_on_success)
+                                 physics_variation=physics_variation, terminate_on_success=terminate_on_success,
+                                 image_observations=image_observations)
         self.task = task
         self.max_trials = int(max_trials)
         self.render_mode = render_mode
@@ -95,6 +104,7 @@ class PhyPlanEnv(gym.Env):
             "last_reward": spaces.Box(-REWARD_BOUND, 1.0, (1,), np.float32),
             "trials_left": spaces.Box(0.0, float(self.max_trials), (1,), np.float32),
         })
+        self._set_up_perception(bool(image_observations))
         self._renderer: mujoco.Renderer | None = None
         self._camera = mujoco.MjvCamera()
         for key, value in task.camera.items():
@@ -136,6 +146,7 @@ class PhyPlanEnv(gym.Env):
         if not self.realism.ideal:
             self._draw_context(seed)
         self._show_empty_scene()
+        self._sense_context()
         return self._observation(), {"goal": self._goal.copy()}
 
     def step(self, action):
@@ -178,12 +189,15 @@ class PhyPlanEnv(gym.Env):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+        if self._sensor is not None:
+            self._sensor.close()
 
     # --- pickling: rebuild the compiled model rather than serialise it ----------------------------
     def __getstate__(self):
         state = {name: getattr(self, name) for name in
                  ("_goal", "_start", "_trials_used", "_best_reward", "_last_outcome", "_last_reward",
-                  "_episode_over", "_first_success_trial", "_context_root", "_context")}
+                  "_episode_over", "_first_success_trial", "_context_root", "_context", "_perceived",
+                  "_images")}
         return {"init_kwargs": self._init_kwargs, "episode": state,
                 "rng": None if self._np_random is None else self._np_random.bit_generator.state,
                 "seed": self._np_random_seed}
@@ -192,6 +206,7 @@ class PhyPlanEnv(gym.Env):
         self.__init__(**state["init_kwargs"])
         for name, value in state["episode"].items():
             setattr(self, name, value)
+        self._describe_perceived()
         if state["rng"] is not None:
             self._np_random, _ = gym.utils.seeding.np_random()
             self._np_random.bit_generator.state = state["rng"]
@@ -206,13 +221,58 @@ class PhyPlanEnv(gym.Env):
         return self._goal.copy()
 
     def _observation(self) -> dict[str, np.ndarray]:
-        return {
-            "goal": self._goal.astype(np.float32),
-            "object_start": np.asarray(self.task.object.start, dtype=np.float32),
+        observation = {
+            "goal": (self._goal if self._perceived is None else self._perceived.goal).astype(np.float32),
+            "object_start": np.asarray(self.description.object.start, dtype=np.float32),
             "last_outcome": self._last_outcome.astype(np.float32),
             "last_reward": np.array([self._last_reward], dtype=np.float32),
             "trials_left": np.array([self.max_trials - self._trials_used], dtype=np.float32),
         }
+        if self.image_observations:  # copies: a caller may keep or change what it was given
+            observation["rgb"], observation["depth"] = (image.copy() for image in self._images)
+        return observation
+
+    # --- perception: the workspace camera and what it estimates -----------------------------------
+    def _set_up_perception(self, image_observations: bool) -> None:
+        camera_perception = self.realism.perception == "camera"
+        self.image_observations = image_observations
+        self._exact_description = self.description
+        self._perceived: Estimates | None = None
+        self._images: tuple[np.ndarray, np.ndarray] | None = None  # kept only for image observations
+        placement = self.task.workspace_camera
+        self._sensor: RGBDSensor | None = None
+        if camera_perception or image_observations:
+            noise = SensorNoise() if camera_perception else None
+            self._sensor = RGBDSensor(self._scene.model, self._scene.workspace_camera, placement.width,
+                                      placement.height, noise)
+        if image_observations:
+            # Noise can push a reading past the sensor's range by a few centimetres.
+            depth_bound = 2 * self._sensor.depth_range[1]
+            self.observation_space["rgb"] = spaces.Box(0, 255, (placement.height, placement.width, 3), np.uint8)
+            self.observation_space["depth"] = spaces.Box(0.0, depth_bound, (placement.height, placement.width),
+                                                         np.float32)
+
+    def _sense_context(self) -> None:
+        """At reset: take the workspace camera's images and, with camera perception, the estimates."""
+        if self._sensor is None:
+            return
+        camera_perception = self.realism.perception == "camera"
+        # The context's own noise stream: the same frame for every agent, whatever it did before.
+        rng = self._context.perception() if camera_perception else None
+        rgb, depth = self._sensor.capture(self._simulator.data, rng)
+        self._images = (rgb, depth) if self.image_observations else None
+        if camera_perception:
+            self._perceived = perceive(rgb, depth, self._sensor.camera(self._simulator.data), self._exact_description)
+        self._describe_perceived()
+
+    def _describe_perceived(self) -> None:
+        """The description agents see: the object's start as perceived (exact without estimates)."""
+        if self._perceived is None:
+            self.description = self._exact_description
+            return
+        start = tuple(float(v) for v in self._perceived.object_start)
+        self.description = dataclasses.replace(
+            self._exact_description, object=dataclasses.replace(self._exact_description.object, start=start))
 
     def _draw_context(self, seed: int | None) -> None:
         """Split the context's seed into its streams and draw what stays fixed within the context.

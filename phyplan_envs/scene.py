@@ -15,6 +15,7 @@ from dm_control import mjcf
 from phyplan_envs import catalog, contacts
 from phyplan_envs.builder import Fixture, SceneBuilder
 from phyplan_envs.catalog import ToolKind
+from phyplan_envs.perception import look_at_axes
 from phyplan_envs.task import Task
 from phyplan_envs.tools import ToolEntity, add_geom, build_tool
 
@@ -24,6 +25,7 @@ PARKING_SPACING = 1.0
 IMPACT_TOOLS = frozenset({ToolKind.WEDGE})
 
 _GOAL_COLOUR = (0.85, 0.1, 0.1, 1.0)
+WORKSPACE_CAMERA = "workspace"  # the fixed RGB-D camera of ``perception="camera"``
 
 
 @dataclasses.dataclass
@@ -55,6 +57,7 @@ class CompiledScene:
     material_choice_pairs: list[list[int]]  # per material choice: the pair ids it re-frictions
     pair_sources: tuple[str, ...]  # per pair id: the fixture, or the tool variant, the object touches
     surface_materials: dict[str, catalog.Material]  # source -> its nominal material
+    workspace_camera: int  # camera id of the task's fixed RGB-D camera
 
 
 def _add_floor(scene: SceneBuilder) -> None:
@@ -88,6 +91,13 @@ def _add_goal(scene: SceneBuilder, task: Task) -> mjcf.Element:
     add_geom(body, name="goal_floor_marker", type="box", size=[h, h, 0.0005], pos=[0, 0, 0.0005],
              rgba=(0.95, 0.6, 0.6, 1.0))
     return body
+
+
+def _add_workspace_camera(scene: SceneBuilder, task: Task) -> None:
+    placement = task.workspace_camera
+    x_axis, y_axis = look_at_axes(placement.position, placement.target)
+    scene.arena.worldbody.add("camera", name=WORKSPACE_CAMERA, pos=list(placement.position),
+                              xyaxes=[*x_axis, *y_axis], fovy=placement.fovy)
 
 
 def _add_object(scene: SceneBuilder, task: Task) -> tuple[mjcf.Element, mjcf.Element, mjcf.Element]:
@@ -137,6 +147,7 @@ def build_scene(task: Task) -> CompiledScene:
     goal_body = _add_goal(scene, task)
     object_body, object_geom, strike_face = _add_object(scene, task)
     tools = _add_tools(scene, task)
+    _add_workspace_camera(scene, task)
 
     # A tool's geoms name their variant (one physical tool, whichever slot holds it).
     tool_variants = {id(geom): entity.variant.name for entries in tools for entity, _, _ in entries.values()
@@ -194,4 +205,5 @@ def build_scene(task: Task) -> CompiledScene:
         material_choice_pairs=choice_pairs,
         pair_sources=tuple(pair_sources),
         surface_materials=surface_materials,
+        workspace_camera=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, WORKSPACE_CAMERA),
     )
