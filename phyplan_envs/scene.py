@@ -15,13 +15,17 @@ from dm_control import mjcf
 from phyplan_envs import catalog, contacts
 from phyplan_envs.builder import Fixture, SceneBuilder
 from phyplan_envs.catalog import ToolKind
+from phyplan_envs.perception import look_at_axes
 from phyplan_envs.task import Task
 from phyplan_envs.tools import ToolEntity, add_geom, build_tool
 
 PARKING_DEPTH = -3.0  # unused tools wait below the floor, out of every camera's view
 PARKING_SPACING = 1.0
+# The object bounces off a wedge at up to 8 m/s (Bounce): its pairs use the stiff impact contacts.
+IMPACT_TOOLS = frozenset({ToolKind.WEDGE})
 
 _GOAL_COLOUR = (0.85, 0.1, 0.1, 1.0)
+WORKSPACE_CAMERA = "workspace"  # the fixed RGB-D camera of ``perception="camera"``
 
 
 @dataclasses.dataclass
@@ -33,6 +37,7 @@ class ToolSlotEntry:
     parking: np.ndarray
     hinge_qpos: int | None
     hinge_dof: int | None
+    impact_geoms: tuple[int, ...] = ()  # geoms whose pairs use the impact contact class
 
 
 @dataclasses.dataclass
@@ -52,6 +57,7 @@ class CompiledScene:
     material_choice_pairs: list[list[int]]  # per material choice: the pair ids it re-frictions
     pair_sources: tuple[str, ...]  # per pair id: the fixture, or the tool variant, the object touches
     surface_materials: dict[str, catalog.Material]  # source -> its nominal material
+    workspace_camera: int  # camera id of the task's fixed RGB-D camera
 
 
 def _add_floor(scene: SceneBuilder) -> None:
@@ -87,6 +93,13 @@ def _add_goal(scene: SceneBuilder, task: Task) -> mjcf.Element:
     return body
 
 
+def _add_workspace_camera(scene: SceneBuilder, task: Task) -> None:
+    placement = task.workspace_camera
+    x_axis, y_axis = look_at_axes(placement.position, placement.target)
+    scene.arena.worldbody.add("camera", name=WORKSPACE_CAMERA, pos=list(placement.position),
+                              xyaxes=[*x_axis, *y_axis], fovy=placement.fovy)
+
+
 def _add_object(scene: SceneBuilder, task: Task) -> tuple[mjcf.Element, mjcf.Element, mjcf.Element]:
     """The moving object; returns its body, its geom and the geom a pendulum's bob strikes."""
     spec = task.object
@@ -119,7 +132,8 @@ def _add_tools(scene: SceneBuilder, task: Task) -> list[dict[int, tuple[ToolEnti
             frame.mocap = "true"
             frame.pos = parking.tolist()
             for geom in entity.collision_geoms:
-                scene.add_contact_geom(geom, variant.material, strikes=variant.kind is ToolKind.PENDULUM)
+                scene.add_contact_geom(geom, variant.material, strikes=variant.kind is ToolKind.PENDULUM,
+                                       impact=variant.kind in IMPACT_TOOLS)
             entries[variant.option] = (entity, frame, parking)
         per_slot.append(entries)
     return per_slot
@@ -133,6 +147,7 @@ def build_scene(task: Task) -> CompiledScene:
     goal_body = _add_goal(scene, task)
     object_body, object_geom, strike_face = _add_object(scene, task)
     tools = _add_tools(scene, task)
+    _add_workspace_camera(scene, task)
 
     # A tool's geoms name their variant (one physical tool, whichever slot holds it).
     tool_variants = {id(geom): entity.variant.name for entries in tools for entity, _, _ in entries.values()
@@ -140,7 +155,7 @@ def build_scene(task: Task) -> CompiledScene:
     pair_fixtures, pair_sources, surface_materials = [], [], {}
     for index, touch in enumerate(scene.contact_geoms):
         attrs = contacts.pair_attributes(task.object.material.friction, task.object.material.restitution,
-                                         touch.material.friction, touch.material.restitution)
+                                         touch.material.friction, touch.material.restitution, touch.impact)
         scene.arena.contact.add("pair", name=f"pair_{index}", geom1=strike_face if touch.strikes else object_geom,
                                 geom2=touch.geom, **attrs)
         pair_fixtures.append(touch.fixture)
@@ -163,8 +178,9 @@ def build_scene(task: Task) -> CompiledScene:
             if entity.hinge is not None:
                 joint = model.joint(entity.hinge.full_identifier)
                 hinge_qpos, hinge_dof = int(joint.qposadr[0]), int(joint.dofadr[0])
+            impact = tuple(geom_id(g) for g in entity.collision_geoms) if entity.variant.kind in IMPACT_TOOLS else ()
             slot_entries[option] = ToolSlotEntry(entity.variant.kind, int(model.body_mocapid[body_id]),
-                                                 parking, hinge_qpos, hinge_dof)
+                                                 parking, hinge_qpos, hinge_dof, impact)
         tool_index.append(slot_entries)
     choice_pairs = [[model.pair(f"pair_{i}").id for i, fixture in enumerate(pair_fixtures)
                      if fixture == choice.fixture] for choice in task.material_choices]
@@ -189,4 +205,5 @@ def build_scene(task: Task) -> CompiledScene:
         material_choice_pairs=choice_pairs,
         pair_sources=tuple(pair_sources),
         surface_materials=surface_materials,
+        workspace_camera=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, WORKSPACE_CAMERA),
     )

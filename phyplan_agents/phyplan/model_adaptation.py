@@ -185,11 +185,14 @@ class PhyPlanModelAdaptAgent(PhyPlanAgent):
     (``control_search``), and keeps the better: an offset of several centimetres may need an aim
     the local box does not contain.
 
-    :param config: PhyPlan's settings; ``adapt`` must be False (the reward GP stays off).
+    :param config: PhyPlan's settings, default :attr:`preset`; ``adapt`` must be False (the reward GP stays off).
     :param prior: the prior of the landing offsets.
     """
 
-    def __init__(self, config: PhyPlanConfig = PhyPlanConfig(adapt=False), prior: OffsetPrior = OffsetPrior()):
+    preset = PhyPlanConfig.no_adapt()
+
+    def __init__(self, config: PhyPlanConfig | None = None, prior: OffsetPrior = OffsetPrior()):
+        config = self.preset if config is None else config
         if config.adapt:
             raise ValueError("PhyPlanModelAdaptAgent corrects outcomes instead of rewards: its config needs "
                              f"adapt=False, got adapt={config.adapt!r}")

@@ -20,7 +20,7 @@ def play(agent, env, seed, steps=20):
 
 @pytest.mark.parametrize("task", phyplan_envs.TASK_NAMES)
 def test_random_plays_uniform_controls_on_the_reference_construction(task):
-    env = gym.make(f"phyplan/{task}-v0")
+    env = gym.make(phyplan_envs.ENV_ID_OF[task])
     description = env.unwrapped.description
     capabilities = check_agent(RandomAgent())
     actions = play(RandomAgent(), env, seed=0, steps=200)
@@ -43,7 +43,7 @@ def test_random_is_reproducible_from_its_seed():
 
 
 def test_random_tools_draws_valid_constructions_uniformly():
-    env = gym.make("phyplan/Ricochet-v0")
+    env = gym.make("phyplan/Ricochet-v1")
     capabilities = check_agent(RandomToolsAgent())
     assert capabilities.chooses_tools
     actions = play(RandomToolsAgent(), env, seed=1, steps=3000)
