@@ -146,7 +146,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         preset, settings = apply_preset(args)
-        agents = [get_agent(name) for name in args.agents] if args.agents else registered_agents()
+        agents = ([get_agent(name) for name in args.agents] if args.agents else
+                  [spec for spec in registered_agents() if preset.ablations or not spec.ablation])
         tasks = parse_tasks(args.tasks)
         available = [spec for spec in agents if spec.check_available()[0]]
         units = [unit for setting in settings

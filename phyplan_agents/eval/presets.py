@@ -31,6 +31,7 @@ class Preset:
         :data:`CONTEXT_SEED`); a fresh one gives contexts no one has looked at.
     :param results_root: the results folder.
     :param summary: one line for ``--help``.
+    :param ablations: run the agents registered as ablation rows (``AgentSpec.ablation``) too.
     :param overridden: the fields the command line changed (set by the leaderboard, recorded with it).
     """
 
@@ -42,6 +43,7 @@ class Preset:
     test_seed: int
     results_root: str
     summary: str
+    ablations: bool = True
     overridden: tuple[str, ...] = ()
 
     def __post_init__(self):
@@ -57,10 +59,11 @@ class Preset:
 
 
 PRESETS: dict[str, Preset] = {preset.name: preset for preset in (
-    Preset("quick", contexts=5, seeds=(0,), settings=("ideal",), fit_budget=None, test_seed=CONTEXT_SEED,
-           results_root=str(results.DEFAULT_ROOT),
-           summary="5 test contexts per task, seed 0, the ideal setting, the registered (reduced) fit budgets: "
-                   "a few minutes"),
+    # The README's main job: the paper's (realistic) setting, without the ablation rows.
+    Preset("quick", contexts=5, seeds=(0,), settings=("realistic",), fit_budget=None, test_seed=CONTEXT_SEED,
+           results_root=str(results.DEFAULT_ROOT), ablations=False,
+           summary="5 test contexts per task, seed 0, the realistic setting, the registered (reduced) fit budgets, "
+                   "no ablation rows: minutes"),
     # The paper's protocol (section 7): 1000 real samples for the learning baselines (their 1000
     # candidate actions per trial are their configs' default), 5 trials per context, both settings.
     Preset("paper", contexts=30, seeds=(0,), settings=tuple(phyplan_envs.SETTING_NAMES), fit_budget=1000,

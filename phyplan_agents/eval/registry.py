@@ -45,6 +45,8 @@ class AgentSpec:
     :param extra: the ``pip install phyplan[<extra>]`` extra that provides ``requires``.
     :param availability: an extra check, ``"module:function"`` or a callable returning
         ``(available, reason)`` (e.g. whether an LLM endpoint is configured).
+    :param ablation: a row of an ablation study (one of an agent's parts switched off): the paper
+        preset runs it, the quick preset leaves it out unless it is named.
     """
 
     name: str
@@ -55,6 +57,7 @@ class AgentSpec:
     requires: tuple[str, ...] = ()
     extra: str | None = None
     availability: str | AvailabilityCheck | None = None
+    ablation: bool = False
 
     def __post_init__(self):
         if not isinstance(self.name, str) or not _NAME.fullmatch(self.name):

@@ -5,6 +5,7 @@ Light on purpose: listing the agents imports this module, not the planner (nor t
 from phyplan_agents.eval.registry import AgentSpec
 
 _NEEDS = dict(requires=("torch", "gpytorch"), extra="agents")
+_ABLATION = dict(_NEEDS, ablation=True)  # rows of the ablation study: the paper preset runs them
 
 PHYPLAN = AgentSpec("phyplan", "phyplan_agents.phyplan.agent:PhyPlanAgent", paper_name="PhyPlan", **_NEEDS,
                     summary="GFlowNet top-3 constructions, soft-adaptive MCTS controls on the PINN proxy, GP-UCB "
@@ -13,22 +14,22 @@ PHYPLAN_NOADAPT = AgentSpec("phyplan-noadapt", "phyplan_agents.phyplan.agent:Phy
                             summary="PhyPlan without the GP correction (paper Fig. 11 ablation)")
 PHYPLAN_CONVMCTS = AgentSpec("phyplan-convmcts", "phyplan_agents.phyplan.agent:PhyPlanConvMCTSAgent", **_NEEDS,
                              summary="PhyPlan with mean-backup (conventional) MCTS (paper Fig. 12 ablation)")
-PHYPLAN_PAPER_MCTS = AgentSpec("phyplan-paper-mcts", "phyplan_agents.phyplan.agent:PhyPlanPaperMCTSAgent", **_NEEDS,
+PHYPLAN_PAPER_MCTS = AgentSpec("phyplan-paper-mcts", "phyplan_agents.phyplan.agent:PhyPlanPaperMCTSAgent", **_ABLATION,
                                summary="PhyPlan with Algorithm 1 as written (D = 20, K = 25, c = 0.7, one completion "
                                        "per pick, UCB decision) in every search, none of our additions")
-PHYPLAN_AUTHORS = AgentSpec("phyplan-authors", "phyplan_agents.phyplan.agent:PhyPlanAuthorsAgent", **_NEEDS,
+PHYPLAN_AUTHORS = AgentSpec("phyplan-authors", "phyplan_agents.phyplan.agent:PhyPlanAuthorsAgent", **_ABLATION,
                             summary="PhyPlan with the authors' released search (one depth-H tree, c = 1, early stop) "
                                     "in every search")
 PHYPLAN_NO_KEEPBEST = AgentSpec("phyplan-no-keepbest", "phyplan_agents.phyplan.agent:PhyPlanNoKeepBestAgent",
-                                **_NEEDS,
+                                **_ABLATION,
                                 summary="PhyPlan whose searches return their decision, not their best evaluation")
-PHYPLAN_NO_REFINE = AgentSpec("phyplan-no-refine", "phyplan_agents.phyplan.agent:PhyPlanNoRefineAgent", **_NEEDS,
+PHYPLAN_NO_REFINE = AgentSpec("phyplan-no-refine", "phyplan_agents.phyplan.agent:PhyPlanNoRefineAgent", **_ABLATION,
                               summary="PhyPlan without the finer search around its plans at reset")
 PHYPLAN_NO_LOCAL_REPLAN = AgentSpec("phyplan-no-local-replan", "phyplan_agents.phyplan.agent:PhyPlanNoLocalReplanAgent",
-                                    **_NEEDS,
+                                    **_ABLATION,
                                     summary="PhyPlan replanning over each control's whole range after a trial")
 PHYPLAN_ONE_COMPLETION = AgentSpec("phyplan-one-completion", "phyplan_agents.phyplan.agent:PhyPlanOneCompletionAgent",
-                                   **_NEEDS, summary="PhyPlan with one random completion per UCB pick instead of 4")
+                                   **_ABLATION, summary="PhyPlan with one random completion per UCB pick instead of 4")
 PHYPLAN_UCB_DECISION = AgentSpec("phyplan-ucb-decision", "phyplan_agents.phyplan.agent:PhyPlanUCBDecisionAgent",
-                                 **_NEEDS, summary="PhyPlan fixing each control by UCB (Algorithm 1's line 19) instead "
+                                 **_ABLATION, summary="PhyPlan fixing each control by UCB (Algorithm 1's line 19) instead "
                                                    "of by value")

@@ -74,7 +74,7 @@ def test_base_install_leaderboard_skips_plots_and_tests_in_one_line_each(tmp_pat
     assert done.returncode == 0, done.stderr
     assert "\r" not in done.stderr and "\r" not in done.stdout
     done = run_cli("leaderboard", "--collect", "--agents", "random", "random-tools", "--tasks", "Launch",
-                   "--contexts", "2", "--results", str(tmp_path), blocked=("matplotlib", "scipy"))
+                   "--contexts", "2", "--setting", "ideal", "--results", str(tmp_path), blocked=("matplotlib", "scipy"))
     assert done.returncode == 0 and "Traceback" not in done.stderr
     assert done.stderr.strip() == "matplotlib is not installed: plots skipped (pip install 'phyplan[agents]' adds it)"
     assert sorted(path.name for path in (tmp_path / "leaderboard").iterdir()) == ["leaderboard.csv", "leaderboard.md",

@@ -35,8 +35,24 @@ def test_the_paper_preset_is_the_papers_protocol():
     assert paper.fit_budget == 1000 and paper.contexts >= 30 and set(paper.settings) == {"ideal", "realistic"}
     assert paper.results_root == str(COMMITTED_ROOT)
     assert not (REPO / ".gitignore").exists() or "leaderboard_results" not in (REPO / ".gitignore").read_text()
+    assert paper.ablations
     quick = PRESETS["quick"]
-    assert quick.settings == ("ideal",) and quick.fit_budget is None and quick.results_root == "results"
+    assert quick.settings == ("realistic",) and quick.fit_budget is None and quick.results_root == "results"
+    assert not quick.ablations
+
+
+def test_the_quick_preset_leaves_out_the_ablation_rows_unless_named(monkeypatch, tmp_path):
+    ran = []
+    monkeypatch.setattr(leaderboard, "run_units", lambda args, units, executor: ran.extend(units) or [])
+    try:
+        leaderboard.main(["--tasks", "Launch", "--contexts", "1", "--results", str(tmp_path),
+                          "--out", str(tmp_path / "out")])
+    except SystemExit:
+        pass  # nothing ran, so there is nothing to tabulate
+    names = {unit.agent for unit in ran}
+    ablations = {spec.name for spec in registered_agents() if spec.ablation}
+    assert ablations and not names & ablations
+    assert "phyplan-paper-mcts" in ablations and "phyplan" not in ablations
 
 
 def test_options_override_a_preset_and_the_overrides_are_recorded():
@@ -56,13 +72,15 @@ def test_a_leaderboard_run_records_its_preset_and_every_agents_configuration(tmp
     code = leaderboard.main(["--agents", "random", "--tasks", "Launch", "--contexts", "2", "--trials", "1",
                              "--results", str(tmp_path), "--no-progress"])
     assert code == 0
-    data = json.loads((tmp_path / "test" / "random" / "Launch" / "seed0.json").read_text())
+    # The quick preset runs the realistic setting, whose results live in their own folder.
+    data = json.loads((tmp_path / "realistic" / "test" / "random" / "Launch" / "seed0.json").read_text())
     assert data["preset"]["name"] == "quick" and data["preset"]["overridden"] == ["contexts", "results_root"]
+    assert data["header"]["setting"] == "realistic"
     recorded = data["configuration"]
     assert recorded["spec"]["name"] == "random" and recorded["spec"]["entry_point"] == get_agent("random").entry_point
     assert recorded["config"] is None  # the random agent has no config dataclass
     assert recorded["hash"] == configuration.configuration_hash(get_agent("random").entry_point, None, 0)
-    summary = (tmp_path / "leaderboard" / "summary.md").read_text()
+    summary = (tmp_path / "realistic" / "leaderboard" / "summary.md").read_text()
     assert summary.startswith("| agent | tools | Launch | mean |") and "| random |" in summary
 
 
@@ -105,7 +123,7 @@ def test_the_leaderboard_refuses_one_agent_with_two_configuration_hashes(tmp_pat
         aggregate.collect(tmp_path, "test", [spec], ["Launch", "Bounce"], [0], 1, paper_only_rows=False)
     assert all(text in str(error.value) for text in ("1111", "2222", str(first), str(second)))
     code = leaderboard.main(["--collect", "--agents", "dqn", "--tasks", "Launch", "Bounce", "--contexts", "1",
-                             "--results", str(tmp_path)])
+                             "--setting", "ideal", "--results", str(tmp_path)])
     assert code == 2 and "1111" in capsys.readouterr().err  # no table, and a one-line reason
     write_unit(tmp_path, "dqn", "Bounce", [context(0, [0.5])], config_hash="1111")
     rows = aggregate.collect(tmp_path, "test", [spec], ["Launch", "Bounce"], [0], 1, paper_only_rows=False)

@@ -58,10 +58,11 @@ def test_a_third_party_agent_runs_by_name_and_by_class_path_and_is_collected(sit
     assert (tmp_path / "test" / "constant" / "Launch" / "seed0.json").exists()
     assert (tmp_path / "test" / "phyplan_constant.ConstantAgent" / "Launch" / "seed0.json").exists()
 
-    cli(site, "leaderboard", "--agents", "constant", "--tasks", "Launch", "--out", str(tmp_path / "run"), *common)
+    cli(site, "leaderboard", "--agents", "constant", "--tasks", "Launch", "--setting", "ideal",
+        "--out", str(tmp_path / "run"), *common)
     assert "| constant |" in (tmp_path / "run" / "leaderboard.md").read_text()
-    cli(site, "leaderboard", "--collect", "--tasks", "Launch", "--contexts", "1", "--results", str(tmp_path),
-        "--out", str(tmp_path / "collected"))
+    cli(site, "leaderboard", "--collect", "--tasks", "Launch", "--contexts", "1", "--setting", "ideal",
+        "--results", str(tmp_path), "--out", str(tmp_path / "collected"))
     table = (tmp_path / "collected" / "leaderboard.md").read_text()
     # the registered one by name, the unregistered one because it has results in the folder
     assert "| constant |" in table and "| phyplan_constant.ConstantAgent |" in table
