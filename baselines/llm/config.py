@@ -13,6 +13,8 @@ import os
 from collections.abc import Mapping
 from typing import Any
 
+from phyplan_agents.eval.agent_process import OUTPUT_DIR_VARIABLE as AGENT_OUTPUT_DIR_VARIABLE
+
 #: Why the agent cannot run (the leaderboard prints it after "not run: ").
 NO_ENDPOINT_REASON = "no LLM endpoint configured"
 #: Where requests go when no base URL is set.
@@ -45,7 +47,8 @@ class LLMConfig:
     """seconds one trial's requests may take in all before the random fallback; keep it under
     phyplan-eval's --trial-timeout (120 s), past which the harness kills the agent and fails the context"""
     transcript_dir: str = ""
-    """folder the conversations are saved to, as <dir>/<llm|llm-tools>/<task>/<context seed>.json (empty: none)"""
+    """folder the conversations are saved to, as <dir>/<llm|llm-tools>/<task>/<context seed>.json (empty: none;
+    under the harness it defaults to the unit's folder beside its results, ``$PHYPLAN_AGENT_OUTPUT_DIR``)"""
     choose_tools: bool = False
     """the model also chooses the construction (llm-tools); otherwise it plays the reference construction"""
 
@@ -87,6 +90,8 @@ class LLMConfig:
             names = [f"PHYPLAN_LLM_{field.name.upper()}"]
             if field.name in ("model", "base_url", "api_key"):
                 names.append(f"OPENAI_{field.name.upper()}")
+            if field.name == "transcript_dir":  # under the harness, the unit's own folder beside its results
+                names.append(AGENT_OUTPUT_DIR_VARIABLE)
             name = next((n for n in names if environ.get(n, "").strip()), None)
             if name is not None:
                 values[field.name] = _parse_env_value(name, environ[name].strip(), field.type)

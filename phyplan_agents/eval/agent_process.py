@@ -161,6 +161,10 @@ def _start_method() -> multiprocessing.context.BaseContext:
     return context
 
 
+#: The environment variable that tells an agent process where its unit's own files go (under ``--results``).
+OUTPUT_DIR_VARIABLE = "PHYPLAN_AGENT_OUTPUT_DIR"
+
+
 class AgentProcess:
     """One agent in its own process; :meth:`call` runs one method with a deadline.
 
@@ -169,16 +173,20 @@ class AgentProcess:
 
     :param entry_point: builds the agent inside the new process.
     :param counter_path: the file that counts real trials (see :class:`TrialCounter`).
+    :param output_dir: where the agent may write files of its own (logs, transcripts); it reads the
+        folder from ``$PHYPLAN_AGENT_OUTPUT_DIR`` (:data:`OUTPUT_DIR_VARIABLE`), set only in its process.
     """
 
-    def __init__(self, entry_point: EntryPoint, counter_path: str):
+    def __init__(self, entry_point: EntryPoint, counter_path: str, output_dir: str | os.PathLike | None = None):
         context = _start_method()
         self._connection, child_end = context.Pipe()
         self._counter_path = counter_path
         self._proxy_calls_reported = 0  # the agent's proxy_calls counter after the previous call
+        environment = dict(os.environ)
+        if output_dir is not None:
+            environment[OUTPUT_DIR_VARIABLE] = os.fspath(output_dir)
         self._process = context.Process(target=_serve, name="phyplan-agent",
-                                        args=(child_end, entry_point, dict(os.environ), os.getcwd(),
-                                              list(sys.path)))
+                                        args=(child_end, entry_point, environment, os.getcwd(), list(sys.path)))
         self._process.start()
         child_end.close()
 

@@ -156,6 +156,11 @@ class UnitSpec:
         return results.unit_path(results.setting_root(self.results_root, self.setting), self.split, self.agent,
                                  self.task, self.seed)
 
+    @property
+    def agent_output_dir(self) -> Path:
+        """Where the agent's own files of this unit go (``<unit file without .json>.files/``), beside its results."""
+        return self.path.with_suffix(".files")
+
     def header(self) -> dict[str, Any]:
         """What a result file must agree on to be resumed or reused."""
         return {"schema": results.SCHEMA_VERSION, "agent": self.agent, "task": self.task, "env_id": self.env_id,
@@ -193,7 +198,7 @@ class _AgentSession:
         if self._process is not None:
             return self._capabilities
         unit = self._unit
-        self._process = AgentProcess(unit.entry_point, self._counter_path)
+        self._process = AgentProcess(unit.entry_point, self._counter_path, output_dir=unit.agent_output_dir)
         try:
             self._capabilities, config = self._call("build", timeout_s=unit.fit_timeout_s).value
             self._check_configuration(unit.configuration(config))

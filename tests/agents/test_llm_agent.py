@@ -7,6 +7,7 @@ import json
 import math
 import socket
 import time
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -254,6 +255,23 @@ def test_transcripts_are_only_written_where_asked(launch_env, tmp_path, monkeypa
         play(saved, launch_env, trials=1)
     assert unsaved.transcript_path is None and unsaved.diagnostics()["transcript"] is None
     assert [p.relative_to(tmp_path).as_posix() for p in tmp_path.rglob("*.json")] == [f"unit/llm/Launch/{SEED}.json"]
+
+
+def test_under_the_harness_transcripts_go_beside_the_results_not_the_working_folder(tmp_path, monkeypatch):
+    work = tmp_path / "work"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    with FakeChatServer(default=lambda body: GOOD) as server:
+        monkeypatch.setenv("OPENAI_BASE_URL", server.url)
+        monkeypatch.setenv("PHYPLAN_LLM_MODEL", "test-model")
+        unit = UnitSpec(agent="llm", entry_point="baselines.llm.agent:LLMAgent", task="Launch", contexts=1, trials=1,
+                        trial_timeout_s=30.0, fit_timeout_s=60.0, results_root=str(tmp_path / "results"))
+        path = run_unit(unit)
+    context = json.loads(path.read_text())["contexts"][0]
+    assert context["status"] == "ok"
+    written = Path(context["diagnostics"]["transcript"])
+    assert written.is_file() and written.is_relative_to(unit.agent_output_dir) and unit.agent_output_dir.parent == path.parent
+    assert list(work.iterdir()) == []  # nothing in the working folder
 
 
 @pytest.mark.parametrize("failure, drop_v1, message", [
