@@ -15,7 +15,7 @@ from phyplan_agents.eval.cli import add_run_arguments, parse_tasks
 from phyplan_agents.eval.harness import CONTEXT_SEED, context_goal
 from phyplan_agents.eval.presets import COMMITTED_ROOT, PRESETS
 from phyplan_agents.eval.registry import AgentSpec, registered_agents
-from tests.eval.synthetic_results import context, write_unit
+from tests.support.synthetic_results import context, write_unit
 
 REPO = Path(__file__).resolve().parents[2]
 
