@@ -13,7 +13,8 @@ from baselines._control_selector import (GPUCB, ModelCache, UnitControls, collec
 from baselines._gp import ExactGP
 from baselines.dqn_agent import DQNAgent, DQNConfig
 from phyplan_agents.eval.protocol import check_action, check_agent
-from tests.support.learning_agents import LAUNCH, CountingFactory, assert_registered_and_runs_in_the_harness, refuse_env
+from tests.support.learning_agents import (LAUNCH, CountingFactory, assert_registered_and_runs_in_the_harness,
+                                          fit_then_load_from_cache, refuse_env)
 
 def tiny_config(**overrides) -> DQNConfig:
     options = dict(hidden_size=32, train_steps=200, candidates=200, gp_iterations=10, cache_dir=None)
@@ -98,12 +99,9 @@ def test_a_context_is_reproducible_from_its_seed(fitted, launch_env):
 
 def test_the_model_is_cached_and_loads_without_real_trials(tmp_path, env_and_context):
     config = tiny_config(real_samples=20, train_steps=20, cache_dir=tmp_path)
-    trained = DQNAgent(config)
-    trained.fit(LAUNCH, budget=20, seed=1, make_env=CountingFactory())
-    assert len(list(tmp_path.glob("dqn/phyplan_Launch-v0/seed1-*.pt"))) == 1
+    trained, loaded = fit_then_load_from_cache(lambda: DQNAgent(config), 20, 1, tmp_path,
+                                               "dqn/phyplan_Launch-v0/seed1-*.pt")
     assert not list(tmp_path.glob("dqn/*/*.pt.*")), "no temporary files are left behind"
-    loaded = DQNAgent(config)
-    loaded.fit(LAUNCH, budget=20, seed=1, make_env=refuse_env)
     for agent in (trained, loaded):
         agent.reset(*env_and_context, seed=2)
     probe = np.random.default_rng(0).uniform(-1, 1, (10, 2))

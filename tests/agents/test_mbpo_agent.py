@@ -6,7 +6,8 @@ import torch
 
 from baselines.mbpo_agent import MBPOAgent, MBPOConfig, Policy, policy_loss, predicted_reward
 from phyplan_agents.eval.protocol import check_action, check_agent
-from tests.support.learning_agents import LAUNCH, CountingFactory, assert_registered_and_runs_in_the_harness, refuse_env
+from tests.support.learning_agents import (LAUNCH, CountingFactory, assert_registered_and_runs_in_the_harness,
+                                          fit_then_load_from_cache)
 
 
 def tiny_config(**overrides) -> MBPOConfig:
@@ -95,11 +96,8 @@ def test_each_trial_adapts_the_gp_and_reoptimises_the_controls(fitted, launch_en
 
 def test_the_gp_and_policy_are_cached(tmp_path, launch_env):
     config = tiny_config(policy_steps=5, cache_dir=tmp_path)
-    trained = MBPOAgent(config)
-    trained.fit(LAUNCH, budget=20, seed=2, make_env=CountingFactory())
-    assert len(list(tmp_path.glob("mbpo/phyplan_Launch-v0/seed2-*.pt"))) == 1
-    loaded = MBPOAgent(config)
-    loaded.fit(LAUNCH, budget=20, seed=2, make_env=refuse_env)
+    trained, loaded = fit_then_load_from_cache(lambda: MBPOAgent(config), 20, 2, tmp_path,
+                                               "mbpo/phyplan_Launch-v0/seed2-*.pt")
     obs, _ = launch_env.reset(seed=1)
     probe = torch.as_tensor(np.random.default_rng(0).uniform(-1, 1, (5, 2)))
     goals = torch.as_tensor(obs["goal"], dtype=torch.float64).expand(5, 2)

@@ -5,7 +5,8 @@ import pytest
 
 from baselines.ppo_agent import PPOAgent, PPOConfig, make_training_env
 from phyplan_agents.eval.protocol import check_action, check_agent
-from tests.support.learning_agents import LAUNCH, CountingFactory, assert_registered_and_runs_in_the_harness, refuse_env
+from tests.support.learning_agents import (LAUNCH, CountingFactory, assert_registered_and_runs_in_the_harness,
+                                          fit_then_load_from_cache, refuse_env)
 
 
 def tiny_config(**overrides) -> PPOConfig:
@@ -65,11 +66,8 @@ def test_first_trial_is_the_policy_mean_then_gp_ucb_picks_among_policy_samples(f
 
 def test_the_policy_is_cached_as_an_sb3_zip(tmp_path, launch_env):
     config = tiny_config(total_timesteps=16, cache_dir=tmp_path)
-    trained = PPOAgent(config)
-    trained.fit(LAUNCH, budget=16, seed=3, make_env=CountingFactory())
-    assert len(list(tmp_path.glob("ppo/phyplan_Launch-v0/seed3-*.zip"))) == 1
-    loaded = PPOAgent(config)
-    loaded.fit(LAUNCH, budget=16, seed=3, make_env=refuse_env)
+    trained, loaded = fit_then_load_from_cache(lambda: PPOAgent(config), 16, 3, tmp_path,
+                                               "ppo/phyplan_Launch-v0/seed3-*.zip")
     obs, _ = launch_env.reset(seed=4)
     actions = []
     for agent in (trained, loaded):

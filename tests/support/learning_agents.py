@@ -29,6 +29,19 @@ def refuse_env(**kwargs):
     raise AssertionError("a cached model must load without building an env")
 
 
+def fit_then_load_from_cache(make_agent, budget: int, seed: int, cache_dir, cached_files: str):
+    """A freshly trained agent and one that loads the same model from ``cache_dir`` without a real trial.
+
+    ``cached_files`` is the glob (relative to ``cache_dir``) the one cached model must match.
+    """
+    trained = make_agent()
+    trained.fit(LAUNCH, budget=budget, seed=seed, make_env=CountingFactory())
+    assert len(list(cache_dir.glob(cached_files))) == 1
+    loaded = make_agent()
+    loaded.fit(LAUNCH, budget=budget, seed=seed, make_env=refuse_env)
+    return trained, loaded
+
+
 def assert_registered_and_runs_in_the_harness(name: str, paper_name: str, entry_point, fit_budget: int,
                                               results_root: str) -> None:
     """``name`` is registered as a trainer and one tiny unit (fit, then a 2-trial context) runs."""
