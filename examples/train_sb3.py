@@ -53,7 +53,7 @@ def env_id_of(task: str) -> str:
     if task in phyplan_envs.ENV_IDS:
         return task
     if task in phyplan_envs.TASKS:
-        return phyplan_envs.TASKS[task]().env_id
+        return phyplan_envs.ENV_ID_OF[task]
     raise ValueError(f"unknown task {task!r}; tasks are {list(phyplan_envs.TASK_NAMES)} "
                      f"(or their ids {list(phyplan_envs.ENV_IDS)})")
 

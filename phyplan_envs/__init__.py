@@ -25,7 +25,7 @@ with warnings.catch_warnings():
 TASK_NAMES = tuple(TASKS)
 SETTING_NAMES = tuple(SETTINGS)  # the env's ``setting`` argument: "ideal", "realistic"
 #: Task name -> its registered env id (the version is the task's: ``ENV_ID_OF["Ricochet"]`` is ``"phyplan/Ricochet-v1"``).
-ENV_ID_OF = {name: f"phyplan/{name}-v{cls.version}" for name, cls in TASKS.items()}
+ENV_ID_OF = {name: cls().env_id for name, cls in TASKS.items()}
 ENV_IDS = tuple(ENV_ID_OF.values())
 
 for _name, _env_id in ENV_ID_OF.items():

@@ -268,7 +268,7 @@ def main(argv: list[str] | None = None) -> None:
                         help="the llm-tools prompt (the model chooses the construction)")
     parser.add_argument("--context", type=int, default=0, help="context index of the test split (default: 0)")
     args = parser.parse_args(argv)
-    env = gym.make(phyplan_envs.TASKS[args.task]().env_id)
+    env = gym.make(phyplan_envs.ENV_ID_OF[args.task])
     obs, _ = env.reset(options={"goal": context_goal(args.task, "test", args.context)})
     print(task_prompt(env.unwrapped.description, obs, int(obs["trials_left"][0]), choose_tools=args.tools))
     env.close()

@@ -23,8 +23,7 @@ def parse_tasks(names: Sequence[str]) -> list[str]:
     if [name.lower() for name in names] == ["all"]:
         return [t for t in TASK_ORDER if t in phyplan_envs.TASKS] + \
                [t for t in phyplan_envs.TASK_NAMES if t not in TASK_ORDER]
-    by_key = {key: task for task, cls in phyplan_envs.TASKS.items()
-              for key in (task.lower(), cls().env_id.lower())}
+    by_key = {key: task for task, env_id in phyplan_envs.ENV_ID_OF.items() for key in (task.lower(), env_id.lower())}
     unknown = [name for name in names if name.lower() not in by_key]
     if unknown:
         raise ValueError(f"unknown task(s) {unknown}; tasks are {list(phyplan_envs.TASK_NAMES)} (any case, or "

@@ -130,7 +130,7 @@ class UnitSpec:
 
     @property
     def env_id(self) -> str:
-        return phyplan_envs.TASKS[self.task]().env_id
+        return phyplan_envs.ENV_ID_OF[self.task]
 
     def make_env(self) -> gym.Env:
         """The env the unit's contexts are played on."""

@@ -39,7 +39,7 @@ def bound(text: str, max_trials: int) -> float:
 
 @pytest.fixture(scope="module", params=TASK_NAMES)
 def made(request):
-    env = gym.make(phyplan_envs.TASKS[request.param]().env_id)
+    env = gym.make(phyplan_envs.ENV_ID_OF[request.param])
     yield request.param, env
     env.close()
 
