@@ -151,6 +151,10 @@ class SelectorConfig:
     cache_dir: str | Path | None = dataclasses.field(default_factory=default_cache_dir)
     """trained models are cached here per (task, seed, config); None: no cache"""
 
+    #: Fields that only change how a trained model is used within a context, not the model: they are left
+    #: out of the cache fingerprint, so variants that differ only in them share one trained model.
+    in_context_fields: ClassVar[tuple[str, ...]] = ()
+
     def __post_init__(self):
         pass  # nothing to check: any path (or None) will do
 
@@ -170,6 +174,8 @@ class GPUCBSelectorConfig(SelectorConfig):
     """GP-UCB exploration weight beta^(1/2) on the GP's standard deviation (docs/algorithms.md section 3)"""
     gp_iterations: int = 40
     """Adam steps of the GP's hyperparameter fit after each trial (PhyPlan's default)"""
+
+    in_context_fields: ClassVar[tuple[str, ...]] = ("candidates", "ucb_beta_sqrt", "gp_iterations")
 
     def __post_init__(self):
         super().__post_init__()
@@ -212,10 +218,12 @@ class ModelCache:
 
 
 def fingerprint_of(config: Any, samples: int, version: int = 1, task: dict[str, Any] | None = None) -> dict[str, Any]:
-    """What identifies a trained model: the config's fields (less where it is cached), the real
-    samples it was trained on, the version of the agent's training and file format, and what of the
-    task it was trained on may be revised (:func:`task_fingerprint_of`)."""
-    fields = {key: value for key, value in dataclasses.asdict(config).items() if key != "cache_dir"}
+    """What identifies a trained model: the config's fields (less where it is cached and the fields that
+    only act within a context, ``in_context_fields``), the real samples it was trained on, the version of
+    the agent's training and file format, and what of the task it was trained on may be revised
+    (:func:`task_fingerprint_of`)."""
+    ignored = {"cache_dir", *getattr(config, "in_context_fields", ())}
+    fields = {key: value for key, value in dataclasses.asdict(config).items() if key not in ignored}
     return {"config": fields, "real_samples": samples, "version": version, "task": task or {}}
 
 

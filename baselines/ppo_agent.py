@@ -8,18 +8,22 @@ It is a control selector: it plays the task's reference construction.
 - ``fit``: SB3 PPO on ``ReferenceTools`` + ``RescaleAction(-1, 1)`` with one trial per episode
   (each episode a fresh context, so PPO learns a goal-conditioned one-shot policy); each SB3
   timestep is one real trial, so ``total_timesteps`` is the fit's real-sample count.
-- first trial: the policy's mean action. Later trials: ``candidates`` actions sampled from the
-  policy for this goal, scored by ``mu + beta^(1/2) sigma`` of a GP of this context's observed
-  rewards over the normalised controls; run the best.
+- first trial: the policy's mean action. Later trials (``adaptation="gp-ucb"``, the registered
+  ``ppo``): ``candidates`` actions sampled from the policy for this goal, scored by
+  ``mu + beta^(1/2) sigma`` of a GP of this context's observed rewards over the normalised
+  controls; run the best. With ``adaptation="none"`` (``ppo-noadapt``) each later trial is one
+  fresh sample of the policy: its own exploration, with nothing learnt within the context. Both
+  variants use the same trained policy (one cached model).
 
 Run it::
 
-    phyplan-eval --agent ppo --task Launch --contexts 20
+    phyplan-eval --agent ppo ppo-noadapt --task Launch --contexts 20
 """
 from __future__ import annotations
 
 import dataclasses
 from pathlib import Path
+from typing import ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -52,11 +56,19 @@ class PPOConfig(GPUCBSelectorConfig):
     """Adam's learning rate (SB3's default)"""
     hidden_size: int = 64
     """width of the policy's and the value function's two hidden layers (SB3's default)"""
+    adaptation: str = "gp-ucb"
+    """how the trials after the first are chosen: ``"gp-ucb"``, the best of ``candidates`` policy samples by
+    GP-UCB over this context's rewards; ``"none"``, one fresh policy sample"""
+
+    in_context_fields: ClassVar[tuple[str, ...]] = GPUCBSelectorConfig.in_context_fields + ("adaptation",)
+    ADAPTATIONS: ClassVar[tuple[str, ...]] = ("gp-ucb", "none")
 
     def __post_init__(self):
         super().__post_init__()
         check_numbers(self, positive=("total_timesteps", "rollout_steps", "minibatch_size", "epochs", "learning_rate",
                                       "hidden_size"))
+        if self.adaptation not in self.ADAPTATIONS:
+            raise ValueError(f"PPOConfig.adaptation must be one of {self.ADAPTATIONS}, got {self.adaptation!r}")
 
     @property
     def real_samples(self) -> int:
@@ -121,14 +133,35 @@ class PPOAgent(LearnedControlSelector):
         if self.trials_seen == 0:
             mean_action, _ = self.model.predict(self.goal, deterministic=True)
             return self.controls.action(mean_action)
-        goals, _ = self.model.policy.obs_to_tensor(np.repeat(self.goal[None], self.config.candidates, axis=0))
-        with torch.no_grad():
-            samples = self.model.policy.get_distribution(goals).sample().numpy()
-        candidates = np.clip(samples, -1.0, 1.0)  # as SB3 clips its Box actions before stepping
+        adapting = self.config.adaptation == "gp-ucb"
+        candidates = self.policy_samples(self.config.candidates if adapting else 1)
+        if not adapting:
+            return self.controls.action(candidates[0])
         # No reward model: the GP models the rewards themselves (R_model = 0).
         scores = self.gp_ucb.scores(candidates, np.zeros(len(candidates)))
         return self.controls.action(candidates[np.argmax(scores)])
 
+    def policy_samples(self, n: int) -> np.ndarray:
+        """``n`` actions drawn from the policy for this context's goal, in [-1, 1]."""
+        goals, _ = self.model.policy.obs_to_tensor(np.repeat(self.goal[None], n, axis=0))
+        with torch.no_grad():
+            samples = self.model.policy.get_distribution(goals).sample().numpy()
+        return np.clip(samples, -1.0, 1.0)  # as SB3 clips its Box actions before stepping
+
     def observe(self, action: Action, reward: float, outcome_xy: np.ndarray, obs: Observation) -> None:
-        self.gp_ucb.add(self.controls.unit_of(action), max(reward, self.config.reward_floor), 0.0)
+        if self.config.adaptation == "gp-ucb":
+            self.gp_ucb.add(self.controls.unit_of(action), max(reward, self.config.reward_floor), 0.0)
         self.trials_seen += 1
+
+
+class PPONoAdaptAgent(PPOAgent):
+    """PPO without in-context adaptation: the policy's mean, then one fresh policy sample per trial.
+
+    :param config: hyperparameters; its ``adaptation`` must be ``"none"`` (the default here).
+    """
+
+    def __init__(self, config: PPOConfig | None = None):
+        config = config or PPOConfig(adaptation="none")
+        if config.adaptation != "none":
+            raise ValueError(f"PPONoAdaptAgent plays without adaptation; got PPOConfig.adaptation={config.adaptation!r}")
+        super().__init__(config)

@@ -26,6 +26,10 @@ DQN = AgentSpec("dqn", "baselines.dqn_agent:DQNAgent", paper_name="DQN", fit_bud
 PPO = AgentSpec("ppo", "baselines.ppo_agent:PPOAgent", paper_name="PPO", fit_budget=DEFAULT_FIT_BUDGET,
                 requires=("torch", "gpytorch", "stable_baselines3"), extra="agents",
                 summary="stable-baselines3 PPO on the reference construction; best of 1000 policy samples by GP-UCB")
+PPO_NOADAPT = AgentSpec("ppo-noadapt", "baselines.ppo_agent:PPONoAdaptAgent", fit_budget=DEFAULT_FIT_BUDGET,
+                        requires=("torch", "gpytorch", "stable_baselines3"), extra="agents", ablation=True,
+                        summary="PPO without its GP: the policy's mean, then one fresh policy sample per trial (the "
+                                "same trained policy as ppo)")
 MBPO = AgentSpec("mbpo", "baselines.mbpo_agent:MBPOAgent", paper_name="MBPO", fit_budget=DEFAULT_FIT_BUDGET,
                  requires=("torch", "gpytorch"), extra="agents",
                  summary="PILCO-style policy trained through a GP outcome model of random real trials; GP adaptation "

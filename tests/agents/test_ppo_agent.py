@@ -1,9 +1,10 @@
 """The PPO baseline: SB3 PPO within the fit budget on the reference construction, the policy's mean
-first, then GP-UCB among policy samples; cached as SB3 zips."""
+first, then GP-UCB among policy samples (or, for ppo-noadapt, fresh policy samples); cached as SB3
+zips that both variants share."""
 import numpy as np
 import pytest
 
-from baselines.ppo_agent import PPOAgent, PPOConfig, make_training_env
+from baselines.ppo_agent import PPOAgent, PPOConfig, PPONoAdaptAgent, make_training_env
 from phyplan_agents.eval.protocol import check_action, check_agent
 from tests.support.learning_agents import (LAUNCH, CountingFactory, assert_registered_and_runs_in_the_harness,
                                           fit_then_load_from_cache, refuse_env)
@@ -17,6 +18,10 @@ def tiny_config(**overrides) -> PPOConfig:
 
 def tiny_ppo() -> PPOAgent:
     return PPOAgent(tiny_config())
+
+
+def tiny_ppo_noadapt() -> PPONoAdaptAgent:
+    return PPONoAdaptAgent(tiny_config(adaptation="none"))
 
 
 @pytest.fixture(scope="module")
@@ -76,7 +81,40 @@ def test_the_policy_is_cached_as_an_sb3_zip(tmp_path, launch_env):
     np.testing.assert_allclose(*actions)
 
 
-@pytest.mark.parametrize("field, value", [("total_timesteps", 0), ("rollout_steps", 1.5), ("epochs", -2),
+def test_without_adaptation_later_trials_are_fresh_policy_samples_and_the_gp_sees_nothing(fitted, launch_env):
+    agent = PPONoAdaptAgent(tiny_config(adaptation="none"))
+    agent.model, agent.task_id = fitted[0].model, fitted[0].task_id  # the same trained policy
+    description = launch_env.unwrapped.description
+    obs, _ = launch_env.reset(seed=1)
+    runs = []
+    for _ in range(2):  # the same seed replays the same samples
+        agent.reset(description, obs, seed=1)
+        played = [agent.act(obs)]
+        for _ in range(2):
+            agent.observe(played[-1], -0.5, np.zeros(2), obs)
+            played.append(agent.act(obs))
+        runs.append(np.array([agent.controls.unit_of(action) for action in played]))
+    np.testing.assert_allclose(runs[0], runs[1])
+    mean_action, _ = agent.model.predict(obs["goal"], deterministic=True)
+    np.testing.assert_allclose(runs[0][0], np.clip(mean_action, -1, 1), atol=1e-6)
+    assert len(np.unique(runs[0].round(6), axis=0)) == 3  # the policy's own spread, not the mean again
+    assert agent.gp_ucb._correction.trials(agent.controls.physical.construction) == 0  # no GP is fitted
+
+
+def test_both_variants_share_one_cached_policy(tmp_path):
+    config = tiny_config(total_timesteps=16, cache_dir=tmp_path)
+    PPOAgent(config).fit(LAUNCH, budget=16, seed=3, make_env=CountingFactory())
+    variant = PPONoAdaptAgent(tiny_config(total_timesteps=16, cache_dir=tmp_path, adaptation="none", candidates=7))
+    variant.fit(LAUNCH, budget=16, seed=3, make_env=refuse_env)  # loads the policy ppo trained
+    assert len(list(tmp_path.glob("ppo/phyplan_Launch-v0/seed3-*.zip"))) == 1
+
+
+def test_the_no_adaptation_variant_refuses_a_gp_config():
+    with pytest.raises(ValueError, match="adaptation='gp-ucb'"):
+        PPONoAdaptAgent(tiny_config())
+
+
+@pytest.mark.parametrize("field, value", [("adaptation", "bandit"), ("total_timesteps", 0), ("rollout_steps", 1.5), ("epochs", -2),
                                           ("learning_rate", float("nan")), ("ucb_beta_sqrt", -1.0),
                                           ("reward_floor", 2.0)])
 def test_bad_config_values_are_named(field, value):
@@ -91,3 +129,7 @@ def test_a_budget_below_one_minibatch_is_refused():
 
 def test_it_is_registered_and_runs_in_the_harness(tmp_path):
     assert_registered_and_runs_in_the_harness("ppo", "PPO", tiny_ppo, 16, str(tmp_path))
+
+
+def test_the_no_adaptation_variant_is_registered_and_runs_in_the_harness(tmp_path):
+    assert_registered_and_runs_in_the_harness("ppo-noadapt", None, tiny_ppo_noadapt, 16, str(tmp_path))
