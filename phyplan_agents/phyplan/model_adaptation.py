@@ -59,15 +59,22 @@ class OffsetPrior:
     :param lengthscale: ``f``'s lengthscale, as a fraction of each control's range.
     :param noise: standard deviation of ``e`` (the realistic setting's per-trial scatter is 0.7-2.5 cm
         on Launch, Slide, Bounce and Ricochet: docs/realistic.md).
+    :param mode_switch: an offset longer than this (metres) is a different outcome, not a bias: the
+        ball left the bridge, fell off the table or missed the wedge where the proxy had it land. Such
+        a trial says nothing about the shift and is not learnt from. On 20 dev contexts per task
+        (realistic), the offsets of PhyPlan-NoAdapt's trials from the proxy stay under 5 cm on Launch
+        and under 25 cm on every trial that ended at rest on Slide and Bounce, while the trials whose
+        ball fell to the floor on Bridge, Slide and Ricochet land 30-175 cm off.
     """
 
     shift: float = 0.04
     local: float = 0.02
     lengthscale: float = 0.2
     noise: float = 0.015
+    mode_switch: float = 0.25
 
     def __post_init__(self):
-        for name in ("shift", "local", "lengthscale", "noise"):
+        for name in ("shift", "local", "lengthscale", "noise", "mode_switch"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and np.isfinite(value) and value > 0):
                 raise ValueError(f"OffsetPrior.{name} must be a finite number > 0, got {value!r}")
@@ -95,11 +102,13 @@ class OutcomeCorrection:
         self.prior = prior
         self._trials: dict[Construction, tuple[list[np.ndarray], list[np.ndarray]]] = {}
         self._weights: dict[Construction, np.ndarray] = {}  # (K + noise I)^-1 Y of each construction
+        self.mode_switches = 0  # trials of this context not learnt from (their offset beyond prior.mode_switch)
 
     def reset(self) -> None:
         """Forget the previous context's trials."""
         self._trials.clear()
         self._weights.clear()
+        self.mode_switches = 0
 
     @property
     def constructions(self) -> tuple[Construction, ...]:
@@ -110,18 +119,25 @@ class OutcomeCorrection:
         """How many real trials of ``construction`` the correction has seen in this context."""
         return len(self._trials.get(construction, ([], []))[1])
 
-    def add(self, construction: Construction, unit_controls: np.ndarray, offset: np.ndarray) -> None:
+    def add(self, construction: Construction, unit_controls: np.ndarray, offset: np.ndarray) -> bool:
         """Record a trial of ``construction`` at ``unit_controls`` (its used controls in [0, 1]) that
-        landed ``offset`` (x, y) from the proxy's outcome, and update its posterior on all of its trials."""
+        landed ``offset`` (x, y) from the proxy's outcome, and update its posterior on all of its trials.
+
+        Returns False, recording nothing, for an offset beyond ``prior.mode_switch`` (another outcome
+        than the proxy's, not a bias; counted in :attr:`mode_switches`)."""
         offset = np.asarray(offset, dtype=float).reshape(-1)
         if offset.shape != (_XY,) or not np.all(np.isfinite(offset)):
             raise ValueError(f"an outcome offset is a finite (dx, dy), got {offset!r}")
+        if np.linalg.norm(offset) > self.prior.mode_switch:
+            self.mode_switches += 1
+            return False
         points, offsets = self._trials.setdefault(tuple(construction), ([], []))
         points.append(np.asarray(unit_controls, dtype=float).reshape(-1))
         offsets.append(offset)
         x = np.stack(points)
         covariance = self.prior.covariance(x, x) + self.prior.noise ** 2 * np.eye(len(x))
         self._weights[tuple(construction)] = np.linalg.solve(covariance, np.stack(offsets))
+        return True
 
     @property
     def context_offset(self) -> np.ndarray:
@@ -175,6 +191,17 @@ class OutcomeCorrectedProxy(Proxy):
         return torch.as_tensor(outcomes + offsets, dtype=controls.dtype)
 
 
+@dataclasses.dataclass(frozen=True)
+class ModelAdaptConfig(PhyPlanConfig):
+    """PhyPlan's settings with the reward GP off, plus the prior of the landing offsets.
+
+    :param offsets: the prior of each construction's landing offsets (:class:`OffsetPrior`).
+    """
+
+    adapt: bool = False
+    offsets: OffsetPrior = OffsetPrior()
+
+
 class PhyPlanModelAdaptAgent(PhyPlanAgent):
     """PhyPlan-ModelAdapt: PhyPlan whose plans are searched on a proxy corrected by the landing offsets
     of the context's real trials (:class:`OutcomeCorrection`), instead of its GP reward correction.
@@ -185,26 +212,31 @@ class PhyPlanModelAdaptAgent(PhyPlanAgent):
     (``control_search``), and keeps the better: an offset of several centimetres may need an aim
     the local box does not contain.
 
-    :param config: PhyPlan's settings, default :attr:`preset`; ``adapt`` must be False (the reward GP stays off).
-    :param prior: the prior of the landing offsets.
+    :param config: the settings, default :attr:`preset`; ``adapt`` must be False (the reward GP stays off).
     """
 
-    preset = PhyPlanConfig.no_adapt()
+    preset = ModelAdaptConfig()
 
-    def __init__(self, config: PhyPlanConfig | None = None, prior: OffsetPrior = OffsetPrior()):
+    def __init__(self, config: ModelAdaptConfig | None = None):
         config = self.preset if config is None else config
+        if not isinstance(config, ModelAdaptConfig):
+            raise TypeError(f"PhyPlanModelAdaptAgent takes a ModelAdaptConfig (it holds the offset prior), got "
+                            f"{type(config).__name__}")
         if config.adapt:
             raise ValueError("PhyPlanModelAdaptAgent corrects outcomes instead of rewards: its config needs "
                              f"adapt=False, got adapt={config.adapt!r}")
         super().__init__(config)
-        self.prior = prior
 
     def reset(self, task: TaskDescription, obs: Observation, seed: int) -> None:
         # Before the first trial the corrected proxy answers as the raw one: PhyPlan's reset plans on it.
         super().reset(task, obs, seed)
-        self.outcome_correction = OutcomeCorrection(task.layout, self.prior)
+        self.outcome_correction = OutcomeCorrection(task.layout, self.config.offsets)
         self.raw_proxy = self.planner.proxy
         self.planner.proxy = OutcomeCorrectedProxy(self.raw_proxy, self.outcome_correction)
+
+    def diagnostics(self) -> dict[str, float]:
+        """The context's trials whose landing was too far from the proxy's to learn from (``mode_switch``)."""
+        return {"mode_switches": float(self.outcome_correction.mode_switches)}
 
     def observe(self, action: Action, reward: float, outcome_xy: np.ndarray, obs: Observation) -> None:
         if float(np.asarray(obs["trials_left"]).reshape(-1)[0]) == 0:  # no plan is needed after the last trial

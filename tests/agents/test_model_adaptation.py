@@ -1,4 +1,6 @@
 """PhyPlan-ModelAdapt: the outcome correction, the corrected proxy, and an agent that aims off a bias."""
+import dataclasses
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -6,10 +8,11 @@ import torch
 
 import phyplan_envs  # noqa: F401  (registers the envs)
 from phyplan_agents import get_agent
+from phyplan_agents.eval.configuration import agent_config
 from phyplan_agents.eval.protocol import check_action, check_agent
 from phyplan_agents.phyplan.agent import PhyPlanConfig
-from phyplan_agents.phyplan.model_adaptation import OffsetPrior, OutcomeCorrectedProxy, OutcomeCorrection, \
-    PhyPlanModelAdaptAgent
+from phyplan_agents.phyplan.model_adaptation import ModelAdaptConfig, OffsetPrior, OutcomeCorrectedProxy, \
+    OutcomeCorrection, PhyPlanModelAdaptAgent
 from phyplan_agents.phyplan.proxy import make_proxy
 from phyplan_envs.description import reward
 
@@ -77,6 +80,20 @@ def test_a_construction_without_controls_takes_its_shrunk_mean_offset_and_bad_in
         OffsetPrior(noise=0.0)
 
 
+def test_an_offset_beyond_the_mode_switch_distance_is_another_outcome_and_is_not_learnt_from(launch):
+    correction = OutcomeCorrection(launch.unwrapped.description.layout, OffsetPrior(mode_switch=0.25))
+    assert correction.add((7,), np.array([0.5, 0.5]), np.array([0.02, 0.0]))
+    learnt = correction.offsets((7,), np.array([[0.5, 0.5]]))
+    # The ball fell off where the proxy had it land: 98 cm away (a Bridge dev context).
+    assert not correction.add((7,), np.array([0.52, 0.5]), np.array([0.9, -0.4]))
+    assert correction.trials((7,)) == 1 and correction.mode_switches == 1
+    np.testing.assert_allclose(correction.offsets((7,), np.array([[0.5, 0.5]])), learnt)
+    assert not correction.add((3,), np.array([0.5, 0.5]), np.array([0.0, 0.3]))
+    assert correction.constructions == ((7,),)  # a construction with only a mode switch is still untried
+    with pytest.raises(ValueError, match="mode_switch"):
+        OffsetPrior(mode_switch=-1.0)
+
+
 def test_the_corrected_proxy_adds_each_constructions_offsets_and_the_context_mean_to_the_others(launch):
     description = launch.unwrapped.description
     raw = make_proxy(description)
@@ -126,6 +143,10 @@ def test_the_agent_aims_off_a_systematic_bias_after_one_trial(launch):
 
 def test_the_reward_gp_stays_off_and_the_agent_is_registered():
     with pytest.raises(ValueError, match="adapt=False"):
-        PhyPlanModelAdaptAgent(PhyPlanConfig(adapt=True))
+        PhyPlanModelAdaptAgent(ModelAdaptConfig(adapt=True))
+    with pytest.raises(TypeError, match="ModelAdaptConfig"):
+        PhyPlanModelAdaptAgent(PhyPlanConfig(adapt=False))
+    # The offset prior is part of the configuration a result file records and hashes.
+    assert agent_config(PhyPlanModelAdaptAgent())["offsets"] == dataclasses.asdict(OffsetPrior())
     spec = get_agent("phyplan-modeladapt")
     assert spec.entry_point == "phyplan_agents.phyplan.model_adaptation:PhyPlanModelAdaptAgent"
