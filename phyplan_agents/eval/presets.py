@@ -16,6 +16,10 @@ from phyplan_agents.eval.harness import CONTEXT_SEED
 
 #: Where the paper preset's results are committed (``results/`` is not in git).
 COMMITTED_ROOT = Path("leaderboard_results")
+#: The paper preset's test stream: drawn with ``secrets.randbelow(2**31)`` on 2026-12-16, after the
+#: configurations were frozen on the dev split, and looked at by no one before the run
+#: (``docs/leaderboard.md``, "Dev and test"). A change of any configuration means a new draw.
+PAPER_TEST_SEED = 213380355
 
 
 @dataclasses.dataclass(frozen=True)
@@ -67,7 +71,7 @@ PRESETS: dict[str, Preset] = {preset.name: preset for preset in (
     # The paper's protocol (section 7): 1000 real samples for the learning baselines (their 1000
     # candidate actions per trial are their configs' default), 5 trials per context, both settings.
     Preset("paper", contexts=30, seeds=(0,), settings=tuple(phyplan_envs.SETTING_NAMES), fit_budget=1000,
-           test_seed=CONTEXT_SEED, results_root=str(COMMITTED_ROOT),
+           test_seed=PAPER_TEST_SEED, results_root=str(COMMITTED_ROOT),
            summary="the paper's protocol: 30 test contexts per task, 1000 real samples per fit, both settings, "
                    "results committed in leaderboard_results/"),
 )}

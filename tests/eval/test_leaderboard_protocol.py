@@ -36,6 +36,7 @@ def test_the_paper_preset_is_the_papers_protocol():
     assert paper.results_root == str(COMMITTED_ROOT)
     assert not (REPO / ".gitignore").exists() or "leaderboard_results" not in (REPO / ".gitignore").read_text()
     assert paper.ablations
+    assert paper.test_seed != CONTEXT_SEED  # a fresh test stream, not the default one every quick run has shown
     quick = PRESETS["quick"]
     assert quick.settings == ("realistic",) and quick.fit_budget is None and quick.results_root == "results"
     assert not quick.ablations
