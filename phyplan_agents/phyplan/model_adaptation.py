@@ -242,13 +242,19 @@ class PhyPlanModelAdaptAgent(PhyPlanAgent):
         if float(np.asarray(obs["trials_left"]).reshape(-1)[0]) == 0:  # no plan is needed after the last trial
             return
         construction = tuple(int(o) for o in action["tools"])
-        predicted = self.raw_proxy.outcomes(np.asarray(action["tools"])[None], np.asarray(action["controls"])[None],
-                                            self.planner.goal)[0]
-        self.outcome_correction.add(construction, self.planner.unit_of(construction, action),
-                                    np.asarray(outcome_xy, dtype=float) - predicted)
+        self.learn_from_trial(action, np.asarray(outcome_xy, dtype=float))
         replan = [c for c in self.candidates if c == construction or self.outcome_correction.trials(c) == 0]
         config = self.config
         local = self.planner.search(replan, config.replan_search, around=[self.plans[c].unit for c in replan],
                                     radius=config.replan_radius or 0.5)
         whole = self.planner.search(replan, config.control_search)
         self.plans.update((c, max(a, b, key=lambda result: result.value)) for c, a, b in zip(replan, local, whole))
+
+    def learn_from_trial(self, action: Action, outcome_xy: np.ndarray) -> None:
+        """Add the trial's landing offset from the outcome of ``self.raw_proxy`` (the base proxy the
+        correction is fitted against) to the outcome correction. Subclasses that change the base
+        proxy override this (PhyPlan-LatentAdapt: the proxy of the inferred physics)."""
+        construction = tuple(int(o) for o in action["tools"])
+        predicted = self.raw_proxy.outcomes(np.asarray(action["tools"])[None], np.asarray(action["controls"])[None],
+                                            self.planner.goal)[0]
+        self.outcome_correction.add(construction, self.planner.unit_of(construction, action), outcome_xy - predicted)

@@ -36,3 +36,7 @@ PHYPLAN_UCB_DECISION = AgentSpec("phyplan-ucb-decision", "phyplan_agents.phyplan
 PHYPLAN_MODELADAPT = AgentSpec("phyplan-modeladapt", "phyplan_agents.phyplan.model_adaptation:PhyPlanModelAdaptAgent",
                                **_NEEDS, summary="PhyPlan whose proxy outcomes are corrected by a GP of the landing "
                                                  "offsets of the context's trials, instead of its reward GP")
+PHYPLAN_LATENTADAPT = AgentSpec("phyplan-latentadapt",
+                                "phyplan_agents.phyplan.latent_adaptation:PhyPlanLatentAdaptAgent", **_NEEDS,
+                                summary="PhyPlan-ModelAdapt planning on the proxy of the context's latent physics "
+                                        "(a friction scale and a restitution shift), MAP-inferred after each trial")

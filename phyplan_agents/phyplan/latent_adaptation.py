@@ -1,0 +1,222 @@
+"""PhyPlan-LatentAdapt: PhyPlan-ModelAdapt on the proxy of the context's *inferred* physics.
+
+ModelAdapt (:mod:`~phyplan_agents.phyplan.model_adaptation`) corrects the proxy's landings by a
+shift plus a local GP of the offsets ``p_real - p_proxy``. That is the right model of an execution
+bias or a perception error, which move every landing alike, but not of a material mismatch: on
+Slide a higher friction shortens a slide in proportion to its length, so the offset grows as the
+agent aims further and a shift learnt at one aim under-corrects at the next. The paper's PINNs take
+the physical parameters as inputs (its latent-parameter mode, Fig. 10b), so the proxy can be asked
+what a *different* physics predicts instead.
+
+Here a context's latent physics is two numbers: a friction scale ``s`` that multiplies every
+material friction the description carries and a restitution shift ``d`` added to every material
+restitution (:func:`with_latent_physics`). The realistic setting draws each material's friction as
+nominal x U(0.8, 1.2) and its restitution as nominal + U(-0.08, 0.08) (``phyplan_envs.realism``);
+a contact pair takes the mean of its two materials, so one common ``(s, d)`` is the pair-level
+summary of those draws. After each real trial, :class:`LatentPhysicsInference` takes the MAP
+``(s, d)`` on a grid (:class:`LatentPhysicsPrior`: by default s in 9 values over [0.75, 1.25] and
+d in 5 values over [-0.1, 0.1], the realism spreads with some margin for what else a latent
+absorbs) of
+
+    sum over x and y of  r^T C^-1 r / 2   +   (s - 1)^2 / (2 sd_s^2)  +  d^2 / (2 sd_d^2),
+
+where ``r`` holds the context's residuals ``p_real - p_proxy(action; s, d)`` (at the commanded
+actions, as ``observe`` gets them) and ``C = shift^2 11^T + (local^2 + noise^2) I`` is ModelAdapt's
+:class:`~phyplan_agents.phyplan.model_adaptation.OffsetPrior` of those residuals with its constant
+shift shared by the context's trials: a systematic execution bias moves every trial alike, so it
+must not count as n independent pieces of evidence for a friction change. The prior's standard
+deviations are those of the realism's uniforms (spread / sqrt(3)), so with no informative trial the
+MAP is the nominal physics. The proxies of the grid are built once per task (a proxy is tensors
+computed from a description plus the shared PINN skills) and reused by every context.
+
+:class:`PhyPlanLatentAdaptAgent` is ModelAdapt whose base proxy is the proxy of the MAP physics:
+after each trial it infers ``(s, d)`` from all the context's trials, swaps the base proxy and refits
+ModelAdapt's outcome correction to the residuals against it (the execution bias and the perception
+error are not physics, and remain the correction's to learn), then replans as ModelAdapt does (the
+construction played and the candidates not tried yet). What it does not model: the materials
+drawn independently of each other (one scale, one shift for all of them), the pendulum bob masses
+(nominal x U(0.95, 1.05)), and the proxy's own errors, which the latent may absorb.
+See ``docs/phyplan.md``, "PhyPlan-LatentAdapt".
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+
+import numpy as np
+
+from phyplan_agents.eval.protocol import Action, Diagnostic, Observation
+from phyplan_agents.phyplan.agent import PhyPlanConfig
+from phyplan_agents.phyplan.model_adaptation import OffsetPrior, OutcomeCorrectedProxy, PhyPlanModelAdaptAgent
+from phyplan_agents.phyplan.proxy import Proxy, make_proxy
+from phyplan_envs.description import Material, TaskDescription
+from phyplan_envs.realism import FRICTION_SPREAD, RESTITUTION_SPREAD
+
+Physics = tuple[float, float]  # (friction scale s, restitution shift d)
+NOMINAL: Physics = (1.0, 0.0)
+
+
+def with_latent_physics(description: TaskDescription, friction_scale: float,
+                        restitution_shift: float) -> TaskDescription:
+    """``description`` with every material friction times ``friction_scale`` and every material
+    restitution plus ``restitution_shift`` (clipped into [0, 1]): the object's, the fixtures', the
+    tool catalog's and the material choices' options (frictions only). ``description`` is unchanged."""
+    def material(m: Material) -> Material:
+        return Material(m.friction * friction_scale, min(max(m.restitution + restitution_shift, 0.0), 1.0))
+
+    return dataclasses.replace(
+        description,
+        object=dataclasses.replace(description.object, material=material(description.object.material)),
+        fixtures=tuple(dataclasses.replace(f, material=material(f.material)) for f in description.fixtures),
+        tool_catalog=tuple(dataclasses.replace(v, material=material(v.material)) for v in description.tool_catalog),
+        material_choices=tuple(dataclasses.replace(c, frictions=tuple(f * friction_scale for f in c.frictions))
+                               for c in description.material_choices))
+
+
+def _grid(name: str, values: tuple[float, ...], nominal: float, low: float) -> None:
+    """Check one axis of the grid: finite numbers > ``low``, without repeats, the nominal among them."""
+    if not values or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) and v > low
+                             for v in values):
+        raise ValueError(f"LatentPhysicsPrior.{name} must be finite numbers > {low}, got {values!r}")
+    if len(set(values)) != len(values) or nominal not in values:
+        raise ValueError(f"LatentPhysicsPrior.{name} must hold distinct values including the nominal {nominal}, "
+                         f"got {values!r}")
+
+
+@dataclasses.dataclass(frozen=True)
+class LatentPhysicsPrior:
+    """The grid of latent physics and its Gaussian prior (matched to the realism's uniform draws).
+
+    :param friction_scales: the values of ``s``; must include 1 (the nominal physics).
+    :param restitution_shifts: the values of ``d``; must include 0.
+    :param friction_sd: the prior's standard deviation of ``s`` around 1 (U(0.8, 1.2): 0.2 / sqrt(3)).
+    :param restitution_sd: the prior's standard deviation of ``d`` around 0 (U(-0.08, 0.08): 0.08 / sqrt(3)).
+    """
+
+    friction_scales: tuple[float, ...] = tuple(round(float(s), 4) for s in np.linspace(0.75, 1.25, 9))
+    restitution_shifts: tuple[float, ...] = tuple(round(float(d), 4) for d in np.linspace(-0.1, 0.1, 5))
+    friction_sd: float = FRICTION_SPREAD / math.sqrt(3.0)
+    restitution_sd: float = RESTITUTION_SPREAD / math.sqrt(3.0)
+
+    def __post_init__(self):
+        _grid("friction_scales", tuple(self.friction_scales), NOMINAL[0], 0.0)
+        _grid("restitution_shifts", tuple(self.restitution_shifts), NOMINAL[1], -1.0)
+        for name in ("friction_sd", "restitution_sd"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"LatentPhysicsPrior.{name} must be a finite number > 0, got {value!r}")
+
+    @property
+    def points(self) -> list[Physics]:
+        """Every (s, d) of the grid."""
+        return [(s, d) for s in self.friction_scales for d in self.restitution_shifts]
+
+    def penalty(self, physics: Physics) -> float:
+        """The prior's negative log density of ``physics`` (up to a constant)."""
+        s, d = physics
+        return 0.5 * ((s - NOMINAL[0]) / self.friction_sd) ** 2 + 0.5 * ((d - NOMINAL[1]) / self.restitution_sd) ** 2
+
+
+class LatentPhysicsInference:
+    """The MAP latent physics of a context's trials, for one task, on the proxies of a grid.
+
+    The proxies are built on first use, from the nominal proxy's description and its skills (no
+    PINN is loaded again), and kept for every later context of the task.
+
+    :param proxy: the task's nominal proxy.
+    :param latent: the grid and its prior.
+    :param offsets: the prior of the residual landing offsets (ModelAdapt's).
+    """
+
+    def __init__(self, proxy: Proxy, latent: LatentPhysicsPrior = LatentPhysicsPrior(),
+                 offsets: OffsetPrior = OffsetPrior()):
+        self.nominal, self.latent, self.offsets = proxy, latent, offsets
+        self._proxies: dict[Physics, Proxy] = {}
+        #: Wall-clock seconds of each :meth:`infer` call (the cost the docs report).
+        self.seconds: list[float] = []
+
+    @property
+    def calls(self) -> int:
+        """Proxy calls made by the grid's proxies."""
+        return sum(proxy.calls for proxy in self._proxies.values())
+
+    def proxy(self, physics: Physics) -> Proxy:
+        """The proxy of the task under ``physics`` (one of the grid's points; cached)."""
+        if physics not in self._proxies:
+            self._proxies[physics] = make_proxy(with_latent_physics(self.nominal.description, *physics),
+                                                self.nominal.skills)
+        return self._proxies[physics]
+
+    def energies(self, tools: np.ndarray, controls: np.ndarray, outcomes: np.ndarray,
+                 goal: np.ndarray | None = None) -> dict[Physics, float]:
+        """The negative log posterior (up to a constant) of each grid point given n trials: ``tools``
+        (n, n_tools), commanded ``controls`` (n, n_controls), real ``outcomes`` (n, 2)."""
+        outcomes = np.asarray(outcomes, dtype=float).reshape(-1, 2)
+        n = len(outcomes)
+        scatter = self.offsets.local ** 2 + self.offsets.noise ** 2
+        # r^T C^-1 r with C = shift^2 11^T + scatter I (Sherman-Morrison), summed over x and y.
+        shared = self.offsets.shift ** 2 / (scatter + n * self.offsets.shift ** 2)
+        energies = {}
+        for physics in self.latent.points:
+            residual = outcomes - self.proxy(physics).outcomes(tools, controls, goal) if n else np.zeros((0, 2))
+            quadratic = (np.sum(residual ** 2) - shared * np.sum(residual.sum(axis=0) ** 2)) / scatter
+            energies[physics] = 0.5 * quadratic + self.latent.penalty(physics)
+        return energies
+
+    def infer(self, tools: np.ndarray, controls: np.ndarray, outcomes: np.ndarray,
+              goal: np.ndarray | None = None) -> Physics:
+        """The grid's MAP physics given the trials (see :meth:`energies`); ties go to the first point."""
+        start = time.perf_counter()
+        energies = self.energies(tools, controls, outcomes, goal)
+        best = min(energies, key=energies.__getitem__)
+        self.seconds.append(time.perf_counter() - start)
+        return best
+
+
+class PhyPlanLatentAdaptAgent(PhyPlanModelAdaptAgent):
+    """PhyPlan-LatentAdapt: ModelAdapt planning on the proxy of the context's MAP latent physics
+    (:class:`LatentPhysicsInference`), re-inferred after each trial, with ModelAdapt's outcome
+    correction fitted to the residuals against that proxy.
+
+    :param config: PhyPlan's settings, default :attr:`preset`; ``adapt`` must be False.
+    :param prior: the prior of the landing offsets (the correction's, and the inference's likelihood).
+    :param latent: the grid of latent physics and its prior.
+    """
+
+    def __init__(self, config: PhyPlanConfig | None = None, prior: OffsetPrior = OffsetPrior(),
+                 latent: LatentPhysicsPrior = LatentPhysicsPrior()):
+        super().__init__(config, prior)
+        self.latent = latent
+        #: The inference of each task seen, by env id (its grid's proxies serve every context of the task).
+        self.inferences: dict[str, LatentPhysicsInference] = {}
+
+    @property
+    def proxy_calls(self) -> int:
+        return super().proxy_calls + sum(inference.calls for inference in self.inferences.values())
+
+    def reset(self, task: TaskDescription, obs: Observation, seed: int) -> None:
+        super().reset(task, obs, seed)
+        if task.env_id not in self.inferences:
+            self.inferences[task.env_id] = LatentPhysicsInference(self.raw_proxy, self.latent, self.prior)
+        self.inference = self.inferences[task.env_id]
+        self.physics: Physics = NOMINAL
+        self._trials: list[tuple[Action, np.ndarray]] = []
+
+    def learn_from_trial(self, action: Action, outcome_xy: np.ndarray) -> None:
+        # The base proxy changes with the physics, so every trial's offset is recomputed against it.
+        self._trials.append((action, outcome_xy))
+        tools = np.array([np.asarray(a["tools"]) for a, _ in self._trials])
+        controls = np.array([np.asarray(a["controls"], dtype=float) for a, _ in self._trials])
+        self.physics = self.inference.infer(tools, controls, np.array([o for _, o in self._trials]), self.planner.goal)
+        self.raw_proxy = self.inference.proxy(self.physics)
+        self.planner.proxy = OutcomeCorrectedProxy(self.raw_proxy, self.outcome_correction)
+        self.outcome_correction.reset()
+        for trial_action, trial_outcome in self._trials:
+            super().learn_from_trial(trial_action, trial_outcome)
+
+    def diagnostics(self) -> dict[str, Diagnostic]:
+        """The physics the context's last plan was made on, and the mean seconds of one inference (so far, on this task)."""
+        seconds = self.inference.seconds
+        return {"friction_scale": self.physics[0], "restitution_shift": self.physics[1],
+                "inference_s": float(np.mean(seconds)) if seconds else None}

@@ -1,0 +1,121 @@
+"""PhyPlan-LatentAdapt: the latent physics of a description, its inference from trials, and the agent."""
+import dataclasses
+import functools
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+
+import phyplan_envs  # noqa: F401  (registers the envs)
+from phyplan_agents import UnitSpec, run_unit
+from phyplan_agents.eval import results
+from phyplan_agents.phyplan.agent import PhyPlanConfig
+from phyplan_agents.phyplan.latent_adaptation import LatentPhysicsInference, LatentPhysicsPrior, \
+    PhyPlanLatentAdaptAgent, with_latent_physics
+from phyplan_agents.phyplan.proxy import make_proxy
+
+torch.set_num_threads(1)
+
+ENTRY_POINT = "phyplan_agents.phyplan.latent_adaptation:PhyPlanLatentAdaptAgent"
+
+
+@pytest.fixture(scope="module")
+def slide():
+    env = gym.make("phyplan/Slide-v0")
+    yield env.unwrapped.description
+    env.close()
+
+
+def _materials(description):
+    """Every friction and restitution the description carries, by where it lives."""
+    return {"object": description.object.material,
+            **{f"fixture {f.name}": f.material for f in description.fixtures},
+            **{f"tool {v.option}": v.material for v in description.tool_catalog},
+            **{f"choice {c.name}": c.frictions for c in description.material_choices}}
+
+
+def _trials(description, physics, n=4, seed=0):
+    """``n`` trials of the reference construction at random controls, landing where the proxy of
+    ``physics`` predicts (no scatter): (tools, controls, outcomes)."""
+    construction = tuple(description.reference_construction)
+    used = list(description.layout.used_by(construction))
+    unit = np.random.default_rng(seed).random((n, len(used)))
+    controls = description.layout.fill(description.layout.from_unit(unit, used), used)
+    tools = np.array([construction] * n)
+    return tools, controls, make_proxy(with_latent_physics(description, *physics)).outcomes(tools, controls)
+
+
+def test_latent_physics_changes_only_the_materials_and_never_the_original(slide):
+    before = _materials(slide)
+    scaled = with_latent_physics(slide, 1.1, 0.05)
+    assert _materials(slide) == before  # the original is untouched
+    for key, material in _materials(scaled).items():
+        if key.startswith("choice"):
+            np.testing.assert_allclose(material, [1.1 * f for f in before[key]])
+        else:
+            assert material.friction == pytest.approx(1.1 * before[key].friction)
+            assert material.restitution == pytest.approx(min(before[key].restitution + 0.05, 1.0))
+    assert with_latent_physics(slide, 1.0, -2.0).object.material.restitution == 0.0  # clipped into [0, 1]
+    strip = dict(object=None, fixtures=None, tool_catalog=None, material_choices=None)
+    # Every other field is the same object; the changed ones differ only in their materials.
+    assert dataclasses.replace(scaled, **strip) == dataclasses.replace(slide, **strip)
+    assert [dataclasses.replace(f, material=None) for f in scaled.fixtures] == \
+        [dataclasses.replace(f, material=None) for f in slide.fixtures]
+
+
+def test_inference_recovers_a_friction_scale_and_stays_nominal_without_evidence(slide):
+    # With the restitution known (a one-point d grid), s = 1.15 is recovered to within half a grid step.
+    known_restitution = LatentPhysicsPrior(restitution_shifts=(0.0,))
+    inference = LatentPhysicsInference(make_proxy(slide), known_restitution)
+    s, d = inference.infer(*_trials(slide, (1.15, 0.0)))
+    assert abs(s - 1.15) < 0.035 and d == 0.0
+    # No trial, or trials that land where the nominal proxy says: the nominal physics.
+    full = LatentPhysicsInference(make_proxy(slide))
+    tools, controls, outcomes = _trials(slide, (1.0, 0.0))
+    assert full.infer(tools[:0], controls[:0], outcomes[:0]) == (1.0, 0.0)
+    assert full.infer(tools, controls, outcomes) == (1.0, 0.0)
+    assert len(full.seconds) == 2 and max(full.seconds) < 2.0
+
+
+def test_the_map_of_the_full_grid_predicts_the_true_landings(slide):
+    """A weaker strike (lower restitution) and a higher friction both shorten a slide: on the full
+    grid the MAP may trade one for the other, but its predictions must match the truth's."""
+    inference = LatentPhysicsInference(make_proxy(slide))
+    tools, controls, outcomes = _trials(slide, (1.15, 0.0))
+    physics = inference.infer(tools, controls, outcomes)
+    nominal_error = np.linalg.norm(inference.proxy((1.0, 0.0)).outcomes(tools, controls) - outcomes, axis=1)
+    map_error = np.linalg.norm(inference.proxy(physics).outcomes(tools, controls) - outcomes, axis=1)
+    assert physics[0] > 1.0 and map_error.max() < 0.3 * nominal_error.max()
+
+
+@pytest.mark.parametrize("change, name", [
+    (dict(friction_scales=(0.9, 1.1)), "friction_scales"),  # no nominal value
+    (dict(friction_scales=(1.0, -0.5)), "friction_scales"),
+    (dict(restitution_shifts=(0.0, float("nan"))), "restitution_shifts"),
+    (dict(friction_sd=0.0), "friction_sd"),
+    (dict(restitution_sd=-1.0), "restitution_sd"),
+])
+def test_bad_latent_priors_are_refused_by_name(change, name):
+    with pytest.raises(ValueError, match=name):
+        LatentPhysicsPrior(**change)
+
+
+def test_the_agent_is_registered_and_plays_a_context_in_the_harness(tmp_path):
+    from phyplan_agents import get_agent
+    spec = get_agent("phyplan-latentadapt")
+    assert spec.entry_point == ENTRY_POINT and not spec.ablation
+    with pytest.raises(ValueError, match="adapt=False"):
+        PhyPlanLatentAdaptAgent(PhyPlanConfig(adapt=True))
+    preset = PhyPlanLatentAdaptAgent.preset
+    tiny = dataclasses.replace(preset.with_searches(divisions=4, iterations=6),
+                               gflownet=dataclasses.replace(preset.gflownet, steps=4, batch_size=8))
+    unit = UnitSpec(agent="phyplan-latentadapt", entry_point=functools.partial(PhyPlanLatentAdaptAgent, tiny),
+                    task="Slide", contexts=1, trials=3, setting="realistic", results_root=str(tmp_path))
+    context = results.read_json(run_unit(unit))["contexts"][0]
+    assert context["status"] == "ok", context["error"]
+    diagnostics = context["diagnostics"]
+    assert len(context["trials"]) >= 1 and 0.75 <= diagnostics["friction_scale"] <= 1.25
+    if len(context["trials"]) > 1:  # an inference ran after each trial but the last
+        assert 0 < diagnostics["inference_s"] < 2.0
+        assert sum(trial["proxy_calls"] for trial in context["trials"]) > 0
