@@ -24,7 +24,9 @@ where ``r`` holds the context's residuals ``p_real - p_proxy(action; s, d)`` (at
 actions, as ``observe`` gets them) and ``C = shift^2 11^T + (local^2 + noise^2) I`` is ModelAdapt's
 :class:`~phyplan_agents.phyplan.model_adaptation.OffsetPrior` of those residuals with its constant
 shift shared by the context's trials: a systematic execution bias moves every trial alike, so it
-must not count as n independent pieces of evidence for a friction change. The prior's standard
+must not count as n independent pieces of evidence for a friction change. A trial that lands
+farther than ModelAdapt's ``mode_switch`` (25 cm) from every grid point's prediction (the puck fell
+off the table) is another outcome, not physics, and is left out. The prior's standard
 deviations are those of the realism's uniforms (spread / sqrt(3)), so with no informative trial the
 MAP is the nominal physics. The proxies of the grid are built once per task (a proxy is tensors
 computed from a description plus the shared PINN skills) and reused by every context.
@@ -33,7 +35,8 @@ computed from a description plus the shared PINN skills) and reused by every con
 after each trial it infers ``(s, d)`` from all the context's trials, swaps the base proxy and refits
 ModelAdapt's outcome correction to the residuals against it (the execution bias and the perception
 error are not physics, and remain the correction's to learn), then replans as ModelAdapt does (the
-construction played and the candidates not tried yet). What it does not model: the materials
+construction played and the candidates not tried yet). Its settings are ModelAdapt's plus the grid
+(:class:`LatentAdaptConfig`), so result files record and hash them. What it does not model: the materials
 drawn independently of each other (one scale, one shift for all of them), the pendulum bob masses
 (nominal x U(0.95, 1.05)), and the proxy's own errors, which the latent may absorb.
 See ``docs/phyplan.md``, "PhyPlan-LatentAdapt".
@@ -47,8 +50,8 @@ import time
 import numpy as np
 
 from phyplan_agents.eval.protocol import Action, Diagnostic, Observation
-from phyplan_agents.phyplan.agent import PhyPlanConfig
-from phyplan_agents.phyplan.model_adaptation import OffsetPrior, OutcomeCorrectedProxy, PhyPlanModelAdaptAgent
+from phyplan_agents.phyplan.model_adaptation import ModelAdaptConfig, OffsetPrior, OutcomeCorrectedProxy, \
+    PhyPlanModelAdaptAgent
 from phyplan_agents.phyplan.proxy import Proxy, make_proxy
 from phyplan_envs.description import Material, TaskDescription
 from phyplan_envs.realism import FRICTION_SPREAD, RESTITUTION_SPREAD
@@ -151,15 +154,22 @@ class LatentPhysicsInference:
     def energies(self, tools: np.ndarray, controls: np.ndarray, outcomes: np.ndarray,
                  goal: np.ndarray | None = None) -> dict[Physics, float]:
         """The negative log posterior (up to a constant) of each grid point given n trials: ``tools``
-        (n, n_tools), commanded ``controls`` (n, n_controls), real ``outcomes`` (n, 2)."""
+        (n, n_tools), commanded ``controls`` (n, n_controls), real ``outcomes`` (n, 2).
+
+        A trial that lands farther than ``offsets.mode_switch`` from every grid point's prediction is
+        another outcome (the puck fell off the table), which no physics of the grid explains: it is
+        left out at every point alike, as ModelAdapt's correction leaves it out."""
         outcomes = np.asarray(outcomes, dtype=float).reshape(-1, 2)
-        n = len(outcomes)
+        residuals = {physics: outcomes - self.proxy(physics).outcomes(tools, controls, goal) if len(outcomes)
+                     else np.zeros((0, 2)) for physics in self.latent.points}
+        explained = np.any([np.linalg.norm(r, axis=1) <= self.offsets.mode_switch for r in residuals.values()], axis=0)
+        n = int(np.sum(explained))
         scatter = self.offsets.local ** 2 + self.offsets.noise ** 2
         # r^T C^-1 r with C = shift^2 11^T + scatter I (Sherman-Morrison), summed over x and y.
         shared = self.offsets.shift ** 2 / (scatter + n * self.offsets.shift ** 2)
         energies = {}
-        for physics in self.latent.points:
-            residual = outcomes - self.proxy(physics).outcomes(tools, controls, goal) if n else np.zeros((0, 2))
+        for physics, residual in residuals.items():
+            residual = residual[explained]
             quadratic = (np.sum(residual ** 2) - shared * np.sum(residual.sum(axis=0) ** 2)) / scatter
             energies[physics] = 0.5 * quadratic + self.latent.penalty(physics)
         return energies
@@ -174,20 +184,33 @@ class LatentPhysicsInference:
         return best
 
 
+@dataclasses.dataclass(frozen=True)
+class LatentAdaptConfig(ModelAdaptConfig):
+    """ModelAdapt's settings plus the grid of latent physics and its prior.
+
+    :param latent: the grid of latent physics and its prior (:class:`LatentPhysicsPrior`).
+    """
+
+    latent: LatentPhysicsPrior = LatentPhysicsPrior()
+
+
 class PhyPlanLatentAdaptAgent(PhyPlanModelAdaptAgent):
     """PhyPlan-LatentAdapt: ModelAdapt planning on the proxy of the context's MAP latent physics
     (:class:`LatentPhysicsInference`), re-inferred after each trial, with ModelAdapt's outcome
     correction fitted to the residuals against that proxy.
 
-    :param config: PhyPlan's settings, default :attr:`preset`; ``adapt`` must be False.
-    :param prior: the prior of the landing offsets (the correction's, and the inference's likelihood).
-    :param latent: the grid of latent physics and its prior.
+    :param config: the settings, default :attr:`preset`; ``adapt`` must be False. Its ``offsets`` are
+        the correction's prior and the inference's likelihood of the residuals.
     """
 
-    def __init__(self, config: PhyPlanConfig | None = None, prior: OffsetPrior = OffsetPrior(),
-                 latent: LatentPhysicsPrior = LatentPhysicsPrior()):
-        super().__init__(config, prior)
-        self.latent = latent
+    preset = LatentAdaptConfig()
+
+    def __init__(self, config: LatentAdaptConfig | None = None):
+        config = self.preset if config is None else config
+        if not isinstance(config, LatentAdaptConfig):
+            raise TypeError(f"PhyPlanLatentAdaptAgent takes a LatentAdaptConfig (it holds the latent grid), got "
+                            f"{type(config).__name__}")
+        super().__init__(config)
         #: The inference of each task seen, by env id (its grid's proxies serve every context of the task).
         self.inferences: dict[str, LatentPhysicsInference] = {}
 
@@ -198,7 +221,8 @@ class PhyPlanLatentAdaptAgent(PhyPlanModelAdaptAgent):
     def reset(self, task: TaskDescription, obs: Observation, seed: int) -> None:
         super().reset(task, obs, seed)
         if task.env_id not in self.inferences:
-            self.inferences[task.env_id] = LatentPhysicsInference(self.raw_proxy, self.latent, self.prior)
+            self.inferences[task.env_id] = LatentPhysicsInference(self.raw_proxy, self.config.latent,
+                                                                       self.config.offsets)
         self.inference = self.inferences[task.env_id]
         self.physics: Physics = NOMINAL
         self._trials: list[tuple[Action, np.ndarray]] = []
@@ -216,7 +240,8 @@ class PhyPlanLatentAdaptAgent(PhyPlanModelAdaptAgent):
             super().learn_from_trial(trial_action, trial_outcome)
 
     def diagnostics(self) -> dict[str, Diagnostic]:
-        """The physics the context's last plan was made on, and the mean seconds of one inference (so far, on this task)."""
+        """ModelAdapt's, the physics the context's last plan was made on, and the mean seconds of one
+        inference (so far, on this task)."""
         seconds = self.inference.seconds
-        return {"friction_scale": self.physics[0], "restitution_shift": self.physics[1],
+        return {**super().diagnostics(), "friction_scale": self.physics[0], "restitution_shift": self.physics[1],
                 "inference_s": float(np.mean(seconds)) if seconds else None}

@@ -11,7 +11,7 @@ import phyplan_envs  # noqa: F401  (registers the envs)
 from phyplan_agents import UnitSpec, run_unit
 from phyplan_agents.eval import results
 from phyplan_agents.phyplan.agent import PhyPlanConfig
-from phyplan_agents.phyplan.latent_adaptation import LatentPhysicsInference, LatentPhysicsPrior, \
+from phyplan_agents.phyplan.latent_adaptation import LatentAdaptConfig, LatentPhysicsInference, LatentPhysicsPrior, \
     PhyPlanLatentAdaptAgent, with_latent_physics
 from phyplan_agents.phyplan.proxy import make_proxy
 
@@ -75,7 +75,11 @@ def test_inference_recovers_a_friction_scale_and_stays_nominal_without_evidence(
     tools, controls, outcomes = _trials(slide, (1.0, 0.0))
     assert full.infer(tools[:0], controls[:0], outcomes[:0]) == (1.0, 0.0)
     assert full.infer(tools, controls, outcomes) == (1.0, 0.0)
-    assert len(full.seconds) == 2 and max(full.seconds) < 2.0
+    # A landing a metre off (the puck fell off the table) is another outcome: no physics is fitted to it.
+    fell = outcomes.copy()
+    fell[0] += [1.0, 0.0]
+    assert full.infer(tools, controls, fell) == (1.0, 0.0)
+    assert len(full.seconds) == 3 and max(full.seconds) < 2.0
 
 
 def test_the_map_of_the_full_grid_predicts_the_true_landings(slide):
@@ -106,7 +110,9 @@ def test_the_agent_is_registered_and_plays_a_context_in_the_harness(tmp_path):
     spec = get_agent("phyplan-latentadapt")
     assert spec.entry_point == ENTRY_POINT and not spec.ablation
     with pytest.raises(ValueError, match="adapt=False"):
-        PhyPlanLatentAdaptAgent(PhyPlanConfig(adapt=True))
+        PhyPlanLatentAdaptAgent(LatentAdaptConfig(adapt=True))
+    with pytest.raises(TypeError, match="LatentAdaptConfig"):
+        PhyPlanLatentAdaptAgent(PhyPlanConfig(adapt=False))
     preset = PhyPlanLatentAdaptAgent.preset
     tiny = dataclasses.replace(preset.with_searches(divisions=4, iterations=6),
                                gflownet=dataclasses.replace(preset.gflownet, steps=4, batch_size=8))
@@ -116,6 +122,7 @@ def test_the_agent_is_registered_and_plays_a_context_in_the_harness(tmp_path):
     assert context["status"] == "ok", context["error"]
     diagnostics = context["diagnostics"]
     assert len(context["trials"]) >= 1 and 0.75 <= diagnostics["friction_scale"] <= 1.25
+    assert "mode_switches" in diagnostics  # ModelAdapt's diagnostics are kept
     if len(context["trials"]) > 1:  # an inference ran after each trial but the last
         assert 0 < diagnostics["inference_s"] < 2.0
         assert sum(trial["proxy_calls"] for trial in context["trials"]) > 0
