@@ -65,6 +65,11 @@ def with_latent_physics(description: TaskDescription, friction_scale: float,
     """``description`` with every material friction times ``friction_scale`` and every material
     restitution plus ``restitution_shift`` (clipped into [0, 1]): the object's, the fixtures', the
     tool catalog's and the material choices' options (frictions only). ``description`` is unchanged."""
+    if not (math.isfinite(friction_scale) and friction_scale >= 0):
+        raise ValueError(f"a friction scale is a finite number >= 0, got {friction_scale!r}")
+    if not math.isfinite(restitution_shift):
+        raise ValueError(f"a restitution shift is a finite number, got {restitution_shift!r}")
+
     def material(m: Material) -> Material:
         return Material(m.friction * friction_scale, min(max(m.restitution + restitution_shift, 0.0), 1.0))
 

@@ -57,6 +57,10 @@ def test_latent_physics_changes_only_the_materials_and_never_the_original(slide)
             assert material.friction == pytest.approx(1.1 * before[key].friction)
             assert material.restitution == pytest.approx(min(before[key].restitution + 0.05, 1.0))
     assert with_latent_physics(slide, 1.0, -2.0).object.material.restitution == 0.0  # clipped into [0, 1]
+    with pytest.raises(ValueError, match="-0.5"):
+        with_latent_physics(slide, -0.5, 0.0)
+    with pytest.raises(ValueError, match="nan"):
+        with_latent_physics(slide, 1.0, float("nan"))
     strip = dict(object=None, fixtures=None, tool_catalog=None, material_choices=None)
     # Every other field is the same object; the changed ones differ only in their materials.
     assert dataclasses.replace(scaled, **strip) == dataclasses.replace(slide, **strip)
