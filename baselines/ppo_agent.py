@@ -22,6 +22,7 @@ Run it::
 from __future__ import annotations
 
 import dataclasses
+import math
 from pathlib import Path
 from typing import ClassVar
 
@@ -56,6 +57,13 @@ class PPOConfig(GPUCBSelectorConfig):
     """Adam's learning rate (SB3's default)"""
     hidden_size: int = 64
     """width of the policy's and the value function's two hidden layers (SB3's default)"""
+    log_std_init: float = -1.0
+    """initial log standard deviation of the Gaussian policy in the [-1, 1] action cube. SB3's default, 0
+    (a standard deviation of 1), clips about a third of each control's samples to a bound: the reward
+    of a clipped sample does not depend on how far outside the box the mean is, and within 1000
+    samples the mean drifted outside and stayed there (dev split, realistic: the release angle at its
+    bound in every Launch context). -1 (0.37) cut the dev regret after 5 trials from 0.54 to 0.17 on
+    Launch, 0.74 to 0.23 on Slide and 0.38 to 0.23 on Bounce (docs/baselines.md)"""
     adaptation: str = "gp-ucb"
     """how the trials after the first are chosen: ``"gp-ucb"``, the best of ``candidates`` policy samples by
     GP-UCB over this context's rewards; ``"none"``, one fresh policy sample"""
@@ -67,6 +75,9 @@ class PPOConfig(GPUCBSelectorConfig):
         super().__post_init__()
         check_numbers(self, positive=("total_timesteps", "rollout_steps", "minibatch_size", "epochs", "learning_rate",
                                       "hidden_size"))
+        if isinstance(self.log_std_init, bool) or not (isinstance(self.log_std_init, (int, float))
+                                                       and math.isfinite(self.log_std_init)):
+            raise ValueError(f"PPOConfig.log_std_init must be a finite number, got {self.log_std_init!r}")
         if self.adaptation not in self.ADAPTATIONS:
             raise ValueError(f"PPOConfig.adaptation must be one of {self.ADAPTATIONS}, got {self.adaptation!r}")
 
@@ -110,7 +121,8 @@ class PPOAgent(LearnedControlSelector):
         # (SB3 would otherwise add gamma * V(next goal) at every time-limit truncation).
         self.model = PPO("MlpPolicy", env, n_steps=rollout, batch_size=min(config.minibatch_size, rollout),
                          n_epochs=config.epochs, learning_rate=config.learning_rate, gamma=0.0,
-                         policy_kwargs={"net_arch": [config.hidden_size, config.hidden_size]},
+                         policy_kwargs={"net_arch": [config.hidden_size, config.hidden_size],
+                                        "log_std_init": config.log_std_init},
                          seed=seed, device="cpu", verbose=0)
         self.model.learn(total_timesteps=samples // rollout * rollout)  # whole rollouts, within the budget
         env.close()

@@ -37,6 +37,14 @@ def test_training_runs_whole_rollouts_within_the_budget(fitted):
     assert factory.steps == agent.model.num_timesteps == 32  # two rollouts of 16; a third would overrun 40
 
 
+def test_the_policy_starts_narrow_enough_that_few_samples_clip():
+    config = PPOConfig()
+    assert config.log_std_init == -1.0
+    agent = PPOAgent(tiny_config(total_timesteps=2, rollout_steps=2, minibatch_size=2, epochs=1))
+    agent.fit(LAUNCH, budget=2, seed=0, make_env=CountingFactory())
+    np.testing.assert_allclose(agent.model.policy.log_std.detach().numpy(), -1.0, atol=0.01)  # one tiny update
+
+
 def test_the_training_env_is_the_reference_construction_in_the_unit_cube():
     env = make_training_env(CountingFactory(), reward_floor=-1.0)
     assert env.action_space.shape == (2,) and np.all(env.action_space.low == -1) and np.all(env.action_space.high == 1)
@@ -114,7 +122,7 @@ def test_the_no_adaptation_variant_refuses_a_gp_config():
         PPONoAdaptAgent(tiny_config())
 
 
-@pytest.mark.parametrize("field, value", [("adaptation", "bandit"), ("total_timesteps", 0), ("rollout_steps", 1.5), ("epochs", -2),
+@pytest.mark.parametrize("field, value", [("adaptation", "bandit"), ("log_std_init", float("inf")), ("total_timesteps", 0), ("rollout_steps", 1.5), ("epochs", -2),
                                           ("learning_rate", float("nan")), ("ucb_beta_sqrt", -1.0),
                                           ("reward_floor", 2.0)])
 def test_bad_config_values_are_named(field, value):
