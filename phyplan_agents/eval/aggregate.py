@@ -222,7 +222,7 @@ def _row(root: str | os.PathLike, split: str, name: str, paper_name: str | None,
         if not available:
             cells[task] = CellResult(name, task, status=status)
         elif not found:
-            cells[task] = CellResult(name, task, status=f"no results under {root}")
+            cells[task] = CellResult(name, task, status="no results yet")  # no path: the README block must not depend on where it was built
         else:
             cells[task] = summarize_units(name, task, list(found.values()), contexts)
             cells[task].context_seeds = {unit["header"]["context_seed"]: str(file) for file, unit in found.items()}
