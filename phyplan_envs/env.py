@@ -173,9 +173,7 @@ class PhyPlanEnv(gym.Env):
         terminated = success and self.terminate_on_success
         truncated = not terminated and self._trials_used >= self.max_trials
         self._episode_over = terminated or truncated
-        info = self._trial_info(parsed, executed, result, status, outcome, success, invalid)
-        info["placement_offsets"] = (np.zeros((len(self.task.slots), 2)) if placement_offsets is None
-                                     else placement_offsets.copy())
+        info = self._trial_info(parsed, executed, placement_offsets, result, status, outcome, success, invalid)
         if self.record_trials:
             info["frames"] = frames
         return self._observation(), value, terminated, truncated, info
@@ -323,8 +321,9 @@ class PhyPlanEnv(gym.Env):
 
         return self._simulator.run(on_chunk=capture)
 
-    def _trial_info(self, parsed: ParsedAction, executed: np.ndarray, result: TrialResult | None,
-                    status: TrialStatus, outcome: np.ndarray, success: bool, invalid: str | None) -> dict[str, Any]:
+    def _trial_info(self, parsed: ParsedAction, executed: np.ndarray, placement_offsets: np.ndarray | None,
+                    result: TrialResult | None, status: TrialStatus, outcome: np.ndarray, success: bool,
+                    invalid: str | None) -> dict[str, Any]:
         task, physics = self.task, self._physics
         tools = []
         for slot, option in zip(task.slots, parsed.tool_options):
@@ -351,6 +350,8 @@ class PhyPlanEnv(gym.Env):
             "construction": parsed.construction,
             "commanded_controls": parsed.controls.copy(),
             "executed_controls": executed.copy(),
+            "placement_offsets": (np.zeros((len(task.slots), 2)) if placement_offsets is None
+                                  else placement_offsets.copy()),
             "clipped": parsed.clipped,
             "tool_params": tools,
             "material_params": materials,
