@@ -222,7 +222,7 @@ def fingerprint_of(config: Any, samples: int, version: int = 1, task: dict[str, 
     only act within a context, ``in_context_fields``), the real samples it was trained on, the version of
     the agent's training and file format, and what of the task it was trained on may be revised
     (:func:`task_fingerprint_of`)."""
-    ignored = {"cache_dir", *getattr(config, "in_context_fields", ())}
+    ignored = {"cache_dir", *config.in_context_fields}
     fields = {key: value for key, value in dataclasses.asdict(config).items() if key not in ignored}
     return {"config": fields, "real_samples": samples, "version": version, "task": task or {}}
 

@@ -211,11 +211,7 @@ class PhyPlanLatentAdaptAgent(PhyPlanModelAdaptAgent):
     preset = LatentAdaptConfig()
 
     def __init__(self, config: LatentAdaptConfig | None = None):
-        config = self.preset if config is None else config
-        if not isinstance(config, LatentAdaptConfig):
-            raise TypeError(f"PhyPlanLatentAdaptAgent takes a LatentAdaptConfig (it holds the latent grid), got "
-                            f"{type(config).__name__}")
-        super().__init__(config)
+        super().__init__(config)  # ModelAdapt's checks, against this class's preset type
         #: The inference of each task seen, by env id (its grid's proxies serve every context of the task).
         self.inferences: dict[str, LatentPhysicsInference] = {}
 

@@ -219,11 +219,12 @@ class PhyPlanModelAdaptAgent(PhyPlanAgent):
 
     def __init__(self, config: ModelAdaptConfig | None = None):
         config = self.preset if config is None else config
-        if not isinstance(config, ModelAdaptConfig):
-            raise TypeError(f"PhyPlanModelAdaptAgent takes a ModelAdaptConfig (it holds the offset prior), got "
-                            f"{type(config).__name__}")
+        expected = type(self.preset)  # a subclass's preset says which config it needs (its extra settings)
+        if not isinstance(config, expected):
+            raise TypeError(f"{type(self).__name__} takes a {expected.__name__} (it holds the settings of its "
+                            f"correction), got {type(config).__name__}")
         if config.adapt:
-            raise ValueError("PhyPlanModelAdaptAgent corrects outcomes instead of rewards: its config needs "
+            raise ValueError(f"{type(self).__name__} corrects outcomes instead of rewards: its config needs "
                              f"adapt=False, got adapt={config.adapt!r}")
         super().__init__(config)
 
