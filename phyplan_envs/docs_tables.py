@@ -1,10 +1,12 @@
-"""The shared tables of every task's documentation page: observation, arguments, info.
+"""The shared parts of every task's documentation page: tables (tools, observation, arguments, info)
+and the rules every task shares (actions, success, episode end).
 
-A task docstring places ``{observation_space_table}``, ``{arguments_table}`` and ``{info_table}``
-where they belong; :func:`render_page` fills them in when the task class is created, as
-``action_space_table`` does for the controls. The rows are data here rather than prose in five
-docstrings, and ``tests/envs/test_docs.py`` checks them against the env's spaces, its constructor
-and the info it returns, so a page cannot drift from the code.
+A task docstring places ``{tool_table}``, ``{success_rule}``, ``{observation_space_table}``,
+``{episode_end}``, ``{info_table}`` and ``{arguments_table}`` where they belong; :func:`render_page`
+fills them in when the task class is created, as ``action_space_table`` does for the controls. The
+rows are data here rather than prose in five docstrings, and ``tests/envs/test_docs.py`` checks them
+against the catalog, the env's spaces, its constructor and the info it returns, so a page cannot
+drift from the code.
 
 The env is not imported here (it imports the tasks, whose classes are rendered while it loads):
 the tests are what tie these rows to it.
@@ -14,10 +16,15 @@ from __future__ import annotations
 import dataclasses
 from typing import TYPE_CHECKING
 
+from phyplan_envs.catalog import TOOL_CATALOG, ToolKind
+
 if TYPE_CHECKING:
     from phyplan_envs.task import Task
 
+TOOL_MARKER = "{tool_table}"
+SUCCESS_MARKER = "{success_rule}"
 OBSERVATION_MARKER = "{observation_space_table}"
+EPISODE_END_MARKER = "{episode_end}"
 ARGUMENTS_MARKER = "{arguments_table}"
 INFO_MARKER = "{info_table}"
 
@@ -66,7 +73,9 @@ OBSERVATION_KEYS: tuple[ObservationKey, ...] = (
 ARGUMENTS: tuple[Argument, ...] = (
     Argument("task", "str or Task", "", "the task: a name (set by the registered id) or a ``Task`` instance"),
     Argument("max_trials", "int", "5", "trials per context before the episode truncates (the paper's budget)"),
-    Argument("render_mode", "str or None", "None", '``None`` or ``"rgb_array"``: ``render()`` returns an image'),
+    Argument("render_mode", "str or None", "None", '``None``; ``"rgb_array"``: ``render()`` returns a (height, '
+             'width, 3) uint8 image; ``"human"``: a MuJoCo viewer window shows the scene after ``reset`` and plays '
+             'every trial in real time (needs a display: without one, ``ValueError``)'),
     Argument("record_trials", "bool", "False",
              "render every trial at ``metadata['render_fps']`` (30) into ``info['frames']``"),
     Argument("width", "int", "480", "rendered image width, pixels"),
@@ -99,7 +108,7 @@ STEP_INFO_KEYS: tuple[InfoKey, ...] = (
     InfoKey("event", "TrialStatus (a str)", 'how the trial ended: ``"floor"`` or ``"goal"`` (first contact), '
             '``"rest"``, ``"time_cap"`` (4 s), ``"unstable"`` (the simulation diverged, R = 0), ``"invalid"`` '
             '(not simulated)'),
-    InfoKey("invalid", "str or None", "why the construction is impossible (a tool in two slots), else None"),
+    InfoKey("invalid", "str", 'why the construction is impossible (a tool in two slots); ``""`` when it is valid'),
     InfoKey("warnings", "tuple[str, ...]", 'MuJoCo warnings raised in the trial (set when ``"unstable"``)'),
     InfoKey("construction", "tuple[int, ...]", "the tool option of each slot, then the material choices"),
     InfoKey("commanded_controls", "ndarray", "the controls vector as commanded, after clipping to the bounds"),
@@ -111,8 +120,8 @@ STEP_INFO_KEYS: tuple[InfoKey, ...] = (
     InfoKey("tool_params", "list[dict]", "per slot: option, tool name, true friction, restitution, bob mass, "
             "and the object/tool contact pair's friction and restitution (true values: with physics variation, "
             "the context's)"),
-    InfoKey("first_success_trial", "int or None", "the first trial of the context that succeeded, from 1; "
-            "None until one has"),
+    InfoKey("first_success_trial", "int", "the first trial of the context that succeeded, from 1; 0 until "
+            "one has"),
     InfoKey("material_params", "dict", "the chosen material choices' frictions (Slide: ``table_friction``)"),
     InfoKey("object_params", "dict", "the ball's or puck's true mass, friction and restitution"),
     InfoKey("trajectory", "Trajectory", "the object's centre every 10 ms of the trial: ``time`` (n,), "
@@ -123,8 +132,11 @@ STEP_INFO_KEYS: tuple[InfoKey, ...] = (
 
 MAKE_AND_SEED = """\
 ``gym.make("phyplan_envs:phyplan/{name}-v{version}", **kwargs)`` needs no import: Gymnasium imports
-``phyplan_envs``, which registers the ids, first. ``env.spec.max_episode_steps`` is ``None`` (no
-``TimeLimit`` wrapper): the env counts its own trials and truncates after ``max_trials``.
+``phyplan_envs``, which registers the ids, first. That form works wherever the id goes straight
+to ``gym.make`` (``gym.make_vec`` too); RL Baselines3 Zoo refuses it: give the Zoo
+``--gym-packages phyplan_envs`` and the id ``phyplan/{name}-v{version}``. ``env.spec.max_episode_steps``
+is ``max_trials`` and no ``TimeLimit`` is added (see Truncation), so ``gym.make(id, max_trials=10)``
+plays 10 trials and ``TimeAwareObservation`` reads the right episode length.
 ``reset(seed=s)`` seeds the goal sampler and, in the realistic setting, the context's noise and
 physics draws; ``reset(options={{"goal": (x, y)}})`` sets the goal. The same seed and actions give
 the same outcomes. Pixels:
@@ -133,12 +145,60 @@ the same outcomes. Pixels:
 ``render_only=False``, the ``"pixels"`` key of the ``Dict``)."""
 
 
+ACTION_RULES = """\
+Controls outside their bounds are clipped to them (the trial uses the clipped value) and reported
+in ``info["clipped"]`` as control name -> (given, used). ``step`` raises ``ValueError`` naming the
+offending entry, and plays no trial, for an action that is not a dict with exactly the keys
+``"tools"`` and ``"controls"``; for ``tools`` of the wrong shape, with an entry that is not an
+integer or is not an option of its position (the tool slots take 0 to 18); and for ``controls`` that
+are not numeric, have the wrong shape or hold a NaN or inf. One tool option in two slots is no
+error: that trial is invalid (not simulated, R = 0, ``info["event"] == "invalid"``, the reason in
+``info["invalid"]``) and uses up a trial."""
+
+EPISODE_END = """\
+### Termination
+``terminated`` is true after the first trial whose outcome lies in the goal square
+(``info["success"]``), unless ``terminate_on_success=False``: then every trial is played and
+``terminated`` stays false (``info["first_success_trial"]`` still records the first success).
+
+### Truncation
+``truncated`` is true after the ``max_trials``-th trial (default 5) when that trial did not
+terminate the episode. The env counts the trials itself: ``gym.make`` adds no ``TimeLimit``, and
+``env.spec.max_episode_steps`` is ``max_trials``. After either, ``step`` raises ``RuntimeError``
+until ``reset``."""
+
+
 def _table(header: tuple[str, ...], rows: list[tuple[str, ...]]) -> list[str]:
     """A Markdown table's lines; a "|" inside a cell would split its row, so it is refused."""
     for row in rows:
         if any("|" in cell for cell in row):
             raise ValueError(f"a table cell contains '|', which splits the row: {row!r}")
     return ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)] + ["| " + " | ".join(r) + " |" for r in rows]
+
+
+def _number(value: float | None) -> str:
+    return "-" if value is None else f"{value:g}"
+
+
+def tool_table() -> list[str]:
+    """The Tools section's table: every catalog option with its kind and nominal parameters."""
+    rows = []
+    for variant in TOOL_CATALOG:
+        empty = variant.kind is ToolKind.EMPTY
+        rows.append((f"``{variant.option}``", variant.kind.value, variant.name,
+                     _number(None if empty else variant.material.restitution), _number(variant.bob_mass),
+                     _number(None if empty else variant.material.friction)))
+    return ["The tool options, with their nominal parameters (``physics_variation`` draws the true ones",
+            "around them; a contact pair takes the mean of its two materials):", ""] + _table(
+        ("Option", "Kind", "Name", "Restitution", "Bob mass (kg)", "Friction"), rows)
+
+
+def success_rule(task: "Task") -> list[str]:
+    """The Goal section's success rule, from the task's goal square."""
+    half = task.goal.half_size
+    return ["Success (``info['success']``): the outcome p, the object's (x, y) when the trial ends (see",
+            f"Episode End), lies in the {2 * half:g} m x {2 * half:g} m goal square around the goal g:",
+            f"|p_x - g_x| <= {half:g} m and |p_y - g_y| <= {half:g} m."]
 
 
 def observation_space_table() -> list[str]:
@@ -159,7 +219,8 @@ def info_table() -> list[str]:
     """The Info section's lines: the keys of ``reset``'s and ``step``'s info."""
     rows = [(f"``{k.key}``", "reset", k.type, k.description) for k in RESET_INFO_KEYS]
     rows += [(f"``{k.key}``", "step", k.type, k.description) for k in STEP_INFO_KEYS]
-    return _table(("Key", "Returned by", "Type", "Meaning"), rows)
+    return ["Every value has the type given here on every step, never ``None``, so that vector envs",
+            "(``gym.make_vec``) can stack them.", ""] + _table(("Key", "Returned by", "Type", "Meaning"), rows)
 
 
 def _fill(doc: str, marker: str, lines: list[str]) -> str:
@@ -175,6 +236,9 @@ def render_page(doc: str | None, task: "Task") -> str | None:
     """``doc`` with its table markers filled in for ``task``."""
     if doc is None:
         return None
-    doc = _fill(doc, OBSERVATION_MARKER, observation_space_table())
-    doc = _fill(doc, ARGUMENTS_MARKER, arguments_table(task))
-    return _fill(doc, INFO_MARKER, info_table())
+    for marker, lines in ((TOOL_MARKER, tool_table()), (SUCCESS_MARKER, success_rule(task)),
+                          (OBSERVATION_MARKER, observation_space_table()),
+                          (EPISODE_END_MARKER, EPISODE_END.splitlines()), (INFO_MARKER, info_table()),
+                          (ARGUMENTS_MARKER, arguments_table(task))):
+        doc = _fill(doc, marker, lines)
+    return doc

@@ -3,12 +3,16 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
+import sys
+import time
 from typing import Any
 
 import gymnasium as gym
 import mujoco
 import numpy as np
 from gymnasium import spaces
+from gymnasium.envs.registration import EnvSpec
 
 from phyplan_envs import catalog
 from phyplan_envs.description import ParsedAction, TaskDescription, TrialStatus, describe, parse_action, reward
@@ -24,6 +28,12 @@ from phyplan_envs.tasks import TASKS
 # observation bounds below are never reached; they are finite to please RL libraries.
 OUTCOME_BOUND = 20.0
 REWARD_BOUND = 200.0  # 1 - (OUTCOME_BOUND + goal distance) / (smallest goal distance ~ 0.2 m)
+
+
+def has_display() -> bool:
+    """Whether a window can open: always off Linux; on Linux, when an X11 or Wayland display is set."""
+    return not sys.platform.startswith("linux") or bool(os.environ.get("DISPLAY")
+                                                        or os.environ.get("WAYLAND_DISPLAY"))
 
 
 def action_space(description: TaskDescription) -> spaces.Dict:
@@ -44,7 +54,8 @@ class PhyPlanEnv(gym.Env):
 
     :param task: task name ("Launch", "Slide", "Bounce", "Bridge", "Ricochet") or a :class:`Task`.
     :param max_trials: trials per context before the episode truncates (the paper's budget: 5).
-    :param render_mode: ``None`` or ``"rgb_array"``.
+    :param render_mode: ``None``, ``"rgb_array"`` (``render()`` returns an image) or ``"human"`` (a MuJoCo
+        viewer window shows the scene after ``reset`` and every trial in real time; needs a display).
     :param record_trials: render every trial at ``render_fps`` into ``info["frames"]``.
     :param width: rendered image width in pixels.
     :param height: rendered image height in pixels.
@@ -64,7 +75,7 @@ class PhyPlanEnv(gym.Env):
         (H, W) float32 metres (0: invalid pixel) taken at reset to ``obs``, for pixel-based agents.
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 30}
 
     def __init__(self, task: str | Task = "Launch", max_trials: int = 5, render_mode: str | None = None,
                  record_trials: bool = False, width: int = 480, height: int = 360, setting: str = "ideal",
@@ -78,7 +89,10 @@ class PhyPlanEnv(gym.Env):
         if not isinstance(max_trials, (int, np.integer)) or max_trials < 1:
             raise ValueError(f"max_trials must be a positive integer, got {max_trials!r}")
         if render_mode not in (None, *self.metadata["render_modes"]):
-            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+            raise ValueError(f"render_mode must be None, 'rgb_array' or 'human', got {render_mode!r}")
+        if render_mode == "human" and not has_display():
+            raise ValueError("render_mode='human' opens a window, but there is no display (DISPLAY and "
+                             "WAYLAND_DISPLAY are unset): use render_mode='rgb_array' for images")
         if not isinstance(terminate_on_success, (bool, np.bool_)):
             raise ValueError(f"terminate_on_success must be True or False, got {terminate_on_success!r}")
         self.realism: RealismConfig = resolve_setting(setting, perception, actuation_noise, physics_variation)
@@ -90,6 +104,7 @@ class PhyPlanEnv(gym.Env):
                                  image_observations=image_observations)
         self.task = task
         self.max_trials = int(max_trials)
+        self._spec: EnvSpec | None = None
         self.render_mode = render_mode
         self.record_trials = bool(record_trials)
         self._width, self._height = int(width), int(height)
@@ -106,6 +121,8 @@ class PhyPlanEnv(gym.Env):
         })
         self._set_up_perception(bool(image_observations))
         self._renderer: mujoco.Renderer | None = None
+        self._viewer = None  # the human-mode window, opened at the first frame it shows
+        self._next_view_time = 0.0
         self._camera = mujoco.MjvCamera()
         for key, value in task.camera.items():
             setattr(self._camera, key, value)
@@ -116,7 +133,7 @@ class PhyPlanEnv(gym.Env):
         self._last_outcome = np.zeros(2)
         self._last_reward = 0.0
         self._episode_over = True
-        self._first_success_trial: int | None = None
+        self._first_success_trial = 0  # 0: no success yet (an int on every step, as vector envs need)
         # The realistic setting's per-context state (see _draw_context).
         self._context_root: np.random.SeedSequence | None = None
         self._context: ContextSeeds | None = None
@@ -142,11 +159,13 @@ class PhyPlanEnv(gym.Env):
         self._last_outcome = np.zeros(2)
         self._last_reward = 0.0
         self._episode_over = False
-        self._first_success_trial = None
+        self._first_success_trial = 0
         if not self.realism.ideal:
             self._draw_context(seed)
         self._show_empty_scene()
         self._sense_context()
+        if self.render_mode == "human":
+            self._show_in_viewer()
         return self._observation(), {"goal": self._goal.copy()}
 
     def step(self, action):
@@ -159,7 +178,7 @@ class PhyPlanEnv(gym.Env):
         if duplicate is not None:
             result, invalid = None, f"tool option {duplicate} is used in two slots: one tool cannot be in two places"
         else:
-            result, invalid = self._simulate(parsed, executed, placement_offsets, frames), None
+            result, invalid = self._simulate(parsed, executed, placement_offsets, frames), ""
         status = TrialStatus.INVALID if result is None else result.event
         outcome = self._start[:2].copy() if result is None else result.outcome
         value = float(reward(outcome, self._goal, self._start[:2])) if status.has_outcome() else 0.0
@@ -168,7 +187,7 @@ class PhyPlanEnv(gym.Env):
         self._last_outcome, self._last_reward = outcome.copy(), value
         half = self.task.goal.half_size
         success = status.has_outcome() and bool(np.all(np.abs(outcome - self._goal) <= half))
-        if success and self._first_success_trial is None:
+        if success and not self._first_success_trial:
             self._first_success_trial = self._trials_used
         terminated = success and self.terminate_on_success
         truncated = not terminated and self._trials_used >= self.max_trials
@@ -178,24 +197,43 @@ class PhyPlanEnv(gym.Env):
             info["frames"] = frames
         return self._observation(), value, terminated, truncated, info
 
-    def render(self):
-        if self.render_mode != "rgb_array":
-            return None
-        return self._render_frame()
+    def render(self) -> np.ndarray | None:
+        if self.render_mode == "rgb_array":
+            return self._render_frame()
+        if self.render_mode == "human":
+            self._show_in_viewer()
+        return None
 
     def close(self):
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
         if self._sensor is not None:
             self._sensor.close()
 
+    @property
+    def spec(self) -> EnvSpec | None:
+        """The spec ``gym.make`` set, with ``max_episode_steps`` = ``max_trials``; ``None`` outside ``gym.make``.
+
+        The env truncates itself after ``max_trials`` trials, so the ids are registered without a
+        ``TimeLimit`` (one fixed at the default 5 would cut ``gym.make(id, max_trials=10)`` short);
+        the spec still tells wrappers such as ``TimeAwareObservation`` the episode length.
+        """
+        return self._spec
+
+    @spec.setter
+    def spec(self, spec: EnvSpec | None) -> None:
+        self._spec = None if spec is None else dataclasses.replace(spec, max_episode_steps=self.max_trials)
+
     # --- pickling: rebuild the compiled model rather than serialise it ----------------------------
     def __getstate__(self):
         state = {name: getattr(self, name) for name in
                  ("_goal", "_start", "_trials_used", "_best_reward", "_last_outcome", "_last_reward",
                   "_episode_over", "_first_success_trial", "_context_root", "_context", "_perceived",
-                  "_images")}
+                  "_images", "_spec")}
         return {"init_kwargs": self._init_kwargs, "episode": state,
                 "rng": None if self._np_random is None else self._np_random.bit_generator.state,
                 "seed": self._np_random_seed}
@@ -308,22 +346,34 @@ class PhyPlanEnv(gym.Env):
         self._simulator.set_up(self._goal, parsed.tool_options, self._material_frictions(parsed), executed,
                                placement_offsets)
         self._start = self._simulator.object_position()
-        if not self.record_trials:
+        shows = []  # what to do with each frame: record it, show it in the viewer
+        if self.record_trials:
+            shows.append(lambda: frames.append(self._render_frame()))
+        if self.render_mode == "human":
+            shows.append(self._show_in_viewer)
+        if not shows:
             return self._simulator.run()
         frame_period = 1.0 / self.metadata["render_fps"]
         next_frame = [0.0]
-        frames.append(self._render_frame())
+
+        def show_frame() -> None:
+            for show in shows:
+                show()
 
         def capture(data: mujoco.MjData) -> None:
             if data.time >= next_frame[0] + frame_period:
                 next_frame[0] += frame_period
-                frames.append(self._render_frame())
+                show_frame()
 
-        return self._simulator.run(on_chunk=capture)
+        show_frame()
+        result = self._simulator.run(on_chunk=capture)
+        if self.render_mode == "human":
+            self._show_in_viewer()  # the trial's final state stays on screen until the next trial
+        return result
 
     def _trial_info(self, parsed: ParsedAction, executed: np.ndarray, placement_offsets: np.ndarray | None,
                     result: TrialResult | None, status: TrialStatus, outcome: np.ndarray, success: bool,
-                    invalid: str | None) -> dict[str, Any]:
+                    invalid: str) -> dict[str, Any]:
         task, physics = self.task, self._physics
         tools = []
         for slot, option in zip(task.slots, parsed.tool_options):
@@ -367,6 +417,21 @@ class PhyPlanEnv(gym.Env):
         self._simulator.set_up(self._goal, (0,) * len(self.task.slots),
                                tuple(choice.frictions[0] for choice in self.task.material_choices),
                                self.description.layout.midpoint)
+
+    def _show_in_viewer(self) -> None:
+        """Show the scene's current state in the human-mode window, at most ``render_fps`` frames per
+        wall-clock second, so that a trial plays in real time."""
+        if self._viewer is None:
+            import mujoco.viewer  # it loads GLFW, which only the human mode needs
+
+            self._viewer = mujoco.viewer.launch_passive(self._scene.model, self._simulator.data,
+                                                        show_left_ui=False, show_right_ui=False)
+            with self._viewer.lock():
+                for key, value in self.task.camera.items():
+                    setattr(self._viewer.cam, key, value)
+        time.sleep(max(0.0, self._next_view_time - time.monotonic()))
+        self._viewer.sync()
+        self._next_view_time = time.monotonic() + 1.0 / self.metadata["render_fps"]
 
     def _render_frame(self) -> np.ndarray:
         if self._renderer is None:

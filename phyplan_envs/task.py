@@ -148,10 +148,24 @@ def action_space_table(task: "Task") -> str:
         used_by = "every construction" if reader is None else f"{reader[1].value} in {task.slots[reader[0]].name}"
         rows.append(f"| {index} | {control.name} | {control.unit} | {_format_bound(control.low)} | "
                     f"{_format_bound(control.high)} | {used_by} |")
-    return "\n    ".join(rows)
+    return "\n    ".join(rows + [""] + docs_tables.ACTION_RULES.splitlines())
 
 
-class Task:
+class TaskType(type):
+    """The type of task classes: ``dir(TaskClass)`` leaves out the task data (``Task``'s annotated attributes).
+
+    A task class is a documentation page (``help(phyplan_envs.tasks.Bridge)``), and pydoc appends
+    every public class attribute to it as ``name = repr`` cut to 70 characters, so the page would end
+    in a list of truncated reprs of what the page already describes. pydoc finds the attributes
+    through ``dir``; they stay readable (``Bridge.goal``, ``Bridge().goal``), and ``dir`` of a task
+    instance still lists them.
+    """
+
+    def __dir__(cls) -> list[str]:
+        return [name for name in super().__dir__() if name not in Task.__annotations__]
+
+
+class Task(metaclass=TaskType):
     """Base class of the five tasks; see each subclass's docstring for its documentation page.
 
     A subclass docstring that contains ``{action_space_table}`` gets the table of its controls
@@ -159,6 +173,7 @@ class Task:
     """
 
     def __init_subclass__(cls, **kwargs):
+        """Fill the table markers of the new task's docstring (``docs_tables.render_page``)."""
         super().__init_subclass__(**kwargs)
         if cls.__doc__ and ACTION_TABLE_MARKER in cls.__doc__:
             cls.__doc__ = cls.__doc__.replace(ACTION_TABLE_MARKER, action_space_table(cls()))
@@ -182,6 +197,7 @@ class Task:
 
     @property
     def env_id(self) -> str:
+        """The registered Gymnasium id, ``phyplan/<name>-v<version>``."""
         return f"phyplan/{self.name}-v{self.version}"
 
     @property

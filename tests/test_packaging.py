@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import configparser
+import json
 import pathlib
 import re
 import runpy
@@ -10,7 +11,7 @@ import pytest
 
 import phyplan_agents
 import phyplan_envs
-from phyplan_envs._version import __version__
+from phyplan_envs._version import MUJOCO_VERSION, __version__
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
@@ -21,6 +22,21 @@ def test_setup_cfg_reads_the_single_version():
     assert config["metadata"]["version"] == "attr: phyplan_envs._version.__version__"
     assert phyplan_envs.__version__ == phyplan_agents.__version__ == __version__
     assert re.fullmatch(r"\d+\.\d+\.\d+", __version__), __version__
+
+
+def test_the_install_pins_the_mujoco_release_the_numbers_are_defined_on():
+    """A fresh install must get the MuJoCo the calibration was fitted on and the results were recorded with."""
+    config = configparser.ConfigParser()
+    config.read(ROOT / "setup.cfg")
+    requirements = config["options"]["install_requires"].split()
+    assert f"mujoco=={MUJOCO_VERSION}" in requirements
+    calibration = json.loads((ROOT / "phyplan_envs/data/contact_calibration.json").read_text())
+    assert calibration["mujoco_version"] == MUJOCO_VERSION
+    recorded = {json.loads(path.read_text())["run"]["software"]["mujoco"]
+                for path in (ROOT / "leaderboard_results").rglob("seed*.json")}
+    assert recorded <= {MUJOCO_VERSION}, recorded
+    for page in ("README.md", "docs/tasks.md"):
+        assert f"MuJoCo {MUJOCO_VERSION}" in (ROOT / page).read_text(), page
 
 
 def test_citation_and_changelog_name_the_version():

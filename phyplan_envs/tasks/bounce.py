@@ -16,39 +16,45 @@ class Bounce(Task):
 
     ## Description
     A 0.0335 kg ball (radius 0.02 m) is held above the origin and dropped from rest at height
-    ``drop_height``. Slot 1 is the floor at the origin: a 45-degree wedge there with yaw omega sends a
-    vertically falling ball along (sin omega, -cos omega) with horizontal speed (1+e)/2 v and vertical
-    speed -(1-e)/2 v (frictionless bounce), e the ball/wedge pair restitution.
+    ``drop_height`` (m). Slot 1 is the floor at the origin: a 45-degree wedge there with yaw omega
+    (rad) sends a vertically falling ball along (sin omega, -cos omega) with horizontal speed
+    (1+e)/2 v and vertical speed -(1-e)/2 v (m/s, v the speed at impact; frictionless bounce), e the
+    ball/wedge pair restitution.
 
     ## Tools
     ``MultiDiscrete([19])``: slot 1 (floor at the origin) takes any catalog option; a pendulum there
     hangs at the origin and swings in its plane, a bridge stands over the origin.
 
+    {tool_table}
+
     ## Action Space
     {action_space_table}
 
     ## Goal
-    An open box (0.1 x 0.1, walls 0.02 high) at gx ~ U(-0.45, 0.45), gy ~ U(-0.45, 0), resampled
-    until |gx| > 0.15 and |gy| > 0.15.
+    An open box (0.1 m x 0.1 m inside, walls 0.02 m high and 0.005 m thick) on the floor at
+    gx ~ U(-0.45, 0.45) m, gy ~ U(-0.45, 0) m, resampled until |gx| > 0.15 m and |gy| > 0.15 m.
+
+    {success_rule}
 
     ## Observation Space
     {observation_space_table}
 
-    ``object_start`` is (0, 0, 1.9): the ball held above the origin at the middle of the
+    ``object_start`` is (0, 0, 1.9) m: the ball held above the origin at the middle of the
     drop-height range (the drop height itself is a control).
     No friction, restitution or mass: the description holds their nominal values, ``info`` the
     true ones.
 
     ## Rewards
-    R = 1 - ||p - g|| / ||s0 - g||, s0 = (0, 0); unclipped.
+    R = 1 - ||p - g|| / ||s0 - g|| on xy (m), p the outcome, s0 = (0, 0) m; unclipped.
 
     ## Starting State
-    The ball at rest at (0, 0, drop_height).
+    The ball at rest at (0, 0, drop_height) m.
 
     ## Episode End
-    First contact of the ball with the floor or the goal box, rest, or 4 s. The episode (one
-    context) terminates on success (unless ``terminate_on_success=False``) and truncates after
-    ``max_trials`` trials.
+    A trial ends at the ball's first contact with the floor or the goal box, at rest, or after 4 s of
+    simulated time; the outcome is the ball's (x, y) then, m.
+
+    {episode_end}
 
     ## Info
     {info_table}

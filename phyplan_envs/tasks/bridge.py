@@ -30,43 +30,50 @@ class Bridge(Task):
     """Strike a puck off a round table so that it crosses a gap on a bridge and stops in the goal.
 
     ## Description
-    A 1 kg puck rests at the centre of a round launch table (radius 0.25 m, top z = 0.315; puck/table
-    pair friction 0.2). In the third quadrant a 0.25 m gap (r from 0.25 to 0.50) separates it from a
-    quarter-annulus landing platform (r from 0.50 to 1.50, top z = 0.305, puck/platform friction 0.3).
-    A pendulum in slot 1 strikes the puck along u = (sin psi, -cos psi). Slot 2 is the gap at polar
-    angle ``slot2_angle`` alpha, at (-0.375 cos alpha, -0.375 sin alpha): a bridge there spans the gap
-    with its deck (top z = 0.31) 0.005 below the launch table (aligned with the path when ``slot2_bridge_yaw`` = alpha
-    mod pi). Without a bridge on its path the puck falls into the gap: no achievable speed lets it
-    jump the gap (tested). The table and platform are
-    0.005 above and below the deck (with 0.01 the strongest strike jumps the gap: docs/tasks.md section 5.2).
+    A 1 kg puck rests at the centre of a round launch table (radius 0.25 m, top z = 0.315 m;
+    puck/table pair friction 0.2). In the third quadrant a 0.25 m gap (r from 0.25 m to 0.50 m) separates it from
+    a quarter-annulus landing platform (r from 0.50 m to 1.50 m, top z = 0.305 m, puck/platform
+    friction 0.3). A pendulum in slot 1 strikes the puck along u = (sin psi, -cos psi). Slot 2 is the
+    gap at polar angle ``slot2_angle`` alpha (rad), at (-0.375 cos alpha, -0.375 sin alpha) m: a bridge
+    there spans the gap with its deck (top z = 0.31 m) 0.005 m below the launch table (aligned with
+    the path when ``slot2_bridge_yaw`` = alpha mod pi). Without a bridge on its path the puck falls
+    into the gap: no achievable speed lets it jump the gap (tested). The table and platform are
+    0.005 m above and below the deck (with 0.01 m the strongest strike jumps the gap: docs/tasks.md
+    section 5.2).
 
     ## Tools
     ``MultiDiscrete([19, 19])``: slot 1 (above the puck), slot 2 (the gap floor).
+
+    {tool_table}
 
     ## Action Space
     {action_space_table}
 
     ## Goal
-    A flat red 0.1 x 0.1 square on the platform at g = (-d sin a, -d cos a), a ~ U(0, pi/2),
+    A flat red 0.1 m x 0.1 m square on the platform at g = (-d sin a, -d cos a), a ~ U(0, pi/2) rad,
     d ~ U(0.65, 1.35) m.
+
+    {success_rule}
 
     ## Observation Space
     {observation_space_table}
 
-    ``object_start`` is the puck on the launch table, (0, 0, 0.325).
+    ``object_start`` is the puck on the launch table, (0, 0, 0.325) m.
     No friction, restitution or mass: the description holds their nominal values, ``info`` the
     true ones.
 
     ## Rewards
-    R = 1 - ||p - g|| / ||s0 - g||, s0 = (0, 0); unclipped.
+    R = 1 - ||p - g|| / ||s0 - g|| on xy (m), p the outcome, s0 = (0, 0) m; unclipped.
 
     ## Starting State
-    Puck at rest at (0, 0, 0.325) before every trial.
+    Puck at rest at (0, 0, 0.325) m before every trial.
 
     ## Episode End
-    The puck at rest (after moving), its first contact with the floor (it fell into the gap or off
-    the platform), or 4 s. The episode (one context) terminates on success (unless
-    ``terminate_on_success=False``) and truncates after ``max_trials`` trials.
+    A trial ends with the puck at rest (after moving), at its first contact with the floor (it fell
+    into the gap or off the platform), or after 4 s of simulated time; the outcome is the puck's
+    (x, y) then, m.
+
+    {episode_end}
 
     ## Info
     {info_table}

@@ -22,40 +22,46 @@ class Launch(Task):
     """Hit a ball off a pillar with a pendulum so that it flies into an open box on the floor.
 
     ## Description
-    A 1 kg ball (radius 0.02 m) rests on a 0.31 m pillar at the origin. The robot chooses the tool
-    for slot 1, the pillar top, and its controls. A pendulum there is released from rest at angle
-    ``pendulum_release`` from vertical in the swing plane ``pendulum_plane``; its bob strikes the
-    ball at the bottom of its arc and sends it along u = (sin psi, -cos psi) into the third quadrant.
-    The ball flies a parabola from z = 0.33 m. A wedge or bridge in slot 1 cannot move the ball.
+    A 1 kg ball (radius 0.02 m) rests on a 0.05 m x 0.05 m x 0.31 m pillar at the origin. The robot
+    chooses the tool for slot 1, the pillar top, and its controls. A pendulum there is released from
+    rest at angle ``pendulum_release`` (rad) from vertical in the swing plane ``pendulum_plane`` psi
+    (rad); its bob strikes the ball at the bottom of its arc and sends it along u = (sin psi, -cos psi)
+    into the third quadrant. The ball flies a parabola from z = 0.33 m. A wedge or bridge in slot 1
+    cannot move the ball.
 
     ## Tools
     ``MultiDiscrete([19])``: slot 1 takes any catalog option (0 empty, 1-6 wedges, 7-12 pendulums,
     13-18 bridges). Only pendulums act here.
 
+    {tool_table}
+
     ## Action Space
     {action_space_table}
 
     ## Goal
-    An open box (0.1 x 0.1, walls 0.02 high) on the floor at g = (-d sin a, -d cos a) with
-    a ~ U(0, pi/2) and d ~ U(0.3, 0.6) m. Success: the outcome lies inside the goal square.
+    An open box (0.1 m x 0.1 m inside, walls 0.02 m high and 0.005 m thick) on the floor at
+    g = (-d sin a, -d cos a) with a ~ U(0, pi/2) rad and d ~ U(0.3, 0.6) m.
+
+    {success_rule}
 
     ## Observation Space
     {observation_space_table}
 
-    ``object_start`` is the ball on the pillar, (0, 0, 0.33).
+    ``object_start`` is the ball on the pillar, (0, 0, 0.33) m.
     No friction, restitution or mass: the description holds their nominal values, ``info`` the
     true ones.
 
     ## Rewards
-    R = 1 - ||p - g|| / ||s0 - g|| on xy, p the outcome, s0 = (0, 0) the ball at rest; unclipped.
+    R = 1 - ||p - g|| / ||s0 - g|| on xy (m), p the outcome, s0 = (0, 0) m the ball at rest; unclipped.
 
     ## Starting State
-    Each trial starts from the same context: ball at rest at (0, 0, 0.33), goal fixed by ``reset``.
+    Each trial starts from the same context: ball at rest at (0, 0, 0.33) m, goal fixed by ``reset``.
 
     ## Episode End
-    A trial ends at the ball's first contact with the floor or the goal box (outcome: the ball's xy
-    then), when everything is at rest, or after 4 s. The episode (one context) terminates on success
-    (unless ``terminate_on_success=False``) and truncates after ``max_trials`` trials.
+    A trial ends at the ball's first contact with the floor or the goal box (outcome: the ball's
+    (x, y) then, m), when everything is at rest, or after 4 s of simulated time.
+
+    {episode_end}
 
     ## Info
     {info_table}

@@ -22,49 +22,56 @@ class Ricochet(Task):
 
     ## Description
     The Launch scene (a 0.31 m pillar; slot 1 on the pillar top) with a fully elastic 1 kg ball
-    (restitution 1.0, Ricochet only) and slot 2 on the floor at polar (``slot2_radius`` r,
-    ``slot2_angle`` alpha) in the x <= 0 half-plane. A pendulum can only send the ball into the third
-    quadrant; the goal lies on the other side of the pillar (x > 0), so a tool in slot 2 (a wedge:
-    its incline or its vertical back wall) must turn the ball back.
+    (radius 0.02 m, restitution 1.0, Ricochet only) and slot 2 on the floor at polar
+    (``slot2_radius`` r in m, ``slot2_angle`` alpha in rad) in the x <= 0 half-plane. A pendulum can
+    only send the ball into the third quadrant; the goal lies on the other side of the pillar
+    (x > 0), so a tool in slot 2 (a wedge: its incline or its vertical back wall) must turn the ball
+    back.
 
     ## Tools
     ``MultiDiscrete([19, 19])``: slot 1 (pillar top), slot 2 (the floor at (r, alpha)).
+
+    {tool_table}
 
     ## Action Space
     {action_space_table}
 
     ## Goal
-    A flat red 0.1 x 0.1 square on the floor at g = (-d sin a, -d cos a), a ~ U(-pi, -pi/20),
-    d ~ U(0.3, 0.6) m: the paper's x > 0 half-plane, less the strip within pi/20 of the -y axis.
+    A flat red 0.1 m x 0.1 m square on the floor at g = (-d sin a, -d cos a), a ~ U(-pi, -pi/20) rad,
+    d ~ U(0.3, 0.6) m: the paper's x > 0 half-plane, less the strip within pi/20 rad of the -y axis.
+
+    {success_rule}
 
     * *Why the ball is elastic.* With the other tasks' ball (restitution 0.5) one rebound off a
       45-degree incline cannot bring the ball back past the pillar: the ball comes from the third
       quadrant, and reversing its motion on the incline turns most of it upward, so an idealised
       one-rebound path (any strike speed of the catalog, any incline height and facing, no pillar)
-      reaches no goal with y > 0 at d >= 0.4 with R >= 0.9. With restitution 1.0 (the value of the
+      reaches no goal with y > 0 at d >= 0.4 m with R >= 0.9. With restitution 1.0 (the value of the
       original baseline scene) the same bound is R = 1.00 over the whole half-plane
       (``benchmarks/ricochet_reachability.py``; docs/tasks.md section 5.3 has both tables). Every pair of the
       ball (0.55-1.0) lies in the calibrated restitution range.
     * *Near the -y axis a pendulum alone would do.* It sends the ball along -y at psi = 0 and lands
-      it in the third quadrant, so R <= 1 - |sin a|; a <= -pi/20 keeps that below 0.85, and the
+      it in the third quadrant, so R <= 1 - |sin a|; a <= -pi/20 rad keeps that below 0.85, and the
       wedge is necessary for every goal (tested).
 
     ## Observation Space
     {observation_space_table}
 
-    ``object_start`` is the ball on the pillar, (0, 0, 0.33).
+    ``object_start`` is the ball on the pillar, (0, 0, 0.33) m.
     No friction, restitution or mass: the description holds their nominal values, ``info`` the
     true ones.
 
     ## Rewards
-    R = 1 - ||p - g|| / ||s0 - g||, s0 = (0, 0); unclipped.
+    R = 1 - ||p - g|| / ||s0 - g|| on xy (m), p the outcome, s0 = (0, 0) m; unclipped.
 
     ## Starting State
-    Ball at rest at (0, 0, 0.33) before every trial.
+    Ball at rest at (0, 0, 0.33) m before every trial.
 
     ## Episode End
-    First contact of the ball with the floor, rest, or 4 s. The episode (one context) terminates on
-    success (unless ``terminate_on_success=False``) and truncates after ``max_trials`` trials.
+    A trial ends at the ball's first contact with the floor, at rest, or after 4 s of simulated time;
+    the outcome is the ball's (x, y) then, m.
+
+    {episode_end}
 
     ## Info
     {info_table}

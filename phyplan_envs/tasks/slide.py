@@ -20,39 +20,45 @@ class Slide(Task):
 
     ## Description
     A 1 kg puck (cylinder, radius 0.02 m, height 0.02 m, friction 0.4) rests at the origin of a
-    2 x 2 m table (top z = 0.31, spanning x, y in [-1.75, 0.25]). A pendulum in slot 1 strikes it
-    low, at its centre height, along u = (sin psi, -cos psi); the puck slides without tipping and
-    stops after v^2 / (2 mu g), mu = (0.4 + table friction) / 2. The robot also chooses the
-    table's friction (an extra discrete choice). A puck that leaves the table falls to the floor.
+    2 m x 2 m table (top z = 0.31 m, spanning x, y in [-1.75, 0.25] m). A pendulum in slot 1 strikes
+    it low, at its centre height, along u = (sin psi, -cos psi); the puck slides without tipping and
+    stops after v^2 / (2 mu g) m (v in m/s, g = 9.81 m/s^2), mu = (0.4 + table friction) / 2. The
+    robot also chooses the table's friction (an extra discrete choice). A puck that leaves the table
+    falls to the floor.
 
     ## Tools
     ``MultiDiscrete([19, 6])``: slot 1 (above the puck: only pendulums act), then the table
     friction index into (0.2, 0.3, 0.4, 0.5, 0.6, 0.7).
 
+    {tool_table}
+
     ## Action Space
     {action_space_table}
 
     ## Goal
-    A flat red 0.1 x 0.1 square on the table at g = (-d sin a, -d cos a), a ~ U(0, pi/2),
-    d ~ U(0.45, 1.6) m. Success: the puck stops with its centre inside the square.
+    A flat red 0.1 m x 0.1 m square on the table at g = (-d sin a, -d cos a), a ~ U(0, pi/2) rad,
+    d ~ U(0.45, 1.6) m.
+
+    {success_rule}
 
     ## Observation Space
     {observation_space_table}
 
-    ``object_start`` is the puck on the table, (0, 0, 0.32).
+    ``object_start`` is the puck on the table, (0, 0, 0.32) m.
     No friction, restitution or mass: the description holds their nominal values, ``info`` the
     true ones.
 
     ## Rewards
-    R = 1 - ||p - g|| / ||s0 - g||, s0 = (0, 0); unclipped.
+    R = 1 - ||p - g|| / ||s0 - g|| on xy (m), p the outcome, s0 = (0, 0) m; unclipped.
 
     ## Starting State
-    Puck at rest at (0, 0, 0.32) before every trial.
+    Puck at rest at (0, 0, 0.32) m before every trial.
 
     ## Episode End
     A trial ends when the puck has come to rest (planar speed < 0.01 m/s for 0.1 s after it moved),
-    when it touches the floor, or after 4 s. The episode (one context) terminates on success (unless
-    ``terminate_on_success=False``) and truncates after ``max_trials`` trials.
+    when it touches the floor, or after 4 s of simulated time; the outcome is the puck's (x, y) then, m.
+
+    {episode_end}
 
     ## Info
     {info_table}

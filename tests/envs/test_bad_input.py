@@ -74,7 +74,7 @@ def test_same_tool_twice_is_an_invalid_trial(bridge):
 
 def test_empty_slots_are_valid_and_do_nothing(bridge):
     _, value, _, _, info = bridge.step({"tools": np.array([0, 0]), "controls": reference_action(bridge)["controls"]})
-    assert info["invalid"] is None
+    assert info["invalid"] == ""  # a valid construction: the empty string, never None (vector envs stack it)
     np.testing.assert_allclose(info["outcome"], (0.0, 0.0), atol=1e-4)  # resting contact creeps microns
     assert value == pytest.approx(0.0, abs=1e-3)
 
@@ -85,7 +85,7 @@ def test_bad_constructor_and_reset_arguments():
     with pytest.raises(ValueError, match="max_trials must be a positive integer, got 0"):
         phyplan_envs.PhyPlanEnv("Launch", max_trials=0)
     with pytest.raises(ValueError, match="render_mode"):
-        phyplan_envs.PhyPlanEnv("Launch", render_mode="human")
+        phyplan_envs.PhyPlanEnv("Launch", render_mode="ansi")
     env = phyplan_envs.PhyPlanEnv("Launch")
     with pytest.raises(ValueError, match="goal"):
         env.reset(options={"goal": (np.nan, 0.0)})

@@ -1,12 +1,14 @@
 """Suite-wide conformance (dm_control's suite_test style): every registered task, every wrapper."""
+import contextlib
 import pickle
 import warnings
 
 import gymnasium as gym
+import mujoco.viewer
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
-from gymnasium.wrappers import RescaleAction
+from gymnasium.wrappers import RescaleAction, TimeAwareObservation, TimeLimit
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import phyplan_envs
@@ -104,6 +106,96 @@ def test_make_vec_async():
     _, rewards, _, _, _ = vec.step(vec.action_space.sample())
     assert np.all(np.isfinite(rewards))
     vec.close()
+
+
+def test_time_aware_observation_counts_the_trials():
+    env = TimeAwareObservation(gym.make("phyplan/Launch-v0"), flatten=False)
+    obs, _ = env.reset(options={"goal": (3.0, 3.0)})  # out of reach: all five trials are played
+    assert env.observation_space["time"].high[0] == 5
+    truncated = False
+    while not truncated:
+        obs, _, terminated, truncated, _ = env.step(reference_action(env))
+        assert not terminated
+        assert obs["time"][0] + obs["trials_left"][0] == 5
+    assert obs["time"][0] == 5
+
+
+def test_make_with_max_trials_plays_them_all_without_a_time_limit():
+    env = gym.make("phyplan/Launch-v0", max_trials=7)
+    assert env.spec.max_episode_steps == 7 and gym.spec("phyplan/Launch-v0").max_episode_steps is None
+    layer = env
+    while isinstance(layer, gym.Wrapper):
+        assert not isinstance(layer, TimeLimit)
+        layer = layer.env
+    env.reset(options={"goal": (3.0, 3.0)})
+    ends = [env.step(reference_action(env))[3] for _ in range(7)]
+    assert ends == [False] * 6 + [True]
+
+
+def test_made_env_pickles_with_its_spec():
+    env = gym.make("phyplan/Launch-v0", max_trials=7)
+    env.reset(seed=3, options={"goal": (3.0, 3.0)})
+    env.step(reference_action(env))
+    clone = pickle.loads(pickle.dumps(env))
+    assert clone.spec.max_episode_steps == 7 and clone.spec.kwargs["max_trials"] == 7
+    original, copied = env.step(reference_action(env)), clone.step(reference_action(clone))
+    assert original[1] == copied[1]
+    for key in original[0]:
+        np.testing.assert_array_equal(original[0][key], copied[0][key])
+    assert gym.make(clone.spec).spec.max_episode_steps == 7
+
+
+def test_human_render_mode_without_a_display_names_rgb_array(monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    for make in (lambda: phyplan_envs.PhyPlanEnv("Launch", render_mode="human"),
+                 lambda: gym.make("phyplan/Launch-v0", render_mode="human")):
+        with pytest.raises(ValueError, match="rgb_array") as error:
+            make()
+        assert "\n" not in str(error.value) and "no display" in str(error.value)
+
+
+class FakeViewer:
+    """What ``mujoco.viewer.launch_passive`` returns, minus the window: counts the frames shown."""
+
+    def __init__(self, model, data, **_):
+        self.model, self.data = model, data
+        self.cam = mujoco.MjvCamera()
+        self.shown_times: list[float] = []
+        self.closed = False
+
+    def lock(self):
+        return contextlib.nullcontext()
+
+    def sync(self):
+        self.shown_times.append(self.data.time)
+
+    def close(self):
+        self.closed = True
+
+
+def test_human_render_mode_plays_each_trial_in_the_viewer_in_real_time(monkeypatch):
+    viewers, naps = [], []
+    monkeypatch.setenv("DISPLAY", ":0")
+
+    def launch_passive(model, data, **kwargs):
+        viewers.append(FakeViewer(model, data, **kwargs))
+        return viewers[-1]
+
+    monkeypatch.setattr(mujoco.viewer, "launch_passive", launch_passive)
+    monkeypatch.setattr(phyplan_envs.env.time, "sleep", naps.append)
+    env = gym.make("phyplan/Launch-v0", render_mode="human")
+    env.reset(seed=0)
+    (viewer,) = viewers
+    assert viewer.shown_times == [0.0] and viewer.cam.distance == env.unwrapped.task.camera["distance"]
+    info = env.step(reference_action(env))[4]
+    fps = env.metadata["render_fps"]
+    assert len(viewer.shown_times) >= 1 + int(info["sim_time"] * fps)
+    assert viewer.shown_times[-1] == pytest.approx(info["sim_time"])  # the trial's end stays on screen
+    assert sum(naps) > 0 and max(naps) <= 1.0 / fps  # paced to at most render_fps frames a second
+    assert env.render() is None
+    env.close()
+    assert viewer.closed
 
 
 def test_episode_is_one_context(env):

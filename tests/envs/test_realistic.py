@@ -19,12 +19,16 @@ from phyplan_envs.physics import TrialSimulator
 from phyplan_envs.realism import Actuation, ContextSeeds, RealismConfig, draw_physics, nominal_physics, resolve_setting
 from phyplan_envs.scene import build_scene
 from phyplan_envs.tasks import TASKS
+from phyplan_envs._version import MUJOCO_VERSION
 from tests.support.actions import reference_action
+from tests.support.mujoco_version import recorded_with
 
 # Recorded at the commit before the realistic setting (f72fe1f): reset(seed=11), then the reference
 # construction with controls drawn by default_rng(3) (uniform in bounds), three trials. Goal (x, y),
 # then per trial (reward, outcome x, outcome y, event), as float.hex (outcomes asserted bit for bit). Launch, Slide and Bridge only:
 # Bounce's and Ricochet's physics are still being revised (their own issues), these three are settled.
+# They hold bit for bit on the pinned MuJoCo release, which they were checked against.
+RECORDED_IDEAL_MUJOCO = MUJOCO_VERSION
 RECORDED_IDEAL = {
     "Launch": (("-0x1.718b81364e458p-4", "-0x1.c3379efbcd454p-2"),
                ("-0x1.268dcbd4a9804p-1", "-0x1.926bda00ede24p-1", "-0x1.3a01266a913c9p-2", "floor"),
@@ -55,25 +59,49 @@ def _random_controls(env, rng):
     return rng.uniform(space.low.astype(float), space.high.astype(float))
 
 
-@pytest.mark.parametrize("spelling", IDEAL_SPELLINGS)
-@pytest.mark.parametrize("task", sorted(RECORDED_IDEAL))
-def test_ideal_setting_reproduces_the_recorded_trials_bit_for_bit(task, spelling):
+def _recorded_trials(task: str, spelling: str):
+    """Replay the recorded context of ``task``: yields (recorded row, what the env returned now)."""
     env = PhyPlanEnv(task, **IDEAL_SPELLINGS[spelling])
     assert env.realism.ideal
     goal, *trials = RECORDED_IDEAL[task]
     obs, info = env.reset(seed=11)
-    assert tuple(float(g).hex() for g in info["goal"]) == goal
+    assert tuple(float(g).hex() for g in info["goal"]) == goal  # goals come from numpy alone
     np.testing.assert_array_equal(obs["goal"], info["goal"].astype(np.float32))
     rng = np.random.default_rng(3)
-    for reward_hex, x_hex, y_hex, event in trials:
+    for row in trials:
         controls = _random_controls(env, rng)
         obs, reward, terminated, truncated, info = env.step(reference_action(env, controls))
-        assert (info["outcome"][0].hex(), info["outcome"][1].hex(), info["event"]) == (x_hex, y_hex, event)
-        # The reward formula's code has been rewritten since (same law, rounding may differ by an ulp).
-        assert reward == pytest.approx(float.fromhex(reward_hex), rel=1e-12, abs=1e-15)
         np.testing.assert_array_equal(info["executed_controls"], info["commanded_controls"])
         np.testing.assert_array_equal(info["placement_offsets"], 0.0)
         assert not terminated and not truncated
+        yield row, reward, info
+
+
+@recorded_with(RECORDED_IDEAL_MUJOCO)
+@pytest.mark.parametrize("spelling", IDEAL_SPELLINGS)
+@pytest.mark.parametrize("task", sorted(RECORDED_IDEAL))
+def test_ideal_setting_reproduces_the_recorded_trials_bit_for_bit(task, spelling):
+    for (reward_hex, x_hex, y_hex, event), reward, info in _recorded_trials(task, spelling):
+        assert (info["outcome"][0].hex(), info["outcome"][1].hex(), info["event"]) == (x_hex, y_hex, event)
+        # The reward formula's code has been rewritten since (same law, rounding may differ by an ulp).
+        assert reward == pytest.approx(float.fromhex(reward_hex), rel=1e-12, abs=1e-15)
+
+
+#: How far a recorded outcome may move on another MuJoCo release, by how the trial ended. Measured on
+#: 4.2.0 against these 4.1.0 records: a puck at rest moved 2.3 mm at most (after 1.96 m of sliding),
+#: and a puck that tumbled off the bridge's edge 3.2 cm (docs/tasks.md, "MuJoCo versions").
+#: A fall may move by up to half the goal square, so a score changes by less than one goal's width.
+OTHER_RELEASE_REST_TOLERANCE = 0.005  # m
+
+
+@pytest.mark.parametrize("task", sorted(RECORDED_IDEAL))
+def test_ideal_setting_reproduces_the_recorded_trials_within_tolerance_on_any_release(task):
+    half_size = TASKS[task]().goal.half_size
+    for (reward_hex, x_hex, y_hex, event), reward, info in _recorded_trials(task, "default"):
+        recorded = np.array([float.fromhex(x_hex), float.fromhex(y_hex)])
+        tolerance = OTHER_RELEASE_REST_TOLERANCE if event == "rest" else half_size
+        assert info["event"] == event
+        assert np.linalg.norm(info["outcome"] - recorded) <= tolerance, (info["outcome"], recorded)
 
 
 @pytest.mark.parametrize("task", ["Bounce", "Ricochet"])
@@ -303,7 +331,7 @@ def test_all_trials_are_played_without_terminate_on_success():
     stops = PhyPlanEnv("Launch")
     stops.reset(options={"goal": landing})
     assert stops.step(action)[2] and env.reset(options={"goal": (3.0, 3.0)})[1]["goal"].tolist() == [3.0, 3.0]
-    assert env.step(action)[4]["first_success_trial"] is None
+    assert env.step(action)[4]["first_success_trial"] == 0  # none yet: 0, never None
 
 
 def test_realistic_env_pickles_continues_and_passes_the_checker():

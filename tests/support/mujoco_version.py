@@ -1,0 +1,20 @@
+"""Bit-for-bit tests hold only on the MuJoCo release their numbers were recorded with.
+
+A newer release may move a contact by a fraction of a millimetre, and a trial that grazes an edge
+turns that into centimetres; the published numbers are defined on the pinned release
+(``phyplan_envs._version.MUJOCO_VERSION``). On any other release these tests skip, in one line
+that says why, and their tolerance twins check the same trials to within the calibration's
+tolerances instead.
+"""
+from __future__ import annotations
+
+import mujoco
+import pytest
+
+
+def recorded_with(version: str) -> pytest.MarkDecorator:
+    """Skip a bit-for-bit test unless the installed MuJoCo is ``version``, the one its numbers came from."""
+    return pytest.mark.skipif(
+        mujoco.__version__ != version,
+        reason=f"bit for bit only on MuJoCo {version}, which recorded the numbers; {mujoco.__version__} is "
+               "installed, so the tolerance test of the same trials runs instead")
