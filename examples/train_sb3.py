@@ -26,7 +26,9 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import time
+import zipfile
 from collections.abc import Sequence
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -40,6 +42,7 @@ from gymnasium.wrappers import FlattenObservation, RescaleAction  # noqa: E402
 from stable_baselines3 import A2C, DQN, PPO, SAC, TD3  # noqa: E402
 from stable_baselines3.common.base_class import BaseAlgorithm  # noqa: E402
 from stable_baselines3.common.callbacks import BaseCallback  # noqa: E402
+from stable_baselines3.common.save_util import load_from_zip_file  # noqa: E402
 
 import phyplan_envs  # noqa: E402
 from phyplan_envs.wrappers import DiscreteActions, HybridBox, ReferenceTools  # noqa: E402
@@ -66,8 +69,8 @@ def make_env(args: argparse.Namespace) -> gym.Env:
         env = DiscreteActions(env, n=args.discrete_actions, seed=args.discrete_seed, construction=construction)
     elif args.hybrid:
         env = HybridBox(env)
-    else:
-        env = RescaleAction(ReferenceTools(env), -1.0, 1.0)
+    else:  # float32 bounds, as the Box's dtype: float64 ones make gymnasium warn of lost precision
+        env = RescaleAction(ReferenceTools(env), np.float32(-1.0), np.float32(1.0))
     return FlattenObservation(env)
 
 
@@ -144,7 +147,7 @@ def positive_int(text: str) -> int:
     return value
 
 
-def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
+def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__)
     parser.add_argument("--algo", choices=ALGORITHMS, default="ppo", help="SB3 algorithm (default: ppo)")
@@ -168,6 +171,26 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
     parser.add_argument("--load", metavar="PATH", help="evaluate the model saved at PATH instead of training")
     parser.add_argument("--torch-threads", type=positive_int, default=1,
                         help="torch CPU threads; small policies run fastest on one (default: 1)")
+    return parser
+
+
+def saved_model_problem(path: str, algo: str) -> str | None:
+    """Why ``path`` cannot be loaded as ``algo``'s model (no such file, or another algorithm's), or None."""
+    if not Path(path).is_file():  # SB3 would look for path + ".zip" and report that name instead
+        return f"--load {path}: no such file"
+    try:
+        data, _, _ = load_from_zip_file(path, device="cpu")
+    except (ValueError, KeyError, OSError, zipfile.BadZipFile) as error:
+        return f"--load {path}: not a stable-baselines3 model ({type(error).__name__}: {error})"
+    saved_policy = data.get("policy_class")
+    if saved_policy is ALGORITHMS[algo].policy_aliases["MlpPolicy"]:
+        return None
+    owners = [name for name, algorithm in ALGORITHMS.items() if algorithm.policy_aliases["MlpPolicy"] is saved_policy]
+    trained_with = " or ".join(f"--algo {name}" for name in owners) or f"a policy of {saved_policy!r}"
+    return f"--load {path} holds a model trained with {trained_with}, not --algo {algo}"
+
+
+def parse_args(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> argparse.Namespace:
     args = parser.parse_args(argv)
     try:
         env_id_of(args.task)
@@ -175,12 +198,16 @@ def parse_args(argv: Sequence[str] | None) -> argparse.Namespace:
         parser.error(str(error))
     if args.load and args.save:
         parser.error("--load evaluates a saved model and trains nothing: --save has nothing to save")
+    problem = args.load and saved_model_problem(args.load, args.algo)
+    if problem:
+        parser.error(problem)
     return args
 
 
 def main(argv: Sequence[str] | None = None) -> Evaluation:
     """Train (or ``--load``) and evaluate; returns the final evaluation."""
-    args = parse_args(argv)
+    parser = build_parser()
+    args = parse_args(parser, argv)
     torch.set_num_threads(args.torch_threads)
     algorithm = ALGORITHMS[args.algo]
     eval_env = make_env(args)
@@ -189,9 +216,9 @@ def main(argv: Sequence[str] | None = None) -> Evaluation:
     if args.load:
         model = algorithm.load(args.load, device="cpu")
         if model.observation_space != eval_env.observation_space or model.action_space != eval_env.action_space:
-            raise ValueError(f"{args.load} was trained on observations {model.observation_space} and actions "
-                             f"{model.action_space}, but these options give {eval_env.observation_space} and "
-                             f"{eval_env.action_space}: pass the --algo, --task and view options it was trained with")
+            parser.error(f"{args.load} was trained on observations {model.observation_space} and actions "
+                         f"{model.action_space}, but these options give {eval_env.observation_space} and "
+                         f"{eval_env.action_space}: pass the --algo, --task and view options it was trained with")
         start = time.perf_counter()
         evaluation = evaluate(model, eval_env, args.eval_episodes, eval_seed)
         report(model.num_timesteps, evaluation, time.perf_counter() - start)

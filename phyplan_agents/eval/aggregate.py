@@ -49,6 +49,8 @@ class CellResult:
     tools: str = "?"  # "chooses" or "reference", from the declared capabilities
     fallbacks: int | None = None  # replies the agent had to replace (its diagnostics' "fallbacks"), if it reports them
     software: set[str] = dataclasses.field(default_factory=set)  # provenance.describe_versions of each file
+    mujoco_versions: set[str] = dataclasses.field(default_factory=set)  # the MuJoCo each file was recorded with
+    contexts_on_disk: int = 0  # the most contexts a file holds (the cell uses the first ``contexts``)
     configuration_hashes: set[str] = dataclasses.field(default_factory=set)  # of the files that built the agent
     context_seeds: dict[int, str] = dataclasses.field(default_factory=dict)  # context stream -> a file played on it
     fit_budget: int | None = None  # the fit budget the units ran with
@@ -81,6 +83,9 @@ def summarize_units(agent: str, task: str, units: Sequence[dict], contexts: int)
         versions = unit.get("run", {}).get("software")
         if versions:
             cell.software.add(provenance.describe_versions(versions))
+            if versions.get("mujoco"):
+                cell.mujoco_versions.add(versions["mujoco"])
+        cell.contexts_on_disk = max(cell.contexts_on_disk, len(unit["contexts"]))
         configuration = unit.get("configuration") or {}
         if configuration.get("hash"):
             cell.configuration_hashes.add(configuration["hash"])

@@ -3,14 +3,14 @@ from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from concurrent.futures import Executor
 
 import phyplan_envs
 from phyplan_agents.eval import provenance, results
 from phyplan_agents.eval.executors import EXECUTORS, RayExecutor
 from phyplan_agents.eval.harness import CONTEXT_SEED, DEFAULT_TRIALS, SweepError, UnitSpec, run_sweep
-from phyplan_agents.eval.presets import Preset
+from phyplan_agents.eval.presets import DEFAULT_SETTING, Preset, describe_field
 from phyplan_agents.eval.registry import AgentSpec, agent_names
 
 #: The paper's task order (Table 1).
@@ -56,16 +56,34 @@ def fit_budget_of(args: argparse.Namespace, spec: AgentSpec) -> int:
     return spec.fit_budget if args.fit_budget is None or spec.fit_budget == 0 else args.fit_budget
 
 
-def add_run_arguments(parser: argparse.ArgumentParser, contexts: int) -> None:
-    """The options shared by ``phyplan-eval`` and ``phyplan-leaderboard`` (whose preset then fills
-    the ones left at ``None``: see :func:`phyplan_agents.eval.leaderboard.apply_preset`)."""
+def _default_help(presets: Mapping[str, Preset] | None, field: str, default: object) -> str:
+    """``default: ...`` for an option's help: ``default``, or each preset's value of ``field``."""
+    if presets is None:
+        return f"default: {default}"
+    return "default: the preset's: " + ", ".join(f"{name} {describe_field(preset, field)}"
+                                               for name, preset in presets.items())
+
+
+def add_run_arguments(parser: argparse.ArgumentParser, contexts: int = 20,
+                      presets: Mapping[str, Preset] | None = None) -> None:
+    """The options shared by ``phyplan-eval`` and ``phyplan-leaderboard``.
+
+    With ``presets`` (the leaderboard's), the options a preset fills default to ``None`` (then
+    :func:`phyplan_agents.eval.leaderboard.apply_preset` fills them) and their help shows each preset's value.
+    """
+    def default(value: object) -> object:
+        return None if presets is not None else value
+
     parser.add_argument("--split", choices=results.SPLITS, default="test",
                         help="context stream: 'dev' for tuning, 'test' for reporting (default: test)")
-    parser.add_argument("--setting", choices=phyplan_envs.SETTING_NAMES, default="ideal",
+    parser.add_argument("--setting", choices=phyplan_envs.SETTING_NAMES, default=default(DEFAULT_SETTING),
                         help="'ideal' (exact perception, execution and physics) or 'realistic' (the paper's: "
-                             "camera, actuation noise, unknown physics; docs/realistic.md) (default: ideal)")
-    parser.add_argument("--contexts", type=int, default=contexts, help=f"contexts per task (default: {contexts})")
-    parser.add_argument("--seeds", type=int, nargs="+", default=[0], help="evaluation seeds (default: 0)")
+                             "camera, actuation noise, unknown physics; docs/realistic.md) "
+                             f"({_default_help(presets, 'settings', DEFAULT_SETTING)})")
+    parser.add_argument("--contexts", type=int, default=default(contexts),
+                        help=f"contexts per task ({_default_help(presets, 'contexts', contexts)})")
+    parser.add_argument("--seeds", type=int, nargs="+", default=default([0]),
+                        help=f"evaluation seeds ({_default_help(presets, 'seeds', 0)})")
     parser.add_argument("--trials", type=int, default=DEFAULT_TRIALS,
                         help=f"real trials per context (default: {DEFAULT_TRIALS}, the paper's budget)")
     parser.add_argument("--workers", type=int, default=1,
@@ -73,16 +91,19 @@ def add_run_arguments(parser: argparse.ArgumentParser, contexts: int) -> None:
     parser.add_argument("--executor", choices=EXECUTORS, default="process",
                         help="'process' (a local process pool) or 'ray' (the cluster in RAY_ADDRESS, "
                              "else a private local Ray with --workers CPUs)")
-    parser.add_argument("--results", default=str(results.DEFAULT_ROOT), help="results folder (default: results)")
+    parser.add_argument("--results", default=default(str(results.DEFAULT_ROOT)),
+                        help=f"results folder ({_default_help(presets, 'results_root', results.DEFAULT_ROOT)})")
     parser.add_argument("--force", action="store_true", help="redo units that already have results")
-    parser.add_argument("--test-seed", type=non_negative_int, default=CONTEXT_SEED, metavar="SEED",
-                        help=f"seed of the test split's context stream (default: {CONTEXT_SEED}); a fresh one draws "
-                             "contexts no one has looked at (docs/leaderboard.md, 'Dev and test'); the dev split's "
-                             "stream never changes")
+    parser.add_argument("--test-seed", type=non_negative_int, default=default(CONTEXT_SEED), metavar="SEED",
+                        help="seed of the test split's context stream "
+                             f"({_default_help(presets, 'test_seed', CONTEXT_SEED)}); a fresh one draws contexts "
+                             "no one has looked at (docs/leaderboard.md, 'Dev and test'); the dev split's stream "
+                             "never changes")
+    registered_budget = "the agent's registered budget, 200 for DQN/PPO/MBPO; the paper's setting is 1000"
     parser.add_argument("--fit-budget", type=non_negative_int, default=None, metavar="N",
-                        help="real trials each training agent's fit may spend (default: the agent's registered "
-                             "budget, 200 for DQN/PPO/MBPO; the paper's setting is 1000); ignored by agents "
-                             "that do not train")
+                        help="real trials each training agent's fit may spend "
+                             f"({_default_help(presets, 'fit_budget', registered_budget)}); ignored by agents that "
+                             "do not train")
     parser.add_argument("--trial-timeout", type=float, default=120.0,
                         help="seconds each reset/act/observe call may take (default: 120)")
     parser.add_argument("--fit-timeout", type=float, default=3600.0,
@@ -102,17 +123,22 @@ def units_for(args: argparse.Namespace, agents: Sequence[AgentSpec], tasks: Sequ
             for spec in agents for task in tasks for seed in args.seeds]
 
 
-def run_units(args: argparse.Namespace, units: list[UnitSpec], executor: Executor) -> list[str]:
-    """Run ``units`` on ``executor``; return the errors of units that could not run."""
+def run_units(args: argparse.Namespace, units: list[UnitSpec], executor: Executor) -> SweepError | None:
+    """Run ``units`` on ``executor``; return the units that could not run (None when all did).
+
+    Ctrl-C ends the process with status 130 (the shell's code for it); finished units and contexts stay on disk.
+    """
     if isinstance(executor, RayExecutor):
         print(f"running {len(units)} unit(s) on {executor.where}", file=sys.stderr)
     try:
         run_sweep(units, executor, force=args.force, progress=not args.no_progress)
     except SweepError as error:
-        return [str(error)]
+        return error
     except KeyboardInterrupt:
         executor.shutdown(wait=False, cancel_futures=True)
-        sys.exit("interrupted: every finished context is saved; rerun the same command to resume")
+        print("interrupted: every finished unit and context is kept; rerun the same command to resume",
+              file=sys.stderr)
+        raise SystemExit(130) from None
     finally:
         executor.shutdown()
-    return []
+    return None

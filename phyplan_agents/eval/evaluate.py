@@ -23,14 +23,14 @@ EXAMPLES = """examples:
 
 
 def unit_summary(unit: UnitSpec) -> str:
-    """One line on a finished unit: its regret and success, or why it has none."""
+    """One line on a finished unit: its regret and success (after the trials its file holds), or why it has none."""
     cell = summarize_units(unit.agent, unit.task, [results.read_json(unit.path)], unit.contexts)
     where = f"{unit.agent:>14} {unit.task:>9} seed {unit.seed}"
     if cell.failed == cell.runs:
         return (f"{where}: every context failed ({cell.failed}/{cell.runs}), counted at regret {cell.regret_mean:.3f}; "
                 f"first: {cell.errors[0]}  -> {unit.path}")
     spread = f" +- {cell.regret_se:.3f}" if math.isfinite(cell.regret_se) else ""
-    return (f"{where}: regret after {unit.trials} trials {cell.regret_mean:.3f}{spread}, success "
+    return (f"{where}: regret after {cell.budget} trials {cell.regret_mean:.3f}{spread}, success "
             f"{cell.success_rate:.0%}, failed {cell.failed}/{cell.runs}  -> {unit.path}")
 
 
@@ -55,13 +55,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ValueError as error:
         parser.error(str(error))
     setup_runtime()
-    errors = run_units(args, units, executor)
+    failed = run_units(args, units, executor)
+    # A unit that could not run keeps the file it had, which is not this command's result: no summary.
     for unit in units:
-        if unit.path.exists():
+        if unit.path.exists() and not (failed and unit in failed.failures):
             print(unit_summary(unit))
-    for error in errors:
-        print(error, file=sys.stderr)
-    return 1 if errors else 0
+    if failed:
+        print(failed, file=sys.stderr)
+        return 1
+    return 0
 
 
 if __name__ == "__main__":

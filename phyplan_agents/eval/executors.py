@@ -6,6 +6,8 @@ import os
 from collections.abc import Callable
 from concurrent.futures import Executor, Future, ProcessPoolExecutor
 
+from phyplan_agents.eval.provenance import is_installed
+
 EXECUTORS = ("process", "ray")
 
 
@@ -67,6 +69,8 @@ def make_executor(kind: str = "process", workers: int = 1) -> Executor:
     if not isinstance(workers, int) or workers < 1:
         raise ValueError(f"workers must be a positive integer, got {workers!r}")
     if kind == "ray":
+        if not is_installed("ray"):
+            raise ValueError("--executor ray needs Ray, which is not installed: pip install 'phyplan[ray]'")
         return RayExecutor(num_cpus=workers)
     if workers == 1:
         return InProcessExecutor()

@@ -15,12 +15,16 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import datetime
+import functools
 import math
 import os
 import platform
+import sys
 import tempfile
+import threading
+import time
 from collections.abc import Iterable
-from concurrent.futures import Executor, as_completed
+from concurrent.futures import Executor, Future, as_completed
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -295,7 +299,7 @@ def _play_context(session: _AgentSession, env: gym.Env, unit: UnitSpec, index: i
                      "controls": info["commanded_controls"].tolist(),
                      "executed_controls": info["executed_controls"].tolist(),
                      "reward": float(reward), "regret": 1.0 - best_reward, "success": bool(info["success"]),
-                     "outcome": info["outcome"].tolist(), "event": str(info["event"]), "invalid": info["invalid"],
+                     "outcome": info["outcome"].tolist(), "event": str(info["event"]), "invalid": info["invalid"] or None,
                      "clipped": info["clipped"], "act_s": act_s, "observe_s": None, "proxy_calls": None}
             record["trials"].append(trial)
             reply = session.call("observe", commanded, float(reward), info["outcome"].copy(), obs)
@@ -434,17 +438,26 @@ def run_sweep(units: Iterable[UnitSpec], executor: Executor | None = None, force
     Finished units are skipped (by :func:`run_unit`, in the worker) unless ``force``. A unit that
     cannot run (e.g. a results folder of another configuration) does not stop the others; they are
     reported together in a :class:`SweepError` at the end.
+
+    With ``progress``, a progress bar is drawn on a terminal, and a log (stdout or stderr not a
+    terminal) gets what the sweep resumes and one line per finished unit instead (see :class:`_SweepLog`).
     """
     units = list(units)
     executor = executor or InProcessExecutor()
     # Worker processes drawing their own bars would garble the terminal: only in-process units do.
     context_bars = progress and isinstance(executor, InProcessExecutor)
+    log = _SweepLog(units, force) if progress else None
     failures: dict[UnitSpec, BaseException] = {}
     with tqdm(total=len(units), desc="units", disable=_bar_off(progress and len(units) > 1)) as bar:
+        def unit_done(unit: UnitSpec, future: Future) -> None:
+            bar.update()
+            if log is not None:
+                log.finished(unit, future)
+
         futures = {}
         for unit in units:  # an in-process executor runs the unit right here, inside submit
             future = executor.submit(run_unit, unit, force, context_bars)
-            future.add_done_callback(lambda _: bar.update())
+            future.add_done_callback(functools.partial(unit_done, unit))
             futures[future] = unit
         for future in as_completed(futures):
             if future.exception() is not None:
@@ -452,3 +465,67 @@ def run_sweep(units: Iterable[UnitSpec], executor: Executor | None = None, force
     if failures:
         raise SweepError(failures)
     return [unit.path for unit in units]
+
+
+def _unit_name(unit: UnitSpec) -> str:
+    return f"{unit.agent}/{unit.task}/seed{unit.seed} ({unit.setting} setting)"
+
+
+class _SweepLog:
+    """What a sweep tells a log: at the start, the units finished already and those it resumes ("10/30
+    contexts done"); then, unless a terminal shows the progress bar and reads stdout, one line per
+    finished unit (its regret, its time, units done of all, and the time left at this pace)."""
+
+    def __init__(self, units: list[UnitSpec], force: bool):
+        self._total = len(units)
+        self._started = time.monotonic()
+        self._per_unit_lines = not (sys.stdout.isatty() and sys.stderr.isatty())
+        done = {unit: 0 if force else _contexts_done(unit) for unit in units}
+        # run_unit returns these at once, leaving their files as they are.
+        self._kept = {unit for unit in units if done[unit] >= unit.contexts and unit.path.exists()}
+        self._done = len(self._kept)
+        self._lock = threading.Lock()  # pool executors call back from their own threads
+        if self._kept:
+            print(f"{len(self._kept)} of {self._total} units are finished already and kept (--force redoes them)",
+                  flush=True)
+        for unit, contexts in done.items():
+            if 0 < contexts < unit.contexts:
+                print(f"resuming {_unit_name(unit)}: {contexts}/{unit.contexts} contexts done", flush=True)
+
+    def finished(self, unit: UnitSpec, future: Future) -> None:
+        """Report one unit that ended (an already finished one is not repeated)."""
+        if not self._per_unit_lines or (unit in self._kept and future.exception() is None):
+            return
+        with self._lock:
+            self._done += 1
+            ran = self._done - len(self._kept)
+            left_s = (time.monotonic() - self._started) / ran * (self._total - self._done)
+            where = f"[{self._done}/{self._total} units, " + \
+                (f"about {_duration(left_s)} left]" if self._done < self._total else "all done]")
+            if future.exception() is not None:
+                error = future.exception()
+                print(f"{where} {_unit_name(unit)}: could not run: {type(error).__name__}: "
+                      f"{str(error).splitlines()[0]}", flush=True)
+                return
+            data = results.read_json(unit.path)
+            contexts = [context for context in data["contexts"] if context["index"] < unit.contexts]
+            regret = np.mean([results.regret_curve(context, unit.trials)[-1] for context in contexts])
+            failed = sum(context["status"] != "ok" for context in contexts)
+            seconds = (datetime.datetime.fromisoformat(data["run"]["finished"]) -
+                       datetime.datetime.fromisoformat(data["run"]["started"])).total_seconds()
+            print(f"{where} {_unit_name(unit)}: regret {regret:.3f} after {unit.trials} trials, "
+                  f"{failed}/{len(contexts)} contexts failed, {seconds:.0f} s", flush=True)
+
+
+def _contexts_done(unit: UnitSpec) -> int:
+    """How many of ``unit``'s contexts are on disk (0 when its files cannot be used: the unit reports why)."""
+    try:
+        return sum(1 for index in _stored_unit(unit).contexts if index < unit.contexts)
+    except (ValueError, KeyError, OSError):
+        return 0
+
+
+def _duration(seconds: float) -> str:
+    if seconds < 120:
+        return f"{seconds:.0f} s"
+    return f"{seconds / 60:.0f} min" if seconds < 7200 else f"{seconds / 3600:.1f} h"

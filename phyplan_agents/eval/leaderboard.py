@@ -1,12 +1,13 @@
 """``phyplan-leaderboard``: run every available agent on every task under a preset, then tabulate, test and plot.
 
-A preset (:mod:`phyplan_agents.eval.presets`) fixes the protocol: ``quick`` (the default, a few
-minutes) or ``paper`` (Table 1's: 30 test contexts per task, 1000 real samples per fit, both
-settings, results in the committed ``leaderboard_results/``). ``--contexts``, ``--seeds``,
-``--fit-budget``, ``--setting`` and ``--test-seed`` override it. Each setting is tabulated apart,
-in its results folder's ``leaderboard/`` (``<results>/leaderboard/`` for the ideal setting,
-``<results>/realistic/leaderboard/`` for the realistic one), or in ``--out`` (one subfolder per
-setting when there are several):
+A preset (:mod:`phyplan_agents.eval.presets`) fixes the protocol: ``quick`` (the default, the
+README's main job; the README says how long it takes) or ``paper`` (Table 1's: 30 test contexts per
+task, 1000 real samples per fit, both settings, results in the committed ``leaderboard_results/``).
+``--contexts``, ``--seeds``, ``--fit-budget``, ``--setting`` and ``--test-seed`` override it. Each
+setting is tabulated apart, in its results folder's ``leaderboard/`` (``<results>/leaderboard/``
+for the ideal setting, ``<results>/realistic/leaderboard/`` for the realistic one, so the quick
+preset's table is ``results/realistic/leaderboard/leaderboard.md``), or in ``--out`` (one subfolder
+per setting when there are several):
 
 - ``leaderboard.md``: the paper's Table 1 layout (regret after the budget, mean +- SE over
   contexts, the paper's figure in brackets, failed runs counted), the paper's headline claims
@@ -20,23 +21,27 @@ setting when there are several):
 setting and the claims: what the
 README shows (``--readme README.md`` rewrites the README's block from it). ``--collect`` only
 reads results already on disk.
+
+The run starts by saying what it runs, which agents it skips and why, and whether the installed
+MuJoCo is not the one the results were recorded with; it ends by naming the files it wrote.
 """
 from __future__ import annotations
 
 import argparse
 import dataclasses
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 
+import phyplan_envs
 from phyplan_agents.eval import results
 from phyplan_agents.eval.aggregate import AgentRow, collect
 from phyplan_agents.eval.cli import add_run_arguments, add_selection_arguments, parse_tasks, run_units, units_for
 from phyplan_agents.eval.executors import make_executor
 from phyplan_agents.eval.plots import plot_regret_vs_time, plot_regret_vs_trial
-from phyplan_agents.eval.presets import DEFAULT_PRESET, PRESETS, Preset, get_preset
-from phyplan_agents.eval.provenance import is_installed
-from phyplan_agents.eval.registry import get_agent, registered_agents
+from phyplan_agents.eval.presets import DEFAULT_PRESET, PRESET_OPTIONS, PRESETS, Preset, get_preset
+from phyplan_agents.eval.provenance import is_installed, mujoco_warning
+from phyplan_agents.eval.registry import AgentSpec, get_agent, registered_agents
 from phyplan_agents.eval.report import claims_lines, regret_table, render_markdown, write_csv
 from phyplan_agents.runtime import setup_runtime
 
@@ -55,9 +60,6 @@ EXAMPLES = """examples:
   phyplan-leaderboard --collect                         tabulate what is on disk, run nothing
   phyplan-leaderboard --agents mypackage.agents:MyAgent --tasks phyplan/Launch-v0
 """
-#: The options a preset fills when they are not given: (option's dest, the preset's field).
-PRESET_OPTIONS = {"contexts": "contexts", "seeds": "seeds", "fit_budget": "fit_budget", "test_seed": "test_seed",
-                  "results": "results_root"}
 #: The README's leaderboard block lies between these lines (``--readme`` rewrites it).
 README_BEGIN = "<!-- leaderboard:begin (phyplan-leaderboard --preset paper --collect --readme README.md) -->"
 README_END = "<!-- leaderboard:end -->"
@@ -127,6 +129,70 @@ def _out_folder(args: argparse.Namespace, setting: str, several: bool) -> Path:
     return results.setting_root(args.results, setting) / "leaderboard"
 
 
+def _files_to_read(args: argparse.Namespace, settings: Sequence[str], agents: Sequence[AgentSpec] | None,
+                   tasks: Sequence[str]) -> list[Path]:
+    """The result files the tables will read (``agents`` None: every agent's under the results folder)."""
+    names = ["*"] if agents is None else [spec.name for spec in agents]  # names hold no glob characters
+    return [path for setting in settings for name in names for task in tasks for seed in args.seeds
+            for path in results.setting_root(args.results, setting).glob(f"{args.split}/{name}/{task}/seed{seed}.json")]
+
+
+def _recorded_mujoco(paths: Iterable[Path]) -> set[str]:
+    """The MuJoCo versions the result files ``paths`` were recorded with."""
+    versions = set()
+    for path in paths:
+        try:
+            version = ((results.read_json(path).get("run") or {}).get("software") or {}).get("mujoco")
+        except results.CorruptResultFile:
+            continue  # the unit that resumes it, or the table that reads it, says so
+        if version:
+            versions.add(version)
+    return versions
+
+
+def _print_header(args: argparse.Namespace, preset: Preset, settings: Sequence[str], agents: Sequence[AgentSpec],
+                  availability: dict[str, tuple[bool, str]], tasks: Sequence[str], everything: bool) -> None:
+    """What the run does, every agent it skips and why, and a warning when MuJoCo is not the results' own."""
+    folders = ", ".join(str(results.setting_root(args.results, setting)) for setting in settings)
+    overridden = f" (overridden: {', '.join(preset.overridden)})" if preset.overridden else ""
+    action = "tabulating the results in" if args.collect else "results in"
+    print(f"phyplan-leaderboard: preset {preset.name}{overridden}: {' and '.join(settings)} setting, {args.split} "
+          f"split, {args.contexts} contexts per task, seed(s) {' '.join(map(str, args.seeds))}, "
+          f"{len(agents)} agent(s) on {len(tasks)} task(s); {action} {folders}", flush=True)
+    if not args.collect:
+        for spec in agents:
+            available, reason = availability[spec.name]
+            if not available:
+                print(f"skipping {spec.name}: {reason}", flush=True)
+    recorded = _recorded_mujoco(_files_to_read(args, settings, None if everything else agents, tasks))
+    warning = mujoco_warning(recorded, folders)
+    if warning:
+        print(warning, file=sys.stderr, flush=True)
+
+
+def _found_results_line(args: argparse.Namespace, settings: Sequence[str]) -> tuple[str, bool]:
+    """``--collect``: which settings have results under ``--results`` (and where it looked), and whether
+    any of ``settings`` has."""
+    found = {setting: results.agents_with_results(results.setting_root(args.results, setting), args.split)
+             for setting in phyplan_envs.SETTING_NAMES}
+    parts = [f"the {setting} setting: {f'{len(names)} agent(s)' if names else 'none'} in "
+             f"{results.setting_root(args.results, setting) / args.split}" for setting, names in found.items()]
+    line = "found results for " + "; ".join(parts)
+    others = [setting for setting, names in found.items() if names and setting not in settings]
+    if others:
+        line += f" (--setting {others[0]} tabulates the {others[0]} setting's)"
+    return line, any(found[setting] for setting in settings)
+
+
+def _contexts_note(rows: Sequence[AgentRow], contexts: int, setting: str) -> str | None:
+    """A note when the files hold more contexts than the table uses."""
+    on_disk = max((cell.contexts_on_disk for row in rows for cell in row.cells.values()), default=0)
+    if on_disk <= contexts:
+        return None
+    return (f"{setting} setting: the table uses {contexts} of the {on_disk} contexts on disk per task "
+            f"(--contexts {on_disk} uses them all)")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """``phyplan-leaderboard`` (and ``python -m phyplan_agents.eval.leaderboard``); returns the exit status."""
     parser = argparse.ArgumentParser(prog="phyplan-leaderboard", description=DESCRIPTION, epilog=EXAMPLES,
@@ -134,59 +200,85 @@ def main(argv: Sequence[str] | None = None) -> int:
     add_selection_arguments(parser, default_tasks=["all"])
     parser.add_argument("--preset", choices=list(PRESETS), default=DEFAULT_PRESET,
                         help=f"the protocol (default: {DEFAULT_PRESET}); the options below override its fields")
-    parser.add_argument("--out", help="output folder (default: <results>/leaderboard)")
+    parser.add_argument("--out", help="output folder (default: <results>/leaderboard for the ideal setting, "
+                                      "<results>/<setting>/leaderboard for another)")
     parser.add_argument("--collect", action="store_true",
                         help="only read results on disk; run nothing (every agent found under the results folder "
                              "is shown, registered or not)")
     parser.add_argument("--readme", metavar="PATH",
                         help="rewrite the leaderboard block of this README with summary.md's table")
-    add_run_arguments(parser, contexts=PRESETS[DEFAULT_PRESET].contexts)
-    # Left unset, these come from the preset (apply_preset); given, they override it.
-    parser.set_defaults(**dict.fromkeys(PRESET_OPTIONS), setting=None)
+    add_run_arguments(parser, presets=PRESETS)  # left unset, the preset's options come from it (apply_preset)
     args = parser.parse_args(argv)
     try:
         preset, settings = apply_preset(args)
         agents = ([get_agent(name) for name in args.agents] if args.agents else
                   [spec for spec in registered_agents() if preset.ablations or not spec.ablation])
         tasks = parse_tasks(args.tasks)
-        available = [spec for spec in agents if spec.check_available()[0]]
+        availability = {spec.name: spec.check_available() for spec in agents}
+        available = [spec for spec in agents if availability[spec.name][0]]
         units = [unit for setting in settings
                  for unit in units_for(argparse.Namespace(**{**vars(args), "setting": setting}), available, tasks,
                                        preset)]
         executor = None if args.collect else make_executor(args.executor, args.workers)
     except ValueError as error:
         parser.error(str(error))
+    everything = args.agents is None
+    _print_header(args, preset, settings, agents, availability, tasks, everything)
+    if args.collect:
+        line, any_found = _found_results_line(args, settings)
+        print(line)
+        if not any_found:
+            print(f"phyplan-leaderboard: nothing to tabulate: no results for the {' or '.join(settings)} setting "
+                  "(run without --collect to make them)", file=sys.stderr)
+            return 1
     if executor is not None:
         setup_runtime()
-    errors = [] if executor is None else run_units(args, units, executor)
-    everything = args.agents is None
+    failed = None if executor is None else run_units(args, units, executor)
     command = " ".join(["phyplan-leaderboard", *(sys.argv[1:] if argv is None else argv)])
     rows_by_setting = {}
     for setting in settings:
         try:
-            rows_by_setting[setting] = rows = collect(
+            rows_by_setting[setting] = collect(
                 results.setting_root(args.results, setting), args.split, agents, tasks, args.seeds, args.contexts,
                 paper_only_rows=everything, unregistered=everything)
-        except ValueError as error:  # results of two configurations or context streams: no table
+        except ValueError as error:  # unreadable files, or results of two configurations or context streams
             print(f"phyplan-leaderboard: {setting} setting: {error}", file=sys.stderr)
             return 2
-        folder = _out_folder(args, setting, len(settings) > 1)
-        for path in write_leaderboard(folder, rows, tasks, args.split, args.contexts, args.seeds, command, setting,
-                                      preset.name):
-            print(f"wrote {path}")
+        note = _contexts_note(rows_by_setting[setting], args.contexts, setting)
+        if note:
+            print(note)
+    try:
+        written = _write_outputs(args, preset, settings, rows_by_setting, tasks, command)
+    except OSError as error:  # e.g. --collect on a read-only results folder
+        print(f"phyplan-leaderboard: cannot write {error.filename}: {error.strerror}; give --out a writable folder",
+              file=sys.stderr)
+        return 2
     for setting, rows in rows_by_setting.items():
         print(f"The paper's headline claims, {setting} setting:", *claims_lines(rows, tasks), sep="\n")
-    summary = summary_markdown(rows_by_setting, tasks)
+    print(*written, sep="\n")
+    if failed:
+        print(failed, file=sys.stderr)
+        return 1
+    return 0
+
+
+def _write_outputs(args: argparse.Namespace, preset: Preset, settings: Sequence[str],
+                   rows_by_setting: dict[str, Sequence[AgentRow]], tasks: Sequence[str], command: str) -> list[str]:
+    """Write every setting's tables, summary.md and (``--readme``) the README; return one line on each."""
+    written = []
+    for setting, rows in rows_by_setting.items():
+        paths = write_leaderboard(_out_folder(args, setting, len(settings) > 1), rows, tasks, args.split,
+                                  args.contexts, args.seeds, command, setting, preset.name)
+        written.append(f"wrote the {setting} setting's leaderboard: {paths[0]} "
+                       f"(and {', '.join(path.name for path in paths[1:])} beside it)")
     summary_path = (Path(args.out) if args.out else _out_folder(args, settings[0], False)) / "summary.md"
-    summary_path.write_text(summary)
-    print(f"wrote {summary_path}")
+    summary_path.write_text(summary_markdown(rows_by_setting, tasks))
+    written.append(f"wrote {summary_path}")
     if args.readme:
         readme = Path(args.readme)
-        readme.write_text(replace_readme_block(readme.read_text(), summary))
-        print(f"wrote {readme}")
-    for error in errors:
-        print(error, file=sys.stderr)
-    return 1 if errors else 0
+        readme.write_text(replace_readme_block(readme.read_text(), summary_path.read_text()))
+        written.append(f"wrote {readme}")
+    return written
 
 
 if __name__ == "__main__":

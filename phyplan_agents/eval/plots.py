@@ -35,7 +35,10 @@ def plot_regret_vs_trial(path: Path, rows: Sequence[AgentRow], tasks: Sequence[s
         axis.set(title=task, xlabel="trial")
         axis.xaxis.get_major_locator().set_params(integer=True)
     axes[0][0].set_ylabel("regret (1 - best reward so far)")
-    axes[0][-1].legend(fontsize="small")
+    # Every agent's line, wherever it is (the last task may have none); a table without results names nothing.
+    labelled = {label: handle for axis in axes[0] for handle, label in zip(*axis.get_legend_handles_labels())}
+    if labelled:
+        axes[0][-1].legend(labelled.values(), labelled.keys(), fontsize="small")
     figure.tight_layout()
     figure.savefig(path, dpi=120)
     plt.close(figure)

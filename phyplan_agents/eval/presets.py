@@ -1,4 +1,4 @@
-"""The leaderboard's presets: ``quick`` (a few minutes, the README's main job) and ``paper`` (Table 1's protocol).
+"""The leaderboard's presets: ``quick`` (the README's main job) and ``paper`` (Table 1's protocol).
 
 A preset fixes what ``phyplan-leaderboard`` runs and where its results go; ``--contexts``,
 ``--seeds``, ``--fit-budget``, ``--setting`` and ``--test-seed`` override its fields, and every
@@ -67,7 +67,7 @@ PRESETS: dict[str, Preset] = {preset.name: preset for preset in (
     Preset("quick", contexts=5, seeds=(0,), settings=("realistic",), fit_budget=None, test_seed=CONTEXT_SEED,
            results_root=str(results.DEFAULT_ROOT), ablations=False,
            summary="5 test contexts per task, seed 0, the realistic setting, the registered (reduced) fit budgets, "
-                   "no ablation rows: minutes"),
+                   "no ablation rows (its run time on 2 cores: the README's 'The main job itself')"),
     # The paper's protocol (section 7): 1000 real samples for the learning baselines (their 1000
     # candidate actions per trial are their configs' default), 5 trials per context, both settings.
     Preset("paper", contexts=30, seeds=(0,), settings=tuple(phyplan_envs.SETTING_NAMES), fit_budget=1000,
@@ -76,6 +76,23 @@ PRESETS: dict[str, Preset] = {preset.name: preset for preset in (
                    "results committed in leaderboard_results/"),
 )}
 DEFAULT_PRESET = "quick"
+#: The setting both CLIs default to: the quick preset's, so that ``phyplan-eval``'s results are in
+#: the folder the default leaderboard reads.
+DEFAULT_SETTING = PRESETS[DEFAULT_PRESET].settings[0]
+#: The options a preset fills when they are not given: (option's dest, the preset's field); ``--setting``
+#: picks one of the preset's ``settings``.
+PRESET_OPTIONS = {"contexts": "contexts", "seeds": "seeds", "fit_budget": "fit_budget", "test_seed": "test_seed",
+                  "results": "results_root"}
+
+
+def describe_field(preset: Preset, field: str) -> str:
+    """A preset's value of ``field`` as ``--help`` shows it."""
+    value = getattr(preset, field)
+    if field == "fit_budget" and value is None:
+        return "each agent's registered budget"
+    if isinstance(value, tuple):
+        return " and ".join(map(str, value))
+    return str(value)
 
 
 def get_preset(name: str) -> Preset:

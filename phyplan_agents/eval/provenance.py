@@ -10,9 +10,11 @@ import importlib.metadata
 import importlib.util
 import platform
 import subprocess
+from collections.abc import Collection
 from pathlib import Path
 
 from phyplan_envs import __version__
+from phyplan_envs._version import MUJOCO_VERSION
 
 #: Distributions whose versions a result depends on (``None`` where one is not installed).
 RECORDED_DISTRIBUTIONS = {"mujoco": "mujoco", "gymnasium": "gymnasium", "torch": "torch"}
@@ -61,3 +63,23 @@ def describe_versions(versions: dict[str, str | None]) -> str:
     others = [f"Python {versions.get('python')}"] + [f"{key} {versions[key]}" for key in RECORDED_DISTRIBUTIONS
                                                        if versions.get(key)]
     return ", ".join([text, *others])
+
+
+def mujoco_warning(recorded: Collection[str], where: str) -> str | None:
+    """One line when the installed MuJoCo is not the one results were recorded with, else None.
+
+    :param recorded: the MuJoCo versions of the result files that will be read (their
+        ``run.software.mujoco``); empty for a fresh run, which is compared with the pinned
+        :data:`~phyplan_envs._version.MUJOCO_VERSION` the committed results were recorded with.
+    :param where: the results folder, for the message.
+    """
+    installed = _installed_version("mujoco")
+    expected = set(recorded) or {MUJOCO_VERSION}
+    if installed is None or expected == {installed}:
+        return None
+    versions = " and ".join(sorted(expected))
+    source = f"the results in {where} were recorded with {versions}" if recorded else \
+        f"this package pins {MUJOCO_VERSION}, with which its committed results were recorded"
+    # Other releases keep the calibrated physics within tolerance but not bit for bit.
+    return (f"warning: MuJoCo {installed} is installed; {source}, so reruns may differ in the last digits "
+            "(docs/tasks.md, 'MuJoCo versions')")

@@ -25,10 +25,12 @@ from phyplan_agents.eval.provenance import is_installed
 #: The entry-point group agents register in.
 ENTRY_POINT_GROUP = "phyplan.agents"
 #: Real trials a training agent may spend in ``fit`` unless its spec or ``--fit-budget`` says otherwise:
-#: enough for a quick leaderboard of a few minutes (the paper's setting is 1000).
+#: what the quick leaderboard preset trains on (the paper's setting is 1000).
 DEFAULT_FIT_BUDGET = 200
 #: Says whether an agent can run on this machine: ``(True, "")`` or ``(False, reason)``.
 AvailabilityCheck = Callable[[], tuple[bool, str]]
+#: This project's packages of agents: the ``phyplan[agents]`` extra has what they import.
+OWN_AGENT_PACKAGES = ("baselines", "phyplan_agents")
 _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
 
 
@@ -125,8 +127,10 @@ def _spec_of(name: str, entry_point: str, target: Any) -> AgentSpec:
 def get_agent(name: str) -> AgentSpec:
     """The agent ``name``: a registered name, or ``module:Class`` / ``module:SPEC`` (imported here).
 
-    Raises ``ValueError`` naming the known agents for an unknown name, and one line (not a
-    traceback) when the agent's module cannot be imported.
+    An agent has one name, and so one results folder, however it is given: ``module:Class`` of a
+    registered agent (its entry point names the class, or its spec's ``entry_point`` is that path) is
+    that agent, and ``module:SPEC`` is the spec's name. Raises ``ValueError`` naming the known agents
+    for an unknown name, and one line (not a traceback) when the agent's module cannot be imported.
     """
     if name in _REGISTERED:
         return _REGISTERED[name]
@@ -134,6 +138,9 @@ def get_agent(name: str) -> AgentSpec:
     if name in registered:
         entry_point, value = registered[name], registered[name].value
     elif ":" in name:
+        registered_spec = _registered_spec_with_entry_point(name)
+        if registered_spec is not None:
+            return registered_spec
         entry_point, value = None, name
     else:
         known = agent_names()
@@ -143,8 +150,7 @@ def get_agent(name: str) -> AgentSpec:
     try:
         target = entry_point.load() if entry_point is not None else load_entry_point(value)
     except ModuleNotFoundError as error:
-        raise ValueError(f"agent {name!r} ({value}) needs the Python package {error.name!r}, which is not installed "
-                         f"(this project's agents' packages: pip install 'phyplan[agents]')") from None
+        raise ValueError(_missing_module_message(name, value, error.name)) from None
     except (ImportError, AttributeError) as error:
         raise ValueError(f"agent {name!r} ({value}) cannot be loaded: {type(error).__name__}: {error}") from None
     if entry_point is not None:
@@ -154,6 +160,36 @@ def get_agent(name: str) -> AgentSpec:
     else:
         spec_name = value.replace(":", ".")  # a results-folder name for a module:Class path
     return _spec_of(spec_name, value, target)
+
+
+def _registered_spec_with_entry_point(path: str) -> AgentSpec | None:
+    """The registered agent that ``module:Class`` ``path`` builds, if any (so that it keeps its name)."""
+    for name, entry_point in _entry_points().items():
+        if entry_point.value == path:  # an entry point naming the class itself
+            return get_agent(name)
+    for spec in _REGISTERED.values():
+        if spec.entry_point == path:
+            return spec
+    for name in _entry_points():
+        try:
+            spec = get_agent(name)
+        except ValueError:  # an agent that cannot be loaded here is not the one asked for
+            continue
+        if spec.entry_point == path:
+            return spec
+    return None
+
+
+def _missing_module_message(name: str, path: str, missing: str | None) -> str:
+    """Why ``path`` (``module:attribute``) could not be imported: its own module is not there, or a
+    package it imports is not installed (for this project's agents, the extra that has it)."""
+    module = path.partition(":")[0]
+    if missing is None or module == missing or module.startswith(f"{missing}."):
+        return (f"agent {name!r}: cannot import module {module!r} (is its package installed, or its folder on "
+                "PYTHONPATH?)")
+    hint = " (this project's agents' packages: pip install 'phyplan[agents]')" \
+        if module.split(".")[0] in OWN_AGENT_PACKAGES else ""
+    return f"agent {name!r} ({path}) needs the Python package {missing!r}, which is not installed{hint}"
 
 
 def registered_agents() -> list[AgentSpec]:

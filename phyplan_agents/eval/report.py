@@ -13,6 +13,7 @@ from phyplan_agents.eval.aggregate import AgentRow, CellResult, paired_wilcoxon
 from phyplan_agents.eval.claims import headline_claims
 from phyplan_agents.eval.paper import PAPER_REGRET
 from phyplan_agents.eval.provenance import is_installed
+from phyplan_envs._version import MUJOCO_VERSION
 
 
 def _number(value: float, digits: int = 2) -> str:
@@ -66,13 +67,22 @@ def regret_table(rows_by_setting: dict[str, Sequence[AgentRow]], tasks: Sequence
         mean_text = f"{_number(mean)} ± {_number(mean_se)}" if math.isfinite(mean) else "–"
         if len(paper_mean) == len(tasks):
             mean_text += f" [{np.mean(paper_mean):.2f}]"
-        notes = row.status if row.status != "ok" else \
-            "; ".join(sorted({c.status for c in row.cells.values() if c.status != "ok"}))
+        notes = row.status if row.status != "ok" else _missing_cells_note(row, tasks)
         table.append([row.name, row.tools, *([setting] if len(settings) > 1 else []),
                       *(_regret_text(row.cells[t], paper.get(t)) for t in tasks), mean_text,
                       *([_failed_text(row, tasks)] if failed else []),
                       *([_fallbacks_text(row, tasks)] if fallbacks else []), notes])
     return _table(header, table)
+
+
+def _missing_cells_note(row: AgentRow, tasks: Sequence[str]) -> str:
+    """The notes of a row that ran: nothing when complete, the tasks it lacks when it has some results."""
+    missing = [task for task in tasks if not row.cells[task].has_results]
+    if not missing:
+        return ""
+    if len(missing) == len(tasks):
+        return "; ".join(sorted({row.cells[task].status for task in tasks}))
+    return f"results missing for {', '.join(missing)}"
 
 
 def _row_order(rows: Sequence[AgentRow], name: str) -> int:
@@ -90,6 +100,8 @@ def render_markdown(rows: Sequence[AgentRow], tasks: Sequence[str], split: str, 
     """The leaderboard of one split and setting as Markdown."""
     budget = _budget(rows)
     software = sorted({line for row in rows for cell in row.cells.values() for line in cell.software})
+    other_mujoco = sorted({version for row in rows for cell in row.cells.values() for version in cell.mujoco_versions}
+                          - {MUJOCO_VERSION})
     streams = sorted({seed for row in rows for cell in row.cells.values() for seed in cell.context_seeds})
     lines = [f"# PhyPlan leaderboard ({split} split, {setting} setting)", "",
              f"{contexts} contexts per task, seed(s) {', '.join(map(str, seeds))}, {budget} real trials per "
@@ -99,6 +111,9 @@ def render_markdown(rows: Sequence[AgentRow], tasks: Sequence[str], split: str, 
              *(["Results from " + ("; ".join(software) if len(software) == 1 else
                                    f"{len(software)} software versions: " + "; ".join(software)) + ".", ""]
                if software else []),
+             *([f"Recorded with MuJoCo {' and '.join(other_mujoco)}, not the {MUJOCO_VERSION} this package pins "
+                "and its committed results were recorded with: figures may differ from those in the last digits "
+                "(`docs/tasks.md`, \"MuJoCo versions\").", ""] if other_mujoco else []),
              f"## Regret after {budget} trials (mean ± SE over contexts; lower is better)", "",
              "Regret = 1 - best reward so far. In brackets: the paper's Table 1 figure for the same agent "
              "and task (Isaac Gym scenes; the paper's own contexts). \"tools\": *chooses* = the agent picks "

@@ -73,9 +73,18 @@ def write_json_atomic(path: Path, data: Any) -> None:
     atomic_write(path, json.dumps(data, indent=1, default=_to_json, allow_nan=True))
 
 
+class CorruptResultFile(ValueError):
+    """A result file that is not valid JSON (e.g. truncated by a full disk or a copy cut short)."""
+
+
 def read_json(path: Path) -> Any:
+    """The JSON in ``path``; raises :class:`CorruptResultFile`, naming the file, when it is not valid JSON."""
     with open(path) as file:
-        return json.load(file)
+        try:
+            return json.load(file)
+        except json.JSONDecodeError as error:
+            raise CorruptResultFile(f"{path} is not valid JSON ({error.msg} at line {error.lineno}; truncated?): "
+                                    "delete it or use --force") from None
 
 
 def remove_partials(unit_file: Path) -> None:

@@ -1,6 +1,7 @@
 """Smoke tests of examples/train_sb3.py (CleanRL style: the script's main at a tiny budget)."""
 import importlib.util
 import sys
+import warnings
 from pathlib import Path
 
 import pytest
@@ -36,8 +37,30 @@ def test_a_saved_model_loads_and_evaluates_the_same(tmp_path, capsys):
     assert path.exists()
     assert train_sb3.main(["--algo", "ppo", *TINY[:2], "--max-trials", "2", "--eval-episodes", "1",
                            "--load", str(path)]) == trained  # deterministic policy, the same contexts
-    with pytest.raises(ValueError, match="pass the --algo, --task and view options it was trained with"):
+    with pytest.raises(SystemExit):
         train_sb3.main(["--algo", "ppo", "--hybrid", "--eval-episodes", "1", "--load", str(path)])
+    assert "pass the --algo, --task and view options it was trained with" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        train_sb3.main(["--algo", "dqn", "--load", str(path)])
+    assert f"--load {path} holds a model trained with --algo ppo or --algo a2c, not --algo dqn" in \
+        capsys.readouterr().err
+    assert train_sb3.main(["--algo", "a2c", *TINY[:2], "--max-trials", "2", "--eval-episodes", "1",
+                           "--load", str(path)]).episodes == 1  # A2C's policy class is PPO's: it loads
+
+
+def test_a_missing_model_file_is_named_as_given(tmp_path, capsys):
+    missing = tmp_path / "nope.zip"
+    with pytest.raises(SystemExit):
+        train_sb3.main(["--load", str(missing)])
+    error = capsys.readouterr().err
+    assert f"--load {missing}: no such file" in error and "nope.zip.zip" not in error
+
+
+def test_the_box_views_warn_of_no_lost_precision():
+    args = train_sb3.parse_args(train_sb3.build_parser(), ["--algo", "ppo", *TINY])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # gymnasium warns when float64 bounds are cast to a float32 Box
+        train_sb3.make_env(args).close()
 
 
 @pytest.mark.parametrize("argv, message", [(["--task", "Nope"], "unknown task 'Nope'"),

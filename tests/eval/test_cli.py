@@ -63,9 +63,22 @@ def test_a_missing_optional_package_is_one_line_naming_the_extra(tmp_path):
                       blocked=("torch",))
     assert by_name.returncode == 2 and "Traceback" not in by_name.stderr
     assert "needs the Python package(s) torch" in by_name.stderr and "pip install 'phyplan[agents]'" in by_name.stderr
-    by_path = run_cli("evaluate", "--agent", "baselines.dqn_agent:DQNAgent", "--task", "Launch", blocked=("torch",))
+    # A registered agent's class path is that agent (its spec, whose check names the extra).
+    registered = run_cli("evaluate", "--agent", "baselines.dqn_agent:DQNAgent", "--task", "Launch", blocked=("torch",))
+    assert registered.returncode == 2 and "agent 'dqn' cannot run here" in registered.stderr
+    by_path = run_cli("evaluate", "--agent", "baselines.dqn_agent:QNetwork", "--task", "Launch", blocked=("torch",))
     assert by_path.returncode == 2 and "Traceback" not in by_path.stderr
     assert "needs the Python package 'torch'" in by_path.stderr and "phyplan[agents]" in by_path.stderr
+
+
+@pytest.mark.parametrize("path, module", [("nosuchmodule:Agent", "nosuchmodule"),
+                                          ("phyplan_agents.nosuchmodule:Agent", "phyplan_agents.nosuchmodule")])
+def test_a_module_that_is_not_there_is_named_without_the_extras_hint(path, module, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        evaluate.main(["--agent", path, "--task", "Launch"])
+    error = capsys.readouterr().err
+    assert exit_info.value.code == 2 and f"cannot import module {module!r}" in error
+    assert "phyplan[agents]" not in error and "needs the Python package" not in error
 
 
 def test_base_install_leaderboard_skips_plots_and_tests_in_one_line_each(tmp_path):
@@ -73,13 +86,16 @@ def test_base_install_leaderboard_skips_plots_and_tests_in_one_line_each(tmp_pat
                    "--trials", "1", "--results", str(tmp_path))  # not a TTY: no progress redraws in the log
     assert done.returncode == 0, done.stderr
     assert "\r" not in done.stderr and "\r" not in done.stdout
+    # Both CLIs default to the quick preset's setting, so the default collect finds phyplan-eval's results.
     done = run_cli("leaderboard", "--collect", "--agents", "random", "random-tools", "--tasks", "Launch",
-                   "--contexts", "2", "--setting", "ideal", "--results", str(tmp_path), blocked=("matplotlib", "scipy"))
+                   "--contexts", "2", "--results", str(tmp_path), blocked=("matplotlib", "scipy"))
     assert done.returncode == 0 and "Traceback" not in done.stderr
     assert done.stderr.strip() == "matplotlib is not installed: plots skipped (pip install 'phyplan[agents]' adds it)"
-    assert sorted(path.name for path in (tmp_path / "leaderboard").iterdir()) == ["leaderboard.csv", "leaderboard.md",
-                                                                                       "summary.md"]
-    assert "scipy is not installed, so no tests" in (tmp_path / "leaderboard" / "leaderboard.md").read_text()
+    tables = tmp_path / "realistic" / "leaderboard"
+    assert sorted(path.name for path in tables.iterdir()) == ["leaderboard.csv", "leaderboard.md", "summary.md"]
+    assert "scipy is not installed, so no tests" in (tables / "leaderboard.md").read_text()
+    assert f"wrote the realistic setting's leaderboard: {tables / 'leaderboard.md'}" in done.stdout
+    assert f"the realistic setting: 2 agent(s) in {tmp_path / 'realistic' / 'test'}" in done.stdout
 
 
 class AlwaysRaises(Agent):

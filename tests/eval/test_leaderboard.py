@@ -84,7 +84,7 @@ def test_paired_wilcoxon_is_one_sided_and_paired_over_shared_contexts():
 def test_collect_only_cli_reads_what_exists(tiny_run, tmp_path):
     root = tiny_run[0]
     code = leaderboard.main(["--collect", "--agents", "random", "--tasks", "Launch", "--contexts", str(CONTEXTS),
-                             "--results", str(root), "--out", str(tmp_path)])
+                             "--setting", "ideal", "--results", str(root), "--out", str(tmp_path)])
     assert code == 0
     text = (tmp_path / "leaderboard.md").read_text()
     assert "| random |" in text and "| PhyPlan |" not in text  # --agents given: no paper-only rows
@@ -96,7 +96,7 @@ def test_eval_cli_runs_as_a_module_and_reports(tmp_path):
          "--trials", "1", "--results", str(tmp_path), "--no-progress"], capture_output=True, text=True, timeout=120)
     assert completed.returncode == 0, completed.stderr
     assert "random" in completed.stdout and "regret after 1 trials" in completed.stdout
-    assert (tmp_path / "test" / "random" / "Launch" / "seed0.json").exists()
+    assert (tmp_path / "realistic" / "test" / "random" / "Launch" / "seed0.json").exists()  # the default setting
 
 
 def test_eval_cli_rejects_unknown_names():

@@ -58,9 +58,9 @@ def test_a_realistic_unit_is_reproducible_and_records_what_ran(tmp_path):
 def test_the_cli_setting_option_reaches_the_units(capsys):
     parser = argparse.ArgumentParser()
     add_run_arguments(parser, contexts=1)
-    assert parser.parse_args([]).setting == "ideal"
-    (unit,) = units_for(parser.parse_args(["--setting", "realistic"]), [get_agent("random")], ["Launch"])
-    assert unit.setting == "realistic" and unit.make_env().unwrapped.realism == resolve_setting("realistic")
+    assert parser.parse_args([]).setting == "realistic"  # the quick leaderboard preset's
+    (unit,) = units_for(parser.parse_args(["--setting", "ideal"]), [get_agent("random")], ["Launch"])
+    assert unit.setting == "ideal" and unit.make_env().unwrapped.realism == resolve_setting("ideal")
     with pytest.raises(SystemExit):
         parser.parse_args(["--setting", "noisy"])
     assert "noisy" in capsys.readouterr().err

@@ -54,15 +54,22 @@ def test_a_third_party_agent_runs_by_name_and_by_class_path_and_is_collected(sit
     by_name = cli(site, "evaluate", "--agent", "constant", "--task", "launch", *common)
     assert "constant" in by_name.stdout and "regret after 1 trials" in by_name.stdout
     assert "+- nan" not in by_name.stdout  # one context: no spread to show
-    cli(site, "evaluate", "--agents", "phyplan_constant:ConstantAgent", "--tasks", "phyplan/Launch-v0", *common)
-    assert (tmp_path / "test" / "constant" / "Launch" / "seed0.json").exists()
-    assert (tmp_path / "test" / "phyplan_constant.ConstantAgent" / "Launch" / "seed0.json").exists()
+    # The class path and the spec's path are the registered agent: one results folder, however it is named.
+    cli(site, "evaluate", "--agents", "phyplan_constant:ConstantAgent", "--tasks", "phyplan/Launch-v0", "--seeds", "1",
+        *common)
+    cli(site, "evaluate", "--agents", "phyplan_constant:CONSTANT", "--tasks", "Launch", "--seeds", "2", *common)
+    agents = tmp_path / "realistic" / "test"  # the default setting, the quick leaderboard's
+    assert sorted(path.name for path in agents.iterdir()) == ["constant"]
+    assert sorted(path.name for path in (agents / "constant" / "Launch").glob("*.json")) == \
+        ["seed0.json", "seed1.json", "seed2.json"]
 
-    cli(site, "leaderboard", "--agents", "constant", "--tasks", "Launch", "--setting", "ideal",
-        "--out", str(tmp_path / "run"), *common)
+    cli(site, "leaderboard", "--agents", "constant", "--tasks", "Launch", "--out", str(tmp_path / "run"), *common)
     assert "| constant |" in (tmp_path / "run" / "leaderboard.md").read_text()
-    cli(site, "leaderboard", "--collect", "--tasks", "Launch", "--contexts", "1", "--setting", "ideal",
-        "--results", str(tmp_path), "--out", str(tmp_path / "collected"))
+    # An unregistered class (here: the same one under another module name) is shown because it has results.
+    (site / "phyplan_constant_copy.py").write_text(AGENT_MODULE)
+    cli(site, "evaluate", "--agents", "phyplan_constant_copy:ConstantAgent", "--tasks", "Launch", *common)
+    collected = cli(site, "leaderboard", "--collect", "--tasks", "Launch", "--contexts", "1", "--results",
+                    str(tmp_path), "--out", str(tmp_path / "collected"))
+    assert "the realistic setting: 2 agent(s)" in collected.stdout and "the ideal setting: none" in collected.stdout
     table = (tmp_path / "collected" / "leaderboard.md").read_text()
-    # the registered one by name, the unregistered one because it has results in the folder
-    assert "| constant |" in table and "| phyplan_constant.ConstantAgent |" in table
+    assert "| constant |" in table and "| phyplan_constant_copy.ConstantAgent |" in table
