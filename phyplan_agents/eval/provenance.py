@@ -81,5 +81,5 @@ def mujoco_warning(recorded: Collection[str], where: str) -> str | None:
     source = f"the results in {where} were recorded with {versions}" if recorded else \
         f"this package pins {MUJOCO_VERSION}, with which its committed results were recorded"
     # Other releases keep the calibrated physics within tolerance but not bit for bit.
-    return (f"warning: MuJoCo {installed} is installed; {source}, so reruns may differ in the last digits "
-            "(docs/tasks.md, 'MuJoCo versions')")
+    return (f"warning: MuJoCo {installed} is installed; {source}, so rerun trials may land millimetres to "
+            "centimetres apart and table cells move within their errors (docs/tasks.md, 'MuJoCo versions')")

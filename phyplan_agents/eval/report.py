@@ -112,8 +112,8 @@ def render_markdown(rows: Sequence[AgentRow], tasks: Sequence[str], split: str, 
                                    f"{len(software)} software versions: " + "; ".join(software)) + ".", ""]
                if software else []),
              *([f"Recorded with MuJoCo {' and '.join(other_mujoco)}, not the {MUJOCO_VERSION} this package pins "
-                "and its committed results were recorded with: figures may differ from those in the last digits "
-                "(`docs/tasks.md`, \"MuJoCo versions\").", ""] if other_mujoco else []),
+                "and its committed results were recorded with: trials differ by millimetres to centimetres, "
+                "so cells may differ within their errors (`docs/tasks.md`, \"MuJoCo versions\").", ""] if other_mujoco else []),
              f"## Regret after {budget} trials (mean ± SE over contexts; lower is better)", "",
              "Regret = 1 - best reward so far. In brackets: the paper's Table 1 figure for the same agent "
              "and task (Isaac Gym scenes; the paper's own contexts). \"tools\": *chooses* = the agent picks "

@@ -44,14 +44,15 @@ def test_the_header_warns_when_the_installed_mujoco_is_not_the_results_one(tmp_p
                              "ideal", "--results", str(tmp_path)])
     assert code == 0
     assert (f"warning: MuJoCo 4.2.0 is installed; the results in {tmp_path} were recorded with {MUJOCO_VERSION}, so "
-            "reruns may differ in the last digits (docs/tasks.md, 'MuJoCo versions')") in capsys.readouterr().err
+            "rerun trials may land millimetres to centimetres apart and table cells move within their errors "
+            "(docs/tasks.md, 'MuJoCo versions')") in capsys.readouterr().err
 
 
 def test_a_fresh_run_is_compared_with_the_pinned_mujoco(tmp_path, mujoco_installed, monkeypatch, capsys):
     monkeypatch.setattr(leaderboard, "run_units", lambda args, units, executor: None)  # nothing needs to run
     leaderboard.main(["--agents", "random", "--tasks", "Launch", "--contexts", "1", "--results", str(tmp_path)])
     assert (f"warning: MuJoCo 4.2.0 is installed; this package pins {MUJOCO_VERSION}, with which its committed "
-            "results were recorded, so reruns may differ") in capsys.readouterr().err
+            "results were recorded, so rerun trials may land") in capsys.readouterr().err
     monkeypatch.setattr(provenance, "_installed_version", lambda distribution: MUJOCO_VERSION)
     assert provenance.mujoco_warning(set(), "results") is None
     assert provenance.mujoco_warning({MUJOCO_VERSION}, "results") is None
