@@ -1,7 +1,8 @@
 """phyplan_envs: the five PhyPlan physical-reasoning tasks as MuJoCo Gymnasium environments.
 
-``import phyplan_envs`` registers ``phyplan/<Task>-v0`` for Launch, Slide, Bounce, Bridge and
-Ricochet; ``gymnasium.make("phyplan/Launch-v0")`` then builds one.
+``import phyplan_envs`` registers ``phyplan/<Task>-v<version>`` for Launch, Slide, Bounce and Bridge
+(``-v0``) and Ricochet (``-v1``), as ``ENV_ID_OF`` lists them; ``gymnasium.make("phyplan/Launch-v0")``
+then builds one.
 """
 from __future__ import annotations
 

@@ -5,11 +5,12 @@ parameters, the controls (names, units, bounds), the goal's shape and distributi
 nominal model. It holds nothing an agent could not know: the contact model (how pair parameters are
 formed and calibrated), the true parameters of a trial and the MuJoCo model are not in it.
 
-Everything an agent or the env derives from it lives here, once:
+Everything an agent or the env derives from it is reached from here, once:
 
-* :class:`ControlLayout` (``description.layout``): which entry of the controls vector is which (a
-  block per slot, then the extras), the controls a construction uses, and the linear maps between
-  physical units and the unit cube or [-1, 1];
+* :class:`ControlLayout` (``description.layout``; defined in :mod:`phyplan_envs.control_layout`,
+  the module that owns the layout): which entry of the controls vector is which (a block per slot,
+  then the extras), the controls a construction uses, and the linear maps between physical units
+  and the unit cube or [-1, 1];
 * :class:`ConstructionSpace` (``description.constructions``): the ``tools`` entry of an action, its
   option counts, the rule that one tool cannot be in two slots, enumeration and sampling;
 * :func:`parse_action`: a user's action checked against the description;
@@ -30,8 +31,8 @@ import numpy as np
 from phyplan_envs import catalog, tools
 from phyplan_envs.builder import Fixture
 from phyplan_envs.catalog import Material, ToolKind, ToolVariant, options_of_kind
-from phyplan_envs.task import (CONTROLS_PER_SLOT, TOOL_CONTROL_READERS, Control, Goal, MaterialChoice, MovingObject,
-                               Slot, Task)
+from phyplan_envs.control_layout import Control, ControlLayout
+from phyplan_envs.task import Goal, MaterialChoice, MovingObject, Slot, Task
 
 # The types a TaskDescription is made of are part of the agents' API: import them from here.
 __all__ = ["ConstructionSpace", "Control", "ControlLayout", "Fixture", "Goal", "Material", "MaterialChoice",
@@ -93,149 +94,6 @@ def reward(outcome, goal, start, epsilon: float = 0.0):
     """
     miss = (((outcome - goal) ** 2).sum(-1) + epsilon) ** 0.5
     return 1.0 - miss / ((start - goal) ** 2).sum(-1) ** 0.5
-
-
-@dataclasses.dataclass(frozen=True)
-class ControlLayout:
-    """The layout of a task's ``controls`` vector and its normalisations.
-
-    The vector is one block of ``CONTROLS_PER_SLOT`` tool controls per slot (wedge yaw, pendulum
-    plane, pendulum release, bridge yaw: only the chosen tool's are read), then the task's extra
-    controls (placements, Bounce's drop height), which every construction uses.
-
-    The maps to the unit cube ``[0, 1]`` and to ``[-1, 1]`` are linear in each control's bounds.
-    They broadcast over leading axes; ``indices`` picks the controls the last axis holds (default:
-    all of them, in order), e.g. ``layout.from_unit(u, layout.used_by(construction))``.
-
-    :param controls: every entry of the vector, in order.
-    :param n_slots: the task's slots (one block each, first).
-    :param tool_kinds: the kind of each tool catalog option.
-    """
-
-    controls: tuple[Control, ...]
-    n_slots: int
-    tool_kinds: tuple[catalog.ToolKind, ...]
-
-    def __post_init__(self):
-        if len(self.controls) < CONTROLS_PER_SLOT * self.n_slots:
-            raise ValueError(f"{self.n_slots} slots need {CONTROLS_PER_SLOT * self.n_slots} tool controls, "
-                             f"got {len(self.controls)} controls")
-
-    # --- the vector's entries --------------------------------------------------------------------
-    @functools.cached_property
-    def names(self) -> tuple[str, ...]:
-        return tuple(c.name for c in self.controls)
-
-    @functools.cached_property
-    def low(self) -> np.ndarray:
-        """Lower bounds (float64, read-only)."""
-        return _read_only([c.low for c in self.controls])
-
-    @functools.cached_property
-    def high(self) -> np.ndarray:
-        """Upper bounds (float64, read-only)."""
-        return _read_only([c.high for c in self.controls])
-
-    @functools.cached_property
-    def midpoint(self) -> np.ndarray:
-        """Every control at mid-range: the value of the controls a construction ignores."""
-        return _read_only(0.5 * (self.low + self.high))
-
-    def index(self, name: str) -> int:
-        """The position of control ``name`` in the vector."""
-        try:
-            return self.names.index(name)
-        except ValueError:
-            raise ValueError(f"unknown control {name!r}; controls are {list(self.names)}") from None
-
-    def slot_block(self, slot_index: int) -> slice:
-        """The entries of slot ``slot_index``'s tool controls."""
-        if not 0 <= slot_index < self.n_slots:
-            raise ValueError(f"slot index {slot_index!r} is not in 0..{self.n_slots - 1}")
-        return slice(CONTROLS_PER_SLOT * slot_index, CONTROLS_PER_SLOT * (slot_index + 1))
-
-    @property
-    def extras_block(self) -> slice:
-        """The entries of the extra controls (after every slot's block)."""
-        return slice(CONTROLS_PER_SLOT * self.n_slots, len(self.controls))
-
-    @property
-    def extra_indices(self) -> tuple[int, ...]:
-        """The indices of the extra controls, which every construction uses."""
-        return tuple(range(len(self.controls))[self.extras_block])
-
-    def tool_controls(self, controls: np.ndarray, slot_index: int) -> tools.ToolControls:
-        """Slot ``slot_index``'s block of one controls vector, by name."""
-        return tools.ToolControls(*np.asarray(controls, dtype=float)[self.slot_block(slot_index)].tolist())
-
-    def extras(self, controls: np.ndarray) -> dict[str, float]:
-        """The extra controls of one controls vector, by name (what ``Task.slot_anchor`` reads)."""
-        block = self.extras_block
-        return dict(zip(self.names[block], np.asarray(controls, dtype=float)[block].tolist()))
-
-    def reader(self, index: int) -> tuple[int, catalog.ToolKind] | None:
-        """``(slot index, tool kind)`` of the tool that reads control ``index``; None for an extra."""
-        if not 0 <= index < len(self.controls):
-            raise ValueError(f"control index {index!r} is not in 0..{len(self.controls) - 1}")
-        if index >= CONTROLS_PER_SLOT * self.n_slots:
-            return None
-        slot_index, position = divmod(index, CONTROLS_PER_SLOT)
-        return slot_index, TOOL_CONTROL_READERS[position]
-
-    def used_by(self, construction: Sequence[int]) -> tuple[int, ...]:
-        """Indices of the controls a construction uses: its tools' and the extras, in vector order.
-
-        :param construction: tool options per slot (material choice indices after them are ignored).
-        """
-        options = tuple(int(o) for o in construction)
-        if len(options) < self.n_slots:
-            raise ValueError(f"a construction starts with {self.n_slots} tool options, got {construction!r}")
-        for option in options[:self.n_slots]:
-            if not 0 <= option < len(self.tool_kinds):
-                raise ValueError(f"unknown tool option {option!r}: options are 0..{len(self.tool_kinds) - 1}")
-        return tuple(i for i in range(len(self.controls))
-                     if (owner := self.reader(i)) is None or self.tool_kinds[options[owner[0]]] is owner[1])
-
-    def fill(self, values, indices: Sequence[int]) -> np.ndarray:
-        """Full controls vectors (..., n) with ``values`` (..., len(indices)) at ``indices`` and the
-        other controls at mid-range."""
-        values = np.asarray(values, dtype=float)
-        controls = np.broadcast_to(self.midpoint, values.shape[:-1] + self.midpoint.shape).copy()
-        controls[..., list(indices)] = values
-        return controls
-
-    # --- normalisations ----------------------------------------------------------------------------
-    def _bounds(self, indices: Sequence[int] | None) -> tuple[np.ndarray, np.ndarray]:
-        if indices is None:
-            return self.low, self.high
-        indices = list(indices)
-        return self.low[indices], self.high[indices]
-
-    def from_unit(self, unit, indices: Sequence[int] | None = None) -> np.ndarray:
-        """Physical values of unit-cube coordinates (0 is a control's lower bound, 1 its upper)."""
-        low, high = self._bounds(indices)
-        return low + np.asarray(unit, dtype=float) * (high - low)
-
-    def to_unit(self, values, indices: Sequence[int] | None = None) -> np.ndarray:
-        """Unit-cube coordinates of physical values (the inverse of :meth:`from_unit`)."""
-        low, high = self._bounds(indices)
-        return (np.asarray(values, dtype=float) - low) / (high - low)
-
-    def from_signed(self, signed, indices: Sequence[int] | None = None) -> np.ndarray:
-        """Physical values of [-1, 1] coordinates (``RescaleAction(env, -1, 1)``'s map)."""
-        low, high = self._bounds(indices)
-        return low + (np.asarray(signed, dtype=float) + 1.0) / 2.0 * (high - low)
-
-    def to_signed(self, values, indices: Sequence[int] | None = None) -> np.ndarray:
-        """[-1, 1] coordinates of physical values (the inverse of :meth:`from_signed`)."""
-        low, high = self._bounds(indices)
-        return 2.0 * (np.asarray(values, dtype=float) - low) / (high - low) - 1.0
-
-
-def _read_only(values) -> np.ndarray:
-    array = np.array(values, dtype=float)
-    array.setflags(write=False)
-    return array
 
 
 @dataclasses.dataclass(frozen=True)

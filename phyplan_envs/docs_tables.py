@@ -1,26 +1,28 @@
-"""The shared parts of every task's documentation page: tables (tools, observation, arguments, info)
-and the rules every task shares (actions, success, episode end).
+"""The task documentation pages: their tables (tools, actions, observation, arguments, info) and
+the rules every task shares (actions, success, episode end).
 
-A task docstring places ``{tool_table}``, ``{success_rule}``, ``{observation_space_table}``,
-``{episode_end}``, ``{info_table}`` and ``{arguments_table}`` where they belong; :func:`render_page`
-fills them in when the task class is created, as ``action_space_table`` does for the controls. The
-rows are data here rather than prose in five docstrings, and ``tests/envs/test_docs.py`` checks them
-against the catalog, the env's spaces, its constructor and the info it returns, so a page cannot
-drift from the code.
+A task docstring places ``{tool_table}``, ``{action_space_table}``, ``{success_rule}``,
+``{observation_space_table}``, ``{episode_end}``, ``{info_table}`` and ``{arguments_table}`` where
+they belong; :func:`render_page` fills them in from the task's :class:`TaskDescription`, and
+``phyplan_envs.tasks`` calls :func:`render_pages` once, after its task classes exist. The rows are
+data here rather than prose in five docstrings, and ``tests/envs/test_docs.py`` checks them against
+the catalog, the env's spaces, its constructor and the info it returns, so a page cannot drift from
+the code.
 
-The env is not imported here (it imports the tasks, whose classes are rendered while it loads):
-the tests are what tie these rows to it.
+A page is rendered from the description (plain data), so neither the ``Task`` class nor the env is
+imported here (the env imports the tasks, whose pages are rendered while they load): the tests are
+what tie these rows to the env.
 """
 from __future__ import annotations
 
 import dataclasses
-from typing import TYPE_CHECKING
+import math
+from collections.abc import Iterable
 
 from phyplan_envs.catalog import TOOL_CATALOG, ToolKind
+from phyplan_envs.description import TaskDescription, describe
 
-if TYPE_CHECKING:
-    from phyplan_envs.task import Task
-
+ACTION_MARKER = "{action_space_table}"
 TOOL_MARKER = "{tool_table}"
 SUCCESS_MARKER = "{success_rule}"
 OBSERVATION_MARKER = "{observation_space_table}"
@@ -131,10 +133,10 @@ STEP_INFO_KEYS: tuple[InfoKey, ...] = (
 )
 
 MAKE_AND_SEED = """\
-``gym.make("phyplan_envs:phyplan/{name}-v{version}", **kwargs)`` needs no import: Gymnasium imports
+``gym.make("phyplan_envs:{env_id}", **kwargs)`` needs no import: Gymnasium imports
 ``phyplan_envs``, which registers the ids, first. That form works wherever the id goes straight
 to ``gym.make`` (``gym.make_vec`` too); RL Baselines3 Zoo refuses it: give the Zoo
-``--gym-packages phyplan_envs`` and the id ``phyplan/{name}-v{version}``. ``env.spec.max_episode_steps``
+``--gym-packages phyplan_envs`` and the id ``{env_id}``. ``env.spec.max_episode_steps``
 is ``max_trials`` and no ``TimeLimit`` is added (see Truncation), so ``gym.make(id, max_trials=10)``
 plays 10 trials and ``TimeAwareObservation`` reads the right episode length.
 ``reset(seed=s)`` seeds the goal sampler and, in the realistic setting, the context's noise and
@@ -193,9 +195,35 @@ def tool_table() -> list[str]:
         ("Option", "Kind", "Name", "Restitution", "Bob mass (kg)", "Friction"), rows)
 
 
-def success_rule(task: "Task") -> list[str]:
+def _format_bound(value: float) -> str:
+    """A bound as a multiple of pi where it is one (pi/12, 3pi/2), else as a number."""
+    for numerator, denominator in ((0, 1), (1, 12), (1, 2), (1, 1), (3, 2)):
+        for sign in (1, -1):
+            if math.isclose(value, sign * numerator * math.pi / denominator, abs_tol=1e-12):
+                if numerator == 0:
+                    return "0"
+                text = ("" if numerator == 1 else str(numerator)) + "pi" + ("" if denominator == 1 else f"/{denominator}")
+                return ("-" if sign < 0 else "") + text
+    return f"{value:g}"
+
+
+def action_space_table(description: TaskDescription) -> list[str]:
+    """The Action Space section's lines: the spaces, a row per control, then the rules."""
+    layout, constructions = description.layout, description.constructions
+    rows = [f"``Dict(tools=MultiDiscrete({list(constructions.option_counts)}), "
+            f"controls=Box({len(layout.controls)}))``, physical units:", "",
+            "| Num | Control | Unit | Min | Max | Used by |", "|---|---|---|---|---|---|"]
+    for index, control in enumerate(layout.controls):
+        reader = layout.reader(index)
+        used_by = "every construction" if reader is None else f"{reader[1].value} in {description.slots[reader[0]].name}"
+        rows.append(f"| {index} | {control.name} | {control.unit} | {_format_bound(control.low)} | "
+                    f"{_format_bound(control.high)} | {used_by} |")
+    return rows + [""] + ACTION_RULES.splitlines()
+
+
+def success_rule(description: TaskDescription) -> list[str]:
     """The Goal section's success rule, from the task's goal square."""
-    half = task.goal.half_size
+    half = description.goal.half_size
     return ["Success (``info['success']``): the outcome p, the object's (x, y) when the trial ends (see",
             f"Episode End), lies in the {2 * half:g} m x {2 * half:g} m goal square around the goal g:",
             f"|p_x - g_x| <= {half:g} m and |p_y - g_y| <= {half:g} m."]
@@ -208,11 +236,11 @@ def observation_space_table() -> list[str]:
         ("Key", "Shape", "Unit", "Min", "Max", "Description"), rows)
 
 
-def arguments_table(task: "Task") -> list[str]:
-    """The Arguments section's lines for ``task``: the table, then making, seeding and pixels."""
-    rows = [(f"``{a.name}``", a.type, a.default or f'"{task.name}"', a.description) for a in ARGUMENTS]
+def arguments_table(description: TaskDescription) -> list[str]:
+    """The Arguments section's lines for a task: the table, then making, seeding and pixels."""
+    rows = [(f"``{a.name}``", a.type, a.default or f'"{description.name}"', a.description) for a in ARGUMENTS]
     return (_table(("Parameter", "Type", "Default", "Description"), rows) + [""]
-            + MAKE_AND_SEED.format(name=task.name, version=task.version).splitlines())
+            + MAKE_AND_SEED.format(env_id=description.env_id).splitlines())
 
 
 def info_table() -> list[str]:
@@ -232,13 +260,24 @@ def _fill(doc: str, marker: str, lines: list[str]) -> str:
     return head + lines[0] + "".join("\n" + (indent + line if line else "") for line in lines[1:]) + tail
 
 
-def render_page(doc: str | None, task: "Task") -> str | None:
-    """``doc`` with its table markers filled in for ``task``."""
+def render_page(doc: str | None, description: TaskDescription) -> str | None:
+    """``doc`` with its table markers filled in from the task's ``description``."""
     if doc is None:
         return None
-    for marker, lines in ((TOOL_MARKER, tool_table()), (SUCCESS_MARKER, success_rule(task)),
+    for marker, lines in ((ACTION_MARKER, action_space_table(description)), (TOOL_MARKER, tool_table()),
+                          (SUCCESS_MARKER, success_rule(description)),
                           (OBSERVATION_MARKER, observation_space_table()),
                           (EPISODE_END_MARKER, EPISODE_END.splitlines()), (INFO_MARKER, info_table()),
-                          (ARGUMENTS_MARKER, arguments_table(task))):
+                          (ARGUMENTS_MARKER, arguments_table(description))):
         doc = _fill(doc, marker, lines)
     return doc
+
+
+def render_pages(task_classes: Iterable[type]) -> None:
+    """Fill in the markers of each task class's docstring, its documentation page (``help(cls)``).
+
+    Called once by ``phyplan_envs.tasks`` after the classes exist; a page without markers is left
+    as it is, so a second call changes nothing.
+    """
+    for task_class in task_classes:
+        task_class.__doc__ = render_page(task_class.__doc__, describe(task_class(), fixtures=()))

@@ -21,6 +21,7 @@ from phyplan_envs.physics import Trajectory, TrialResult, TrialSimulator
 from phyplan_envs.realism import Actuation, ContextSeeds, RealismConfig, ScenePhysics, draw_physics, nominal_physics, resolve_setting
 from phyplan_envs.rendering import make_renderer
 from phyplan_envs.scene import build_scene
+from phyplan_envs.seeding import env_context_root
 from phyplan_envs.task import Task
 from phyplan_envs.tasks import TASKS
 
@@ -318,7 +319,7 @@ class PhyPlanEnv(gym.Env):
         setting's.
         """
         if seed is not None or self._context_root is None:
-            self._context_root = ContextSeeds.root(seed, self.task.name)
+            self._context_root = env_context_root(seed, self.task.name)
         self._context = ContextSeeds(self._context_root.spawn(1)[0])
         self._apply_context()
 

@@ -17,7 +17,8 @@ import numpy as np
 
 from phyplan_envs import catalog, contacts
 from phyplan_envs.catalog import ToolKind
-from phyplan_envs.description import ControlLayout, TrialStatus
+from phyplan_envs.control_layout import ControlLayout
+from phyplan_envs.description import TrialStatus
 from phyplan_envs.realism import ScenePhysics
 from phyplan_envs.scene import CompiledScene
 from phyplan_envs.tools import BOB_HALF_SIZE, place_as_striker, place_on_surface, yaw_quaternion

@@ -6,15 +6,15 @@ defaults below) and how far the true materials are from the catalog (``physics_v
 scale too). :func:`resolve_setting` turns the env's ``setting`` switch and its per-part overrides
 into one. ``docs/realistic.md`` justifies the default magnitudes.
 
-Randomness is per *context*, never per agent behaviour: :class:`ContextSeeds` splits one seed into
-independent streams (the physics draw, the systematic actuation offsets, the camera and one
-stream per trial index), so trial k's execution error is the same whatever was tried before it.
+Randomness is per *context*, never per agent behaviour: :class:`ContextSeeds` splits one context's
+seed (a child of ``seeding.env_context_root``) into independent streams (the physics draw, the
+systematic actuation offsets, the camera and one stream per trial index), so trial k's execution
+error is the same whatever was tried before it.
 """
 from __future__ import annotations
 
 import dataclasses
 import math
-import zlib
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -23,7 +23,7 @@ from phyplan_envs import catalog, contacts
 from phyplan_envs.catalog import Material, ToolKind
 
 if TYPE_CHECKING:  # the scene module compiles MuJoCo models; only its type is needed here
-    from phyplan_envs.description import ControlLayout
+    from phyplan_envs.control_layout import ControlLayout
     from phyplan_envs.scene import CompiledScene
 
 PERCEPTIONS = ("exact", "camera")
@@ -97,12 +97,6 @@ class ContextSeeds:
     """One context's seed, split into independent streams that do not depend on each other's use."""
 
     seed: np.random.SeedSequence
-
-    @staticmethod
-    def root(seed: int | None, task_name: str) -> np.random.SeedSequence:
-        """The sequence whose children seed a task's contexts: ``seed`` and the task's name, so that
-        two tasks reset with one seed still draw independently (``None``: fresh OS entropy)."""
-        return np.random.SeedSequence(seed, spawn_key=(zlib.crc32(task_name.encode()),))
 
     def _stream(self, index: int) -> np.random.Generator:
         child = np.random.SeedSequence(self.seed.entropy, spawn_key=(*self.seed.spawn_key, index),
@@ -204,17 +198,39 @@ YAW_ERROR = ErrorSpread(math.radians(0.75), math.radians(1.5))  # wedge/bridge y
 RELEASE_ERROR = ErrorSpread(math.radians(0.75), math.radians(1.0))  # pendulum release angle
 POSITION_ERROR = ErrorSpread(0.003, 0.002)  # m: placement x and y each, slot-2 radius, drop height
 
-_CONTROL_ERRORS = {"wedge_yaw": YAW_ERROR, "bridge_yaw": YAW_ERROR, "pendulum_plane": YAW_ERROR,
-                   "pendulum_release": RELEASE_ERROR, "drop_height": POSITION_ERROR,
-                   "radius": POSITION_ERROR, "angle": POSITION_ERROR}
+#: The execution error of each tool control a slot carries, by its name in the slot's block
+#: (``control_layout.TOOL_CONTROLS``).
+TOOL_CONTROL_ERRORS: dict[str, ErrorSpread] = {"wedge_yaw": YAW_ERROR, "pendulum_plane": YAW_ERROR,
+                                               "pendulum_release": RELEASE_ERROR, "bridge_yaw": YAW_ERROR}
 
 
-def _control_error(name: str) -> tuple[str, ErrorSpread]:
-    """The kind and spread of a control by the end of its name (``slot1_wedge_yaw`` -> wedge_yaw)."""
-    for kind, spread in _CONTROL_ERRORS.items():
-        if name.endswith(kind):
-            return kind, spread
-    raise ValueError(f"control {name!r} has no actuation error model; add its kind to realism._CONTROL_ERRORS")
+def control_error(layout: ControlLayout, index: int) -> ErrorSpread:
+    """The execution error of control ``index``: its tool control's, or a position's for an extra.
+
+    The extra controls are positions: a drop height or a slot's placement in m, or a slot's polar
+    angle in rad, whose position error :class:`Actuation` turns into radians at the slot's distance.
+    """
+    owner = layout.tool_control(index)
+    if owner is not None:
+        name = owner[1].name
+        if name not in TOOL_CONTROL_ERRORS:
+            raise ValueError(f"tool control {name!r} has no actuation error model; add it to "
+                             "realism.TOOL_CONTROL_ERRORS")
+        return TOOL_CONTROL_ERRORS[name]
+    control = layout.controls[index]
+    if control.unit not in ("m", "rad"):
+        raise ValueError(f"extra control {control.name!r} in {control.unit!r} has no actuation error model: "
+                         "extra controls are positions in m or placement angles in rad")
+    return POSITION_ERROR
+
+
+def _placed_slot(placed_by: list[set[str]], control: str) -> int:
+    """The slot whose place the extra control ``control`` sets (``placed_by``: each slot's, from
+    ``Task.placement_at``)."""
+    for slot_index, controls in enumerate(placed_by):
+        if control in controls:
+            return slot_index
+    raise ValueError(f"extra control {control!r} is an angle but places no slot; it has no actuation error model")
 
 
 class Actuation:
@@ -231,16 +247,16 @@ class Actuation:
     def __init__(self, scene: CompiledScene, layout: ControlLayout, seeds: ContextSeeds, scale: float):
         task = scene.task
         self._task, self._layout, self._scale, self._seeds = task, layout, scale, seeds
-        kinds, spreads = zip(*(_control_error(name) for name in layout.names))
+        spreads = [control_error(layout, index) for index in range(len(layout.controls))]
         self._systematic = np.array([s.systematic for s in spreads])
         self._per_trial = np.array([s.per_trial for s in spreads])
         self._low, self._high = layout.low, layout.high
         self._wraps = np.isclose(self._high - self._low, 2 * math.pi)
-        slot_names = [slot.name for slot in task.slots]
-        # Slot-angle controls ("slot2_angle") and the slot whose distance scales their error.
-        self._angle_slots = {index: slot_names.index(name.split("_")[0])
-                             for index, (name, kind) in enumerate(zip(layout.names, kinds)) if kind == "angle"}
-        self._fixed_place = np.array([not task.placement_at(i, np.ones(2)) for i in range(len(task.slots))])
+        placed_by = [set(task.placement_at(i, np.ones(2))) for i in range(len(task.slots))]
+        # Slot-angle controls (extras in rad) and the slot they place, whose distance scales their error.
+        self._angle_slots = {index: _placed_slot(placed_by, layout.names[index]) for index in layout.extra_indices
+                             if layout.controls[index].unit == "rad"}
+        self._fixed_place = np.array([not controls for controls in placed_by])
         rng = seeds.offsets()
         self.control_offsets = rng.standard_normal(len(layout.names))
         self.placement_offsets = rng.standard_normal((len(task.slots), 2))

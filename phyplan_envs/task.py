@@ -2,7 +2,9 @@
 
 A task subclasses :class:`Task`, fills in its class attributes and implements three small methods
 (``build_fixtures``, ``sample_goal``, ``slot_anchor``). The generic :class:`~phyplan_envs.env.PhyPlanEnv`
-does everything else, so adding a sixth task is one new module in ``phyplan_envs/tasks``.
+does everything else, so adding a sixth task is one new module in ``phyplan_envs/tasks`` plus its
+class in ``TASKS`` (``phyplan_envs/tasks/__init__.py``), which registers its env id and renders its
+documentation page.
 """
 from __future__ import annotations
 
@@ -12,36 +14,9 @@ from typing import ClassVar, Literal
 
 import numpy as np
 
-from phyplan_envs import docs_tables
 from phyplan_envs.builder import SceneBuilder
-from phyplan_envs.catalog import Material, ToolKind
-
-
-@dataclasses.dataclass(frozen=True)
-class Control:
-    """One entry of the continuous ``controls`` vector, in physical units."""
-
-    name: str
-    unit: str
-    low: float
-    high: float
-    description: str
-
-
-#: The four controls every slot carries, in this order (docs/tasks.md section 3.3).
-TOOL_CONTROLS: tuple[Control, ...] = (
-    Control("wedge_yaw", "rad", -math.pi, math.pi,
-            "wedge yaw omega: a ball falling vertically onto it leaves along (sin omega, -cos omega)"),
-    Control("pendulum_plane", "rad", -math.pi / 2, 0.0,
-            "swing plane psi: the bob strikes along u = (sin psi, -cos psi)"),
-    Control("pendulum_release", "rad", math.pi / 12, math.pi / 2,
-            "release angle theta of the pendulum from vertical, released from rest"),
-    Control("bridge_yaw", "rad", -math.pi, math.pi,
-            "bridge yaw: its deck runs along (cos yaw, sin yaw); yaw and yaw + pi are the same placement"),
-)
-#: The kind of tool that reads each of them (a slot's other controls are ignored).
-TOOL_CONTROL_READERS: tuple[ToolKind, ...] = (ToolKind.WEDGE, ToolKind.PENDULUM, ToolKind.PENDULUM, ToolKind.BRIDGE)
-CONTROLS_PER_SLOT = len(TOOL_CONTROLS)
+from phyplan_envs.catalog import Material
+from phyplan_envs.control_layout import Control, compose_controls
 
 
 @dataclasses.dataclass(frozen=True)
@@ -55,9 +30,6 @@ class Slot:
     name: str
     kind: Literal["striker", "surface"]
     description: str
-
-    def controls(self) -> tuple[Control, ...]:
-        return tuple(dataclasses.replace(c, name=f"{self.name}_{c.name}") for c in TOOL_CONTROLS)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -119,38 +91,6 @@ class CameraPlacement:
     height: int = 480
 
 
-ACTION_TABLE_MARKER = "{action_space_table}"
-
-
-def _format_bound(value: float) -> str:
-    """A bound as a multiple of pi where it is one (pi/12, 3pi/2), else as a number."""
-    for numerator, denominator in ((0, 1), (1, 12), (1, 2), (1, 1), (3, 2)):
-        for sign in (1, -1):
-            if math.isclose(value, sign * numerator * math.pi / denominator, abs_tol=1e-12):
-                if numerator == 0:
-                    return "0"
-                text = ("" if numerator == 1 else str(numerator)) + "pi" + ("" if denominator == 1 else f"/{denominator}")
-                return ("-" if sign < 0 else "") + text
-    return f"{value:g}"
-
-
-def action_space_table(task: "Task") -> str:
-    """The Action Space section of a task's documentation page, rendered from its description."""
-    # The description is built from the task, so it is imported here, not at the top.
-    from phyplan_envs.description import describe
-    description = describe(task, fixtures=())
-    layout, constructions = description.layout, description.constructions
-    rows = [f"``Dict(tools=MultiDiscrete({list(constructions.option_counts)}), "
-            f"controls=Box({len(layout.controls)}))``, physical units:", "",
-            "| Num | Control | Unit | Min | Max | Used by |", "|---|---|---|---|---|---|"]
-    for index, control in enumerate(layout.controls):
-        reader = layout.reader(index)
-        used_by = "every construction" if reader is None else f"{reader[1].value} in {task.slots[reader[0]].name}"
-        rows.append(f"| {index} | {control.name} | {control.unit} | {_format_bound(control.low)} | "
-                    f"{_format_bound(control.high)} | {used_by} |")
-    return "\n    ".join(rows + [""] + docs_tables.ACTION_RULES.splitlines())
-
-
 class TaskType(type):
     """The type of task classes: ``dir(TaskClass)`` leaves out the task data (``Task``'s annotated attributes).
 
@@ -168,16 +108,11 @@ class TaskType(type):
 class Task(metaclass=TaskType):
     """Base class of the five tasks; see each subclass's docstring for its documentation page.
 
-    A subclass docstring that contains ``{action_space_table}`` gets the table of its controls
-    (names, units, bounds) rendered there, so the documentation cannot drift from the spaces.
+    A subclass docstring is a page with markers (``{action_space_table}``, ``{tool_table}``, ...)
+    where the tables go; ``phyplan_envs.tasks`` fills them in from the task's description
+    (``docs_tables.render_pages``) once the classes exist, so the documentation cannot drift from
+    the spaces.
     """
-
-    def __init_subclass__(cls, **kwargs):
-        """Fill the table markers of the new task's docstring (``docs_tables.render_page``)."""
-        super().__init_subclass__(**kwargs)
-        if cls.__doc__ and ACTION_TABLE_MARKER in cls.__doc__:
-            cls.__doc__ = cls.__doc__.replace(ACTION_TABLE_MARKER, action_space_table(cls()))
-        cls.__doc__ = docs_tables.render_page(cls.__doc__, cls())
 
     name: ClassVar[str]
     version: ClassVar[int] = 0
@@ -203,7 +138,7 @@ class Task(metaclass=TaskType):
     @property
     def controls(self) -> tuple[Control, ...]:
         """Every entry of the controls vector: four per slot, then the task's extra controls."""
-        return tuple(c for slot in self.slots for c in slot.controls()) + self.extra_controls
+        return compose_controls((slot.name for slot in self.slots), self.extra_controls)
 
     def build_fixtures(self, scene: SceneBuilder) -> None:
         """Add the task's fixed bodies (pillar, tables, platform) to the scene."""

@@ -19,6 +19,7 @@ import numpy as np
 from dm_control import mjcf
 
 from phyplan_envs.catalog import ToolKind, ToolVariant
+from phyplan_envs.control_layout import ToolControls
 
 PENDULUM_PIVOT_HEIGHT = 0.33
 PENDULUM_LENGTH = 0.30  # pivot to bob centre
@@ -124,16 +125,6 @@ def build_tool(variant: ToolVariant, name: str) -> ToolEntity:
     if variant.kind is ToolKind.EMPTY:
         raise ValueError("the empty tool option has no entity")
     return _BUILDERS[variant.kind](variant, name)
-
-
-@dataclasses.dataclass(frozen=True)
-class ToolControls:
-    """The four per-slot tool controls (only those of the chosen tool are used)."""
-
-    wedge_yaw: float
-    pendulum_plane: float
-    pendulum_release: float
-    bridge_yaw: float
 
 
 @dataclasses.dataclass(frozen=True)

@@ -4,7 +4,8 @@ from __future__ import annotations
 import numpy as np
 
 from phyplan_envs import catalog
-from phyplan_envs.task import CameraPlacement, Control, Goal, MovingObject, Slot, Task
+from phyplan_envs.control_layout import Control
+from phyplan_envs.task import CameraPlacement, Goal, MovingObject, Slot, Task
 
 DROP_HEIGHT = Control("drop_height", "m", 0.4, 3.4, "height of the ball centre above the floor when dropped")
 GOAL_HALF_RANGE = 0.45

@@ -7,7 +7,8 @@ import numpy as np
 
 from phyplan_envs import catalog
 from phyplan_envs.builder import annulus_sector_pieces
-from phyplan_envs.task import CameraPlacement, Control, Goal, MovingObject, Slot, Task, polar_goal
+from phyplan_envs.control_layout import Control
+from phyplan_envs.task import CameraPlacement, Goal, MovingObject, Slot, Task, polar_goal
 
 LAUNCH_TABLE_RADIUS = 0.25
 # The bridge deck top is 0.31 (tool geometry). With 0.01 steps, the launch table above it and the

@@ -6,7 +6,8 @@ import math
 import numpy as np
 
 from phyplan_envs import catalog
-from phyplan_envs.task import CameraPlacement, Control, Goal, MovingObject, Slot, Task, polar_goal
+from phyplan_envs.control_layout import Control
+from phyplan_envs.task import CameraPlacement, Goal, MovingObject, Slot, Task, polar_goal
 from phyplan_envs.tasks.launch import BALL_ON_PILLAR, STRIKER_SLOT, add_pillar
 
 # Goal polar angles a (g = (-d sin a, -d cos a)): the whole x > 0 half-plane except the strip within

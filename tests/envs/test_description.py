@@ -1,4 +1,5 @@
 """The agents' API in phyplan_envs.description: layout, constructions, parse_action, reward, TrialStatus."""
+import dataclasses
 import json
 
 import gymnasium as gym
@@ -8,6 +9,7 @@ import torch
 
 import phyplan_envs
 from phyplan_envs.catalog import ToolKind, options_of_kind
+from phyplan_envs.control_layout import TOOL_CONTROLS, ToolControls, compose_controls
 from phyplan_envs.description import (ConstructionSpace, ControlLayout, ParsedAction, TaskDescription, TrialStatus,
                                       parse_action, reward)
 from tests.support.actions import reference_action
@@ -76,6 +78,26 @@ def test_unit_cube_and_signed_maps_round_trip(descriptions, name):
     assert full.shape == (3, len(layout.controls))
     np.testing.assert_array_equal(full[:, list(used)], physical)
     np.testing.assert_array_equal(full[:, unused], np.broadcast_to(layout.midpoint[unused], (3, len(unused))))
+
+
+def test_every_slot_block_is_the_layout_modules_tool_controls(descriptions):
+    for description in descriptions.values():
+        layout = description.layout
+        for slot_index, slot in enumerate(description.slots):
+            block = layout.controls[layout.slot_block(slot_index)]
+            assert [c.name for c in block] == [f"{slot.name}_{tool.name}" for tool in TOOL_CONTROLS]
+            assert [dataclasses.replace(c, name=tool.name) for c, tool in zip(block, TOOL_CONTROLS)] == \
+                [tool.control for tool in TOOL_CONTROLS]
+    bridge = descriptions["Bridge"].layout
+    assert bridge.tool_control(6) == (1, TOOL_CONTROLS[2]) and bridge.tool_control(8) is None
+
+
+def test_tool_controls_are_built_by_name():
+    # The layout builds ToolControls by keyword, so its fields need only the names, in any order.
+    assert {field.name for field in dataclasses.fields(ToolControls)} == {tool.name for tool in TOOL_CONTROLS}
+    layout = ControlLayout(compose_controls(["slot1"], ()), 1, (ToolKind.EMPTY,))
+    assert layout.tool_controls(np.array([10.0, 20.0, 30.0, 40.0]), 0) == ToolControls(
+        bridge_yaw=40.0, pendulum_release=30.0, pendulum_plane=20.0, wedge_yaw=10.0)
 
 
 def test_layout_bounds_are_read_only(descriptions):

@@ -13,11 +13,14 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 from phyplan_envs import catalog, contacts, realism
+from phyplan_envs.catalog import ToolKind
+from phyplan_envs.control_layout import TOOL_CONTROLS, Control, ControlLayout, compose_controls
 from phyplan_envs.description import describe
 from phyplan_envs.env import PhyPlanEnv
 from phyplan_envs.physics import TrialSimulator
 from phyplan_envs.realism import Actuation, ContextSeeds, RealismConfig, draw_physics, nominal_physics, resolve_setting
 from phyplan_envs.scene import build_scene
+from phyplan_envs.seeding import env_context_root
 from phyplan_envs.tasks import TASKS
 from phyplan_envs._version import MUJOCO_VERSION
 from tests.support.actions import reference_action
@@ -230,7 +233,7 @@ def test_physics_draws_lie_in_the_documented_ranges():
     nominal = nominal_physics(scene)
     ratios, shifts, masses = [], [], []
     for seed in range(200):
-        drawn = draw_physics(scene, ContextSeeds(ContextSeeds.root(seed, "Ricochet")).physics(), 1.0)
+        drawn = draw_physics(scene, ContextSeeds(env_context_root(seed, "Ricochet")).physics(), 1.0)
         for name, material in drawn.surfaces.items():
             base = nominal.surfaces[name]
             if base.friction > 0:
@@ -249,8 +252,8 @@ def test_physics_draws_lie_in_the_documented_ranges():
         assert np.all(np.abs(values - centre) <= half_width + 1e-12)
         assert np.ptp(values) > 1.8 * half_width  # uniform over the whole range, not a narrow part
         assert np.std(values) == pytest.approx(half_width / math.sqrt(3), rel=0.1)
-    halved = draw_physics(scene, ContextSeeds(ContextSeeds.root(0, "Ricochet")).physics(), 0.5)
-    full = draw_physics(scene, ContextSeeds(ContextSeeds.root(0, "Ricochet")).physics(), 1.0)
+    halved = draw_physics(scene, ContextSeeds(env_context_root(0, "Ricochet")).physics(), 0.5)
+    full = draw_physics(scene, ContextSeeds(env_context_root(0, "Ricochet")).physics(), 1.0)
     assert halved.bob_masses[7] - 2.0 == pytest.approx(0.5 * (full.bob_masses[7] - 2.0))
 
 
@@ -262,7 +265,7 @@ def test_actuation_error_has_the_documented_spreads(task):
     contexts, trials = 300, 40
     errors, placements = [], []
     for seed in range(contexts):
-        actuation = Actuation(scene, _layout(scene), ContextSeeds(ContextSeeds.root(seed, task)), 1.0)
+        actuation = Actuation(scene, _layout(scene), ContextSeeds(env_context_root(seed, task)), 1.0)
         runs = [actuation.execute(commanded, k) for k in range(trials)]
         errors.append([executed - commanded for executed, _ in runs])
         placements.append([offsets for _, offsets in runs])
@@ -274,7 +277,7 @@ def test_actuation_error_has_the_documented_spreads(task):
             radius[index] = np.linalg.norm(scene.task.slot_anchor(1, extras)[:2])
     errors = errors * radius
     for index, control in enumerate(controls):
-        kind, spread = realism._control_error(control.name)
+        spread = realism.control_error(_layout(scene), index)
         within = errors[:, :, index].std(axis=1, ddof=1)
         assert np.sqrt(np.mean(within ** 2)) == pytest.approx(spread.per_trial, rel=0.05), control.name
         offsets = errors[:, :, index].mean(axis=1)
@@ -287,15 +290,25 @@ def test_actuation_error_has_the_documented_spreads(task):
     assert np.sqrt(np.mean(xy.std(axis=1, ddof=1) ** 2)) == pytest.approx(realism.POSITION_ERROR.per_trial, rel=0.05)
     assert xy.mean(axis=1).std(ddof=1) == pytest.approx(math.hypot(
         realism.POSITION_ERROR.systematic, realism.POSITION_ERROR.per_trial / math.sqrt(trials)), rel=0.12)
-    doubled = Actuation(scene, _layout(scene), ContextSeeds(ContextSeeds.root(0, task)), 2.0).execute(commanded, 0)[0]
+    doubled = Actuation(scene, _layout(scene), ContextSeeds(env_context_root(0, task)), 2.0).execute(commanded, 0)[0]
     np.testing.assert_allclose(doubled - commanded, 2 * errors[0, 0] / radius, rtol=1e-9, atol=1e-15)
+
+
+def test_execution_errors_come_from_the_layout():
+    assert set(realism.TOOL_CONTROL_ERRORS) == {tool.name for tool in TOOL_CONTROLS}
+    layout = ControlLayout(compose_controls(["slot1"], (Control("spin", "rad/s", 0.0, 1.0, "a spin rate"),)),
+                           1, (ToolKind.EMPTY,))
+    assert [realism.control_error(layout, i) for i in range(4)] == [
+        realism.YAW_ERROR, realism.YAW_ERROR, realism.RELEASE_ERROR, realism.YAW_ERROR]
+    with pytest.raises(ValueError, match="extra control 'spin' in 'rad/s' has no actuation error model"):
+        realism.control_error(layout, 4)
 
 
 def test_executed_controls_stay_in_bounds_and_full_turn_yaws_wrap():
     scene = build_scene(TASKS["Ricochet"]())
     low = np.array([c.low for c in scene.task.controls])
     high = np.array([c.high for c in scene.task.controls])
-    actuation = Actuation(scene, _layout(scene), ContextSeeds(ContextSeeds.root(0, "Ricochet")), 50.0)
+    actuation = Actuation(scene, _layout(scene), ContextSeeds(env_context_root(0, "Ricochet")), 50.0)
     for trial in range(20):
         executed, _ = actuation.execute(high.copy(), trial)
         assert np.all((executed >= low) & (executed <= high))

@@ -313,7 +313,8 @@ def record_strikes(release_angles: tuple[float, ...] = (0.3, 0.6, 0.9, 1.2, 1.5)
             entity = build_tool(variant, "pendulum")
             strike_z = max(centre_z, centre_z - spec.half_height + BOB_HALF_SIZE)  # as the tasks' striker slot
             placement = place_as_striker(variant.kind, np.array([0.0, 0.0, strike_z]), spec.radius,
-                                         ToolControls(0.0, 0.0, 0.0, 0.0))
+                                         ToolControls(wedge_yaw=0.0, pendulum_plane=0.0, pendulum_release=0.0,
+                                                      bridge_yaw=0.0))
             frame = lab.arena.worldbody.attach(entity.mjcf_model)
             frame.pos, frame.quat = placement.position.tolist(), yaw_quaternion(placement.yaw).tolist()
             lab.add_pair(obj, support, spec.material, support_material)
