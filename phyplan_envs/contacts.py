@@ -6,9 +6,10 @@ its two materials' values (our averaging rule).
 
 * **Restitution.** The normal direction is MuJoCo's direct-form spring-damper,
   ``solref = (-stiffness, -damping)``: a stiffness per contact class and a damping fitted per
-  target restitution by ``benchmarks/calibrate_contacts.py``. The fitted tables live in
-  ``data/contact_calibration.json`` (loaded at import) and are interpolated linearly between their
-  grid points. Pair restitutions outside the calibrated range raise ``ValueError``.
+  target restitution by ``python -m phyplan_envs.calibration``. The fitted tables live in
+  ``data/contact_calibration.json`` (read at import into :data:`CALIBRATION`; the module-level
+  names are its values) and are interpolated linearly between their grid points. Pair restitutions
+  outside the calibrated range raise ``ValueError``.
 * **Contact classes.** :data:`STANDARD` serves every pair but the impact pairs: a soft contact
   (about 7 ms) that keeps resting and sliding contacts accurate at the scene timestep.
   :data:`IMPACT` serves the pairs a ball bounces off at speed (the wedges): a soft contact shifts
@@ -57,29 +58,19 @@ def _check_table(path: Path, section: str, table: dict[str, Any]) -> None:
 
 
 def _load_calibration(path: Path) -> dict[str, Any]:
-    """Read and sanity-check the fitted tables written by ``benchmarks/calibrate_contacts.py``."""
+    """Read and sanity-check the fitted tables written by ``python -m phyplan_envs.calibration``."""
     try:
         table = json.loads(path.read_text())
     except FileNotFoundError:
-        raise FileNotFoundError(f"{path} is missing: run python benchmarks/calibrate_contacts.py") from None
+        # The calibration cannot rewrite it from nothing: it runs inside phyplan_envs, which loads it.
+        raise FileNotFoundError(f"{path} is missing: reinstall phyplan or restore the file from the "
+                                "repository") from None
     _check_table(path, "standard", table)
     _check_table(path, "impact", table["impact"])
     if int(table["impact"]["substeps"]) < 1:
         raise ValueError(f"{path} (impact): substeps must be a positive integer")
     return table
 
-
-_CALIBRATION = _load_calibration(CALIBRATION_FILE)
-
-TIMESTEP: float = float(_CALIBRATION["timestep"])
-FRICTION_DAMPING: float = float(_CALIBRATION["friction_damping"])
-
-PHYSICS_OPTIONS: dict[str, Any] = {
-    "timestep": TIMESTEP,
-    "cone": _CALIBRATION["cone"],
-    "integrator": _CALIBRATION["integrator"],
-    "impratio": float(_CALIBRATION["impratio"]),
-}
 
 def _finite(name: str, value: float) -> float:
     """``value`` as a float; ``ValueError`` naming it if it is not a finite real number."""
@@ -115,8 +106,8 @@ def pair_restitution(restitution_a: float, restitution_b: float) -> float:
 class ContactClass:
     """One calibrated family of pairs: a stiffness, an impedance and a damping per restitution.
 
-    ``substeps`` is how many MuJoCo steps replace one scene step while a contact of the class is
-    close: the class is calibrated at ``TIMESTEP / substeps``.
+    ``substeps`` is how many MuJoCo steps replace one scene step (of ``scene_timestep``) while a
+    contact of the class is close: the class is calibrated at ``scene_timestep / substeps``.
     """
 
     name: str
@@ -125,17 +116,18 @@ class ContactClass:
     substeps: int
     restitution_grid: tuple[float, ...]
     damping_grid: tuple[float, ...]
+    scene_timestep: float
 
     @classmethod
-    def from_table(cls, name: str, table: dict[str, Any]) -> "ContactClass":
+    def from_table(cls, name: str, table: dict[str, Any], scene_timestep: float) -> "ContactClass":
         return cls(name, float(table["stiffness"]), tuple(float(x) for x in table["solimp"]),
                    int(table.get("substeps", 1)), tuple(float(e) for e in table["restitution"]),
-                   tuple(float(b) for b in table["damping"]))
+                   tuple(float(b) for b in table["damping"]), scene_timestep)
 
     @property
     def timestep(self) -> float:
         """The timestep the class is calibrated for."""
-        return TIMESTEP / self.substeps
+        return self.scene_timestep / self.substeps
 
     @property
     def restitution_range(self) -> tuple[float, float]:
@@ -161,8 +153,72 @@ class ContactClass:
         return (-self.stiffness, -self.damping_for_restitution(restitution))
 
 
-STANDARD = ContactClass.from_table("standard", _CALIBRATION)
-IMPACT = ContactClass.from_table("impact", _CALIBRATION["impact"])
+@dataclasses.dataclass(frozen=True)
+class Calibration:
+    """The contact settings of one calibration file: the physics options and the two contact classes.
+
+    :data:`CALIBRATION` is the file shipped with the package, read at import. The calibration reads
+    the file it has just rewritten with :meth:`from_file` (the imported module predates it) and
+    checks it through :meth:`pair_attributes`, the code every scene uses.
+    """
+
+    physics_options: dict[str, Any]
+    friction_damping: float
+    standard: ContactClass
+    impact: ContactClass
+
+    @classmethod
+    def from_file(cls, path: Path) -> "Calibration":
+        """The settings of the calibration file at ``path``, sanity-checked."""
+        table = _load_calibration(path)
+        timestep = float(table["timestep"])
+        physics_options = {
+            "timestep": timestep,
+            "cone": table["cone"],
+            "integrator": table["integrator"],
+            "impratio": float(table["impratio"]),
+        }
+        return cls(physics_options, float(table["friction_damping"]),
+                   ContactClass.from_table("standard", table, timestep),
+                   ContactClass.from_table("impact", table["impact"], timestep))
+
+    def pair_attributes(self, friction_a: float, restitution_a: float,
+                        friction_b: float, restitution_b: float, impact: bool = False) -> dict[str, Any]:
+        """Attributes of the MuJoCo ``<pair>`` between materials a and b.
+
+        The result is meant for ``root.contact.add("pair", geom1=..., geom2=..., **attrs)``. The pair
+        friction and restitution are the means of the two materials' values; ``impact`` picks the
+        :attr:`impact` class instead of :attr:`standard` (the scene must then step that pair's
+        contacts with :attr:`ContactClass.substeps`). Raises ``ValueError`` (naming the offending
+        value) for a non-finite input, a negative friction, a material restitution outside [0, 1] or
+        a pair restitution outside the class's calibrated range.
+        """
+        contact_class = self.impact if impact else self.standard
+        friction = pair_friction(friction_a, friction_b)
+        restitution = pair_restitution(restitution_a, restitution_b)
+        try:
+            solref = contact_class.solref_for_restitution(restitution)
+        except ValueError as error:
+            raise ValueError(f"pair restitution {restitution!r} (mean of restitution_a={restitution_a!r} and "
+                             f"restitution_b={restitution_b!r}): {error}") from None
+        attrs: dict[str, Any] = {
+            "condim": 3 if friction > 0 else 1,
+            "friction": (friction, friction, TORSIONAL_FRICTION, ROLLING_FRICTION, ROLLING_FRICTION),
+            "solref": solref,
+            "solimp": contact_class.solimp,
+        }
+        if friction > 0:
+            attrs["solreffriction"] = (-contact_class.stiffness, -self.friction_damping)
+        return attrs
+
+
+CALIBRATION = Calibration.from_file(CALIBRATION_FILE)
+
+TIMESTEP: float = CALIBRATION.physics_options["timestep"]
+FRICTION_DAMPING: float = CALIBRATION.friction_damping
+PHYSICS_OPTIONS: dict[str, Any] = CALIBRATION.physics_options
+STANDARD = CALIBRATION.standard
+IMPACT = CALIBRATION.impact
 IMPACT_SPEEDUP: float = math.sqrt(IMPACT.stiffness / STANDARD.stiffness)
 
 # The standard class under the names every scene and test has used so far.
@@ -173,33 +229,5 @@ DAMPING_GRID: tuple[float, ...] = STANDARD.damping_grid
 RESTITUTION_RANGE: tuple[float, float] = STANDARD.restitution_range
 damping_for_restitution = STANDARD.damping_for_restitution
 solref_for_restitution = STANDARD.solref_for_restitution
-
-
-def pair_attributes(friction_a: float, restitution_a: float,
-                    friction_b: float, restitution_b: float, impact: bool = False) -> dict[str, Any]:
-    """Attributes of the MuJoCo ``<pair>`` between materials a and b.
-
-    The result is meant for ``root.contact.add("pair", geom1=..., geom2=..., **attrs)``. The pair
-    friction and restitution are the means of the two materials' values; ``impact`` picks the
-    :data:`IMPACT` class instead of :data:`STANDARD` (the scene must then step that pair's
-    contacts with :attr:`ContactClass.substeps`). Raises ``ValueError`` (naming the offending
-    value) for a non-finite input, a negative friction, a material restitution outside [0, 1] or
-    a pair restitution outside the class's calibrated range.
-    """
-    contact_class = IMPACT if impact else STANDARD
-    friction = pair_friction(friction_a, friction_b)
-    restitution = pair_restitution(restitution_a, restitution_b)
-    try:
-        solref = contact_class.solref_for_restitution(restitution)
-    except ValueError as error:
-        raise ValueError(f"pair restitution {restitution!r} (mean of restitution_a={restitution_a!r} and "
-                         f"restitution_b={restitution_b!r}): {error}") from None
-    attrs: dict[str, Any] = {
-        "condim": 3 if friction > 0 else 1,
-        "friction": (friction, friction, TORSIONAL_FRICTION, ROLLING_FRICTION, ROLLING_FRICTION),
-        "solref": solref,
-        "solimp": contact_class.solimp,
-    }
-    if friction > 0:
-        attrs["solreffriction"] = (-contact_class.stiffness, -FRICTION_DAMPING)
-    return attrs
+# Every scene's <pair> takes its attributes from the shipped calibration.
+pair_attributes = CALIBRATION.pair_attributes

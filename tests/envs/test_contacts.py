@@ -1,10 +1,11 @@
 """The calibrated contacts: restitution of drops, slide distances and input checks.
 
 Each test builds its own tiny scene with PyMJCF, ``contacts.PHYSICS_OPTIONS`` and
-``contacts.pair_attributes``, independently of ``benchmarks/calibrate_contacts.py``.
+``contacts.pair_attributes``, independently of the calibration (``python -m phyplan_envs.calibration``).
 """
 from __future__ import annotations
 
+import json
 import math
 
 import mujoco
@@ -176,6 +177,34 @@ def test_damping_table_interpolates_and_decreases(contact_class):
     assert contact_class.damping_for_restitution(grid[3]) == pytest.approx(dampings[3])
     middle = 0.5 * (grid[3] + grid[4])
     assert contact_class.damping_for_restitution(middle) == pytest.approx(0.5 * (dampings[3] + dampings[4]))
+
+
+def test_the_module_names_are_the_shipped_calibrations():
+    calibration = contacts.CALIBRATION
+    assert contacts.PHYSICS_OPTIONS is calibration.physics_options
+    assert contacts.STANDARD is calibration.standard and contacts.IMPACT is calibration.impact
+    assert contacts.FRICTION_DAMPING == calibration.friction_damping
+    assert contacts.TIMESTEP == calibration.physics_options["timestep"] == calibration.standard.scene_timestep
+
+
+def test_another_calibration_file_is_read_without_touching_the_shipped_one(tmp_path):
+    """What the calibration does after rewriting the table: the imported module predates it."""
+    table = json.loads(contacts.CALIBRATION_FILE.read_text())
+    table["timestep"] = 2 * table["timestep"]
+    table["damping"] = [2 * damping for damping in table["damping"]]
+    path = tmp_path / "contact_calibration.json"
+    path.write_text(json.dumps(table))
+    rewritten = contacts.Calibration.from_file(path)
+    assert rewritten.physics_options["timestep"] == 2 * contacts.TIMESTEP
+    assert rewritten.impact.timestep == pytest.approx(2 * contacts.IMPACT.timestep)
+    shipped_solref = contacts.pair_attributes(0.0, 0.5, 0.0, 0.5)["solref"]
+    assert rewritten.pair_attributes(0.0, 0.5, 0.0, 0.5)["solref"][1] == pytest.approx(2 * shipped_solref[1])
+    assert contacts.CALIBRATION == contacts.Calibration.from_file(contacts.CALIBRATION_FILE)
+
+
+def test_a_missing_calibration_file_is_named(tmp_path):
+    with pytest.raises(FileNotFoundError, match="missing.json is missing"):
+        contacts.Calibration.from_file(tmp_path / "missing.json")
 
 
 def test_physics_options_are_the_calibrated_ones():
