@@ -214,10 +214,12 @@ class Segmenter(Protocol):
 def hsv(rgb: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Hue (degrees in [0, 360)), saturation and value (in [0, 1]) of a uint8 RGB image."""
     colour = rgb.astype(np.float32) / np.float32(255.0)
-    value = colour.max(axis=-1)
-    spread = value - colour.min(axis=-1)
+    r, g, b = colour[..., 0], colour[..., 1], colour[..., 2]
+    # Element-wise over the three planes: the same numbers as max/min over the last axis, 3-4x faster
+    # (a reduction over an axis of length 3 is numpy's slow case; this runs at every camera reset).
+    value = np.maximum(np.maximum(r, g), b)
+    spread = value - np.minimum(np.minimum(r, g), b)
     saturation = np.where(value > 0, spread / np.maximum(value, 1e-12), 0.0)
-    r, g, b = np.moveaxis(colour, -1, 0)
     safe = np.maximum(spread, 1e-12)
     hue = np.where(value == r, ((g - b) / safe) % 6.0, np.where(value == g, (b - r) / safe + 2.0, (r - g) / safe + 4.0))
     return np.where(spread == 0, 0.0, 60.0 * hue), saturation, value

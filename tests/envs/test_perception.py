@@ -1,5 +1,6 @@
 """Camera perception: the camera model's conventions against MuJoCo's renderer, the depth noise model,
 the estimators on every task's frames (occlusion included) and the env's ``perception`` switch."""
+import colorsys
 import warnings
 
 import mujoco
@@ -8,7 +9,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import phyplan_envs
-from phyplan_envs import PhyPlanEnv
+from phyplan_envs import PhyPlanEnv, perception
 from phyplan_envs.perception import (CameraModel, ColourSegmenter, PerceptionError, RGBDSensor, SceneMasks,
                                      SensorNoise, perceive)
 from tests.support.actions import reference_action
@@ -196,3 +197,15 @@ def test_exact_perception_is_untouched():
 def test_bad_perception_mode_is_rejected():
     with pytest.raises(ValueError, match="'lidar'"):
         PhyPlanEnv("Launch", perception="lidar")
+
+
+def test_hsv_matches_the_textbook_conversion_on_every_channel_order():
+    rng = np.random.default_rng(0)
+    rgb = rng.integers(0, 256, size=(64, 48, 3), dtype=np.uint8)
+    rgb[0, :4] = [(0, 0, 0), (255, 255, 255), (128, 128, 128), (255, 0, 0)]  # greys have hue 0
+    hue, saturation, value = perception.hsv(rgb)
+    expected = np.array([colorsys.rgb_to_hsv(*(pixel / 255.0)) for pixel in rgb.reshape(-1, 3)]).reshape(64, 48, 3)
+    np.testing.assert_allclose(hue, 360.0 * expected[..., 0], atol=1e-3)
+    np.testing.assert_allclose(saturation, expected[..., 1], atol=1e-6)
+    np.testing.assert_allclose(value, expected[..., 2], atol=1e-6)
+    assert hue[0, :4].tolist() == [0.0, 0.0, 0.0, 0.0] and saturation[0, 0] == 0.0
