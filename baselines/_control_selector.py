@@ -5,36 +5,26 @@
   SB3 policies all work in one normalised space.
 * :func:`collect_random_samples`: uniform random trials through ``make_env``, one fresh context
   (goal) per trial: the "random (context, action, reward) samples" of PHYRE's DQN.
-* :class:`GPUCB`: the GP-UCB correction of docs/algorithms.md section 3 (PhyPlan's own
-  ``RewardCorrection``) around a reward model, for controls in [-1, 1].
 * :class:`SelectorConfig`, :class:`GPUCBSelectorConfig`: the config fields (and their checks) the
-  three configs share.
-* :class:`ModelCache`: trained models on disk per (agent, task, seed, config, samples), written
-  atomically, so a rerun (more contexts, ``--force``, a refit after a crash) loads instead of training.
+  three configs share; DQN and PPO choose with :class:`~phyplan_agents.common.gp_ucb.GPUCB`, the
+  GP-UCB correction of docs/algorithms.md section 3 (PhyPlan's own), for controls in [-1, 1].
 * :class:`LearnedControlSelector`: their common base: ``fit`` spends at most the budget (or loads
-  the cache), ``reset`` checks the agent was fitted on this task.
+  the :class:`~phyplan_agents.common.model_cache.ModelCache`), ``reset`` checks the agent was fitted
+  on this task.
 """
 from __future__ import annotations
 
 import abc
 import dataclasses
-import hashlib
-import json
-import math
-import os
-import warnings
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any, ClassVar
 
-import gymnasium as gym
 import numpy as np
 
-from phyplan_envs.files import atomic_path, cache_dir
-from phyplan_envs import TASKS
 from phyplan_agents import Action, Agent, AgentCapabilities, ConstructionControls, EnvFactory, Observation, \
     TaskDescription
-from phyplan_agents.phyplan.planning import RewardCorrection
+from phyplan_agents.common.checks import check_numbers
+from phyplan_agents.common.model_cache import ModelCache, default_cache_dir, fingerprint_of, task_fingerprint_of
 
 
 class UnitControls:
@@ -102,51 +92,11 @@ def collect_random_samples(make_env: EnvFactory, n: int, seed: int) -> RealSampl
     return RealSamples(goals, actions, rewards, outcomes, start_xy)
 
 
-class GPUCB:
-    """GP-UCB around a reward model, on the reference construction, one context at a time.
-
-    A GP of the residual ``R_real - R_model`` over this context's trials, refitted after each,
-    turns the model's reward into the optimistic score ``R_model + mu + beta^(1/2) sigma``; before
-    the first trial the score is the model's reward. It is PhyPlan's ``RewardCorrection`` (the same
-    GP and rule), fed controls mapped from [-1, 1] to the unit cube it expects. DQN's model is its
-    Q network; PPO has none (``R_model = 0``), so its GP models the rewards themselves.
-
-    :param beta_sqrt: the exploration weight beta^(1/2) on the GP's standard deviation.
-    :param iterations: Adam steps of the GP's hyperparameter fit after each trial.
-    """
-
-    def __init__(self, beta_sqrt: float, iterations: int):
-        self._correction = RewardCorrection(beta_sqrt, iterations)
-        self._construction: tuple[int, ...] = ()
-
-    def reset(self, controls: UnitControls) -> None:
-        """Start a context played with ``controls``' construction: forget the previous one's trials."""
-        self._correction.reset()
-        self._construction = controls.physical.construction
-
-    def add(self, unit_controls: np.ndarray, real_reward: float, model_reward: float) -> None:
-        """Record a trial (normalised controls, real and modelled reward) and refit the GP."""
-        self._correction.add(self._construction, (np.asarray(unit_controls) + 1.0) / 2.0, real_reward, model_reward)
-
-    def scores(self, unit_controls: np.ndarray, model_rewards: np.ndarray) -> np.ndarray:
-        """``R_model + mu + beta^(1/2) sigma`` of candidates (n, d) with model rewards (n,)."""
-        bonus = self._correction.ucb_terms(self._construction, (np.asarray(unit_controls) + 1.0) / 2.0)
-        return np.asarray(model_rewards, dtype=float) + bonus
-
-
-def default_cache_dir() -> Path | None:
-    """``$PHYPLAN_MODEL_CACHE`` (``off`` disables caching), else ``models`` in phyplan's cache folder
-    (``$PHYPLAN_CACHE_DIR``, else ``~/.cache/phyplan``)."""
-    setting = os.environ.get("PHYPLAN_MODEL_CACHE")
-    if setting is not None:
-        return None if setting.strip().lower() in ("", "off", "0", "none") else Path(setting).expanduser()
-    return cache_dir() / "models"
-
-
 @dataclasses.dataclass
 class SelectorConfig:
     """The config fields every learned control selector has; a subclass's ``__post_init__`` calls
-    ``super().__post_init__()`` and then checks its own fields (:func:`check_numbers`)."""
+    ``super().__post_init__()`` and then checks its own fields
+    (:func:`~phyplan_agents.common.checks.check_numbers`)."""
 
     cache_dir: str | Path | None = dataclasses.field(default_factory=default_cache_dir)
     """trained models are cached here per (task, seed, config); None: no cache"""
@@ -162,7 +112,7 @@ class SelectorConfig:
 @dataclasses.dataclass
 class GPUCBSelectorConfig(SelectorConfig):
     """:class:`SelectorConfig` plus the in-context choice of DQN and PPO: the best of ``candidates``
-    controls by the model's reward plus the :class:`GPUCB` bonus."""
+    controls by the model's reward plus the :class:`~phyplan_agents.common.gp_ucb.GPUCB` bonus."""
 
     reward_floor: float = -1.0
     """rewards are raised to at least this before the model (and the GP) see them: the far misses of some
@@ -179,60 +129,9 @@ class GPUCBSelectorConfig(SelectorConfig):
 
     def __post_init__(self):
         super().__post_init__()
-        check_numbers(self, positive=("candidates",), non_negative=("ucb_beta_sqrt", "gp_iterations"))
-        check_reward_floor(self)
-
-
-class ModelCache:
-    """Trained models of one agent, one file per (task, seed, configuration fingerprint).
-
-    :param directory: the cache folder; ``None`` disables the cache (nothing is read or written).
-    :param agent: the agent's folder name inside it, e.g. ``"dqn"``.
-    """
-
-    def __init__(self, directory: str | os.PathLike | None, agent: str):
-        self.directory = None if directory is None else Path(directory)
-        self.agent = agent
-
-    def path(self, task_id: str, seed: int, fingerprint: dict[str, Any], suffix: str) -> Path | None:
-        """Where the model of this fit lives (``None`` when caching is off). ``fingerprint`` holds
-        everything that changes the trained model: the config and the number of real samples."""
-        if self.directory is None:
-            return None
-        digest = hashlib.sha256(json.dumps(fingerprint, sort_keys=True, default=str).encode()).hexdigest()[:16]
-        return self.directory / self.agent / task_id.replace("/", "_") / f"seed{seed}-{digest}{suffix}"
-
-    @staticmethod
-    def write(path: Path | None, write_to: Callable[[Path], None]) -> None:
-        """Write a model with ``write_to(temporary_path)``, then move it into place atomically, so
-        a reader never sees half a file (two processes fitting the same model just race to it).
-        The cache only saves time: a model that cannot be written (a folder that cannot be created,
-        a full disk) is a warning, not a failed fit."""
-        if path is None:
-            return
-        try:
-            with atomic_path(path) as temporary:
-                write_to(temporary)
-        except OSError as error:
-            warnings.warn(f"not caching the trained model: {error}", stacklevel=2)
-
-
-def fingerprint_of(config: Any, samples: int, version: int = 1, task: dict[str, Any] | None = None) -> dict[str, Any]:
-    """What identifies a trained model: the config's fields (less where it is cached and the fields that
-    only act within a context, ``in_context_fields``), the real samples it was trained on, the version of
-    the agent's training and file format, and what of the task it was trained on may be revised
-    (:func:`task_fingerprint_of`)."""
-    ignored = {"cache_dir", *config.in_context_fields}
-    fields = {key: value for key, value in dataclasses.asdict(config).items() if key not in ignored}
-    return {"config": fields, "real_samples": samples, "version": version, "task": task or {}}
-
-
-def task_fingerprint_of(task_id: str) -> dict[str, Any]:
-    """The parts of a registered task (e.g. ``"phyplan/Launch-v0"``) that have been revised without a
-    new env version: the reference construction a control-only agent trains on, and the goal
-    distribution its training contexts are drawn from (Ricochet's changed, ``docs/tasks.md``)."""
-    task = TASKS[gym.spec(task_id).kwargs["task"]]
-    return {"construction": list(task.reference_construction), "goal": dataclasses.asdict(task.goal)}
+        # The reward floor must lie below the best reward, 1.
+        check_numbers(self, positive=("candidates",), non_negative=("ucb_beta_sqrt", "gp_iterations"),
+                      finite=("reward_floor",), below={"reward_floor": 1.0})
 
 
 class LearnedControlSelector(Agent):
@@ -291,24 +190,3 @@ class LearnedControlSelector(Agent):
         if task.env_id != self.task_id:
             raise ValueError(f"{type(self).__name__} was fitted on {self.task_id}, not on {task.env_id}")
         return UnitControls(task)
-
-
-def check_numbers(config: Any, positive: tuple[str, ...] = (), non_negative: tuple[str, ...] = ()) -> None:
-    """Raise ``ValueError`` naming the field and the value when a config field is out of range; a field
-    whose default is an int must be an int."""
-    fields = config.__dataclass_fields__
-    for name in positive + non_negative:
-        value = getattr(config, name)
-        integer = type(fields[name].default) is int
-        wrong_type = isinstance(value, bool) or not isinstance(value, int if integer else (int, float))
-        if wrong_type or not (value > 0 if name in positive else value >= 0):  # NaN is out of range too
-            kind = ("positive" if name in positive else "non-negative") + (" integer" if integer else " number")
-            raise ValueError(f"{type(config).__name__}.{name} must be a {kind}, got {value!r}")
-
-
-def check_reward_floor(config: Any) -> None:
-    """The reward floor must be a finite number below the best reward, 1."""
-    floor = config.reward_floor
-    if isinstance(floor, bool) or not isinstance(floor, (int, float)) or not math.isfinite(floor) or floor >= 1.0:
-        raise ValueError(f"{type(config).__name__}.reward_floor must be a finite number below 1 (the best reward), "
-                         f"got {floor!r}")

@@ -2,9 +2,10 @@
 
 Hyperparameters come from maximum a posteriori marginal likelihood (gpytorch); the posterior is then
 computed here. The residual GP of the GP-UCB correction (DQN, PPO, PhyPlan) is
-``phyplan_agents.phyplan.planning.gp``; this one differs in what MBPO needs of it: a mean that is
-differentiable in the inputs and cheap to evaluate hundreds of times per trial, conditioning on a
-context's trials without refitting, and saving to the model cache.
+``phyplan_agents.common.gp.ResidualGP``, on the same :class:`MaternGP` and :func:`fit_map`; this one
+differs in what MBPO needs of it: a mean that is differentiable in the inputs and cheap to evaluate
+hundreds of times per trial, conditioning on a context's trials without refitting, and saving to
+the model cache.
 """
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ import gpytorch
 import numpy as np
 import torch
 
-from phyplan_agents.phyplan.planning.gp import MaternGP, fit_map
+from phyplan_agents.common.gp import MaternGP, fit_map
 
 
 # Weak priors for standardised targets and inputs of order one (controls in [-1, 1]); they matter

@@ -24,9 +24,11 @@ import numpy as np
 import torch
 from torch import nn
 
-from baselines._control_selector import (GPUCB, GPUCBSelectorConfig, LearnedControlSelector, check_numbers,
-                                         collect_random_samples, context_features)
+from baselines._control_selector import (GPUCBSelectorConfig, LearnedControlSelector, collect_random_samples,
+                                         context_features)
 from phyplan_agents import Action, EnvFactory, Observation, TaskDescription
+from phyplan_agents.common.checks import check_numbers
+from phyplan_agents.common.gp_ucb import GPUCB
 
 
 @dataclasses.dataclass
@@ -119,7 +121,7 @@ class DQNAgent(LearnedControlSelector):
         self.controls = self.check_fitted_for(task)
         self.rng = np.random.default_rng(seed)
         self.goal = context_features(obs)
-        self.gp_ucb.reset(self.controls)
+        self.gp_ucb.reset(self.controls.physical.construction)
 
     def q_values(self, unit_controls: np.ndarray) -> np.ndarray:
         """Q of this context's goal and each row of normalised controls."""

@@ -6,7 +6,7 @@ The paper's MBPO baseline (section 7, after Deisenroth and Rasmussen 2011): "a G
 values and gradients are used to optimize a policy". It is a control selector: it plays the task's
 reference construction. The authors' version silently never trained its policy (the gradient was
 lost); here the policy's loss is the negated reward of the GP's predicted outcome, computed
-differentiably, and ``tests/agents/test_mbpo_agent.py`` checks that it falls and reaches every parameter.
+differentiably, and ``tests/baselines/test_mbpo_agent.py`` checks that it falls and reaches every parameter.
 
 - ``fit``: ``real_samples`` uniform random trials, one context each; one exact GP per outcome
   coordinate from (standardised goal, normalised controls); then ``policy_steps`` Adam steps on
@@ -29,10 +29,11 @@ import numpy as np
 import torch
 from torch import nn
 
-from baselines._control_selector import (LearnedControlSelector, RealSamples, SelectorConfig, check_numbers,
-                                         collect_random_samples, context_features)
+from baselines._control_selector import (LearnedControlSelector, RealSamples, SelectorConfig, collect_random_samples,
+                                         context_features)
 from baselines._gp import ExactGP
 from phyplan_agents import Action, EnvFactory, Observation, TaskDescription
+from phyplan_agents.common.checks import check_numbers
 from phyplan_envs.description import reward
 
 # Keeps the distance's gradient finite when a prediction lands exactly on the goal.

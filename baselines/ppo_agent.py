@@ -22,7 +22,6 @@ Run it::
 from __future__ import annotations
 
 import dataclasses
-import math
 from pathlib import Path
 from typing import ClassVar
 
@@ -32,9 +31,10 @@ import torch
 from gymnasium.wrappers import FilterObservation, FlattenObservation, RescaleAction, TransformReward
 from stable_baselines3 import PPO
 
-from baselines._control_selector import (GPUCB, GPUCBSelectorConfig, LearnedControlSelector, check_numbers,
-                                         context_features)
+from baselines._control_selector import GPUCBSelectorConfig, LearnedControlSelector, context_features
 from phyplan_agents import Action, EnvFactory, Observation, TaskDescription
+from phyplan_agents.common.checks import check_choices, check_numbers
+from phyplan_agents.common.gp_ucb import GPUCB
 from phyplan_envs.wrappers import ReferenceTools
 
 
@@ -59,11 +59,10 @@ class PPOConfig(GPUCBSelectorConfig):
     """width of the policy's and the value function's two hidden layers (SB3's default)"""
     log_std_init: float = -1.0
     """initial log standard deviation of the Gaussian policy in the [-1, 1] action cube. SB3's default, 0
-    (a standard deviation of 1), clips about a third of each control's samples to a bound: the reward
-    of a clipped sample does not depend on how far outside the box the mean is, and within 1000
-    samples the mean drifted outside and stayed there (dev split, realistic: the release angle at its
-    bound in every Launch context). -1 (0.37) cut the dev regret after 5 trials from 0.54 to 0.17 on
-    Launch, 0.74 to 0.23 on Slide and 0.38 to 0.23 on Bounce (docs/baselines.md)"""
+    (a standard deviation of 1), clips about a third of each control's samples to a bound, where the
+    reward no longer depends on how far outside the box the mean is, so the mean can drift outside
+    and stay there; -1 (0.37) keeps most samples inside (docs/baselines.md, "Known behaviour", has
+    the measurements)"""
     adaptation: str = "gp-ucb"
     """how the trials after the first are chosen: ``"gp-ucb"``, the best of ``candidates`` policy samples by
     GP-UCB over this context's rewards; ``"none"``, one fresh policy sample"""
@@ -74,12 +73,8 @@ class PPOConfig(GPUCBSelectorConfig):
     def __post_init__(self):
         super().__post_init__()
         check_numbers(self, positive=("total_timesteps", "rollout_steps", "minibatch_size", "epochs", "learning_rate",
-                                      "hidden_size"))
-        if isinstance(self.log_std_init, bool) or not (isinstance(self.log_std_init, (int, float))
-                                                       and math.isfinite(self.log_std_init)):
-            raise ValueError(f"PPOConfig.log_std_init must be a finite number, got {self.log_std_init!r}")
-        if self.adaptation not in self.ADAPTATIONS:
-            raise ValueError(f"PPOConfig.adaptation must be one of {self.ADAPTATIONS}, got {self.adaptation!r}")
+                                      "hidden_size"), finite=("log_std_init",))
+        check_choices(self, {"adaptation": self.ADAPTATIONS})
 
     @property
     def real_samples(self) -> int:
@@ -138,7 +133,7 @@ class PPOAgent(LearnedControlSelector):
         self.controls = self.check_fitted_for(task)
         torch.manual_seed(seed)  # the policy's samples
         self.goal = context_features(obs).astype(np.float32)
-        self.gp_ucb.reset(self.controls)
+        self.gp_ucb.reset(self.controls.physical.construction)
         self.trials_seen = 0
 
     def act(self, obs: Observation) -> Action:

@@ -1,7 +1,11 @@
-"""The package layers: phyplan_envs <- phyplan_agents.eval <- (phyplan_agents.phyplan, baselines).
+"""The package layers, one row each: phyplan_envs < phyplan_agents.eval and phyplan_agents.runtime <
+phyplan_agents.common < phyplan_agents.phyplan < baselines.
 
-Each layer imports only the layers below it, the agents and the evaluation framework see the envs
-only through their public modules, and no two modules import each other at load time.
+Each layer imports only its own and the layers below it; the baselines import PhyPlan only where
+declared (:data:`BASELINES_ON_PHYPLAN`); the agents and the evaluation framework see the envs only
+through their public modules; and no two modules import each other. Every import counts: at load
+time, inside a function (lazy) or for type hints only (``if TYPE_CHECKING:``), since each is a
+coupling of the design whether or not it runs at load time.
 """
 import ast
 from pathlib import Path
@@ -10,6 +14,20 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("phyplan_envs", "phyplan_agents", "baselines")
+#: Each layer's rank, by module prefix (the longest prefix that matches decides); ``phyplan_agents``
+#: itself and its ``__main__`` are the framework's front, re-exporting ``phyplan_agents.eval``.
+LAYERS = {
+    "phyplan_envs": 0,
+    "phyplan_agents": 1,
+    "phyplan_agents.eval": 1,
+    "phyplan_agents.runtime": 1,
+    "phyplan_agents.common": 2,
+    "phyplan_agents.phyplan": 3,
+    "baselines": 4,
+}
+#: The one declared exception among the baselines: MCTS Tool+Control is PhyPlan with an outer MCTS
+#: instead of its GFlowNet, so it builds on PhyPlan's agent, proxy and searches.
+BASELINES_ON_PHYPLAN = {"baselines.mcts_tool_control"}
 #: What an agent or the harness may import of the envs: the agents' API and the env's arguments.
 PUBLIC_ENV_MODULES = {"phyplan_envs", "phyplan_envs.description", "phyplan_envs.wrappers", "phyplan_envs.files",
                       "phyplan_envs.realism", "phyplan_envs.perception", "phyplan_envs._version"}
@@ -25,23 +43,16 @@ def module_name(path: Path) -> str:
 MODULES = {module_name(path): path for package in PACKAGES for path in (ROOT / package).rglob("*.py")}
 
 
-def is_type_checking_block(node: ast.stmt) -> bool:
-    """``if TYPE_CHECKING:``: imports for type hints only, never run."""
-    return isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test)
+def within(name: str, package: str) -> bool:
+    return name == package or name.startswith(package + ".")
 
 
-def imported_modules(name: str, top_level_only: bool) -> set[str]:
-    """The project modules ``name`` imports (``top_level_only``: at load time, not inside functions)."""
+def imported_modules(name: str) -> set[str]:
+    """The project modules ``name`` imports anywhere: at load time, in functions, under ``TYPE_CHECKING``."""
     path = MODULES[name]
-    tree = ast.parse(path.read_text(encoding="utf-8"))
     package = name if path.name == "__init__.py" else name.rpartition(".")[0]
-    if top_level_only:  # imports under `with`, `if` or `try` at module level run at load time too
-        nodes = [n for top in tree.body if not isinstance(top, (ast.FunctionDef, ast.ClassDef))
-                 and not is_type_checking_block(top) for n in ast.walk(top)]
-    else:
-        nodes = list(ast.walk(tree))
     found = set()
-    for node in nodes:
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
         if isinstance(node, ast.Import):
             found.update(alias.name for alias in node.names)
         elif isinstance(node, ast.ImportFrom):
@@ -56,49 +67,61 @@ def imported_modules(name: str, top_level_only: bool) -> set[str]:
 
 
 def layer(name: str) -> int:
-    if name.startswith("phyplan_envs"):
-        return 0
-    if name.startswith("phyplan_agents.eval") or name in ("phyplan_agents.runtime",):
-        return 1
-    return 2  # PhyPlan, the baselines, and the package fronts that gather them
+    return LAYERS[max((prefix for prefix in LAYERS if within(name, prefix)), key=len)]
+
+
+def test_every_module_has_a_layer():
+    assert all(name.split(".")[0] in LAYERS for name in MODULES)
+    assert layer("phyplan_agents.common.gp") == 2 and layer("phyplan_agents.__main__") == 1
 
 
 @pytest.mark.parametrize("name", sorted(MODULES))
 def test_module_imports_only_lower_layers_and_public_env_modules(name):
-    for imported in imported_modules(name, top_level_only=False):
-        if name == "phyplan_agents" or name.startswith("phyplan_agents.__"):
-            continue  # the package front re-exports the framework; it imports no agent
+    for imported in imported_modules(name):
         assert layer(imported) <= layer(name), f"{name} imports {imported}, a layer above it"
-        if not name.startswith("phyplan_envs") and imported.startswith("phyplan_envs") \
-                and not name.startswith(ENV_INTERNALS_ALLOWED):
+        if within(name, "baselines") and within(imported, "phyplan_agents.phyplan"):
+            assert name in BASELINES_ON_PHYPLAN, f"the baseline {name} imports PhyPlan's {imported}"
+        if not within(name, "phyplan_envs") and within(imported, "phyplan_envs") \
+                and not within(name, ENV_INTERNALS_ALLOWED):
             assert imported in PUBLIC_ENV_MODULES, f"{name} imports the env internal {imported}"
-        if name.startswith("phyplan_agents.phyplan"):
-            assert not imported.startswith("baselines"), f"{name} (PhyPlan) imports the baseline {imported}"
 
 
-def test_no_import_cycles_at_load_time():
-    graph = {name: imported_modules(name, top_level_only=True) & set(MODULES) for name in MODULES}
-    state: dict[str, str] = {}
+def import_circles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (Tarjan's algorithm), each sorted."""
+    index: dict[str, int] = {}
+    lowest: dict[str, int] = {}
     stack: list[str] = []
+    circles = []
 
     def visit(name: str) -> None:
-        state[name] = "open"
+        index[name] = lowest[name] = len(index)
         stack.append(name)
         for imported in sorted(graph[name]):
-            # A package imports its own submodules to re-export them; only a submodule importing a
-            # module that imports it back is a circle.
-            if imported == name or name.startswith(imported + "."):
-                continue
-            if state.get(imported) == "open":
-                raise AssertionError("import cycle: " + " -> ".join(stack[stack.index(imported):] + [imported]))
-            if imported not in state:
+            if imported not in index:
                 visit(imported)
-        stack.pop()
-        state[name] = "done"
+                lowest[name] = min(lowest[name], lowest[imported])
+            elif imported in stack:
+                lowest[name] = min(lowest[name], index[imported])
+        if lowest[name] == index[name]:
+            component = []
+            while not component or component[-1] != name:
+                component.append(stack.pop())
+            if len(component) > 1:
+                circles.append(sorted(component))
 
     for name in sorted(graph):
-        if name not in state:
+        if name not in index:
             visit(name)
+    return circles
+
+
+def test_no_import_cycles():
+    # A package imports its own submodules to re-export them; a submodule importing its package is
+    # not a circle of design, so that edge is left out.
+    graph = {name: {imported for imported in imported_modules(name) & set(MODULES)
+                    if imported != name and not name.startswith(imported + ".")} for name in MODULES}
+    circles = import_circles(graph)
+    assert not circles, "import circles: " + "; ".join(" <-> ".join(circle) for circle in circles)
 
 
 def test_the_harness_and_the_agents_do_not_reach_into_the_env():

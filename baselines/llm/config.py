@@ -13,6 +13,7 @@ import os
 from collections.abc import Mapping
 from typing import Any
 
+from phyplan_agents.common.checks import ConfigValueError, check_numbers
 from phyplan_agents.eval.agent_process import OUTPUT_DIR_VARIABLE as AGENT_OUTPUT_DIR_VARIABLE
 
 #: Why the agent cannot run (the leaderboard prints it after "not run: ").
@@ -53,21 +54,12 @@ class LLMConfig:
     """the model also chooses the construction (llm-tools); otherwise it plays the reference construction"""
 
     def __post_init__(self):
-        checks = (
-            ("base_url", not self.base_url or self.base_url.startswith(("http://", "https://")),
-             "must start with http:// or https:// (e.g. http://localhost:8000/v1)"),
-            ("temperature", 0.0 <= self.temperature <= 2.0, "must be in [0, 2]"),
-            ("timeout", self.timeout > 0, "must be positive"),
-            ("act_deadline_s", self.act_deadline_s > 0, "must be positive"),
-            ("retry_backoff_s", self.retry_backoff_s >= 0, "must be >= 0"),
-            ("max_retries", _is_count(self.max_retries), "must be a non-negative integer"),
-            ("max_reply_retries", _is_count(self.max_reply_retries), "must be a non-negative integer"),
-            ("max_tokens", self.max_tokens is None or (_is_count(self.max_tokens) and self.max_tokens > 0),
-             "must be a positive integer or None"),
-        )
-        for field, valid, requirement in checks:
-            if not valid:
-                raise LLMConfigError(field, f"LLM {field} {requirement}, got {getattr(self, field)!r}")
+        if self.base_url and not self.base_url.startswith(("http://", "https://")):
+            raise ConfigValueError("base_url", f"LLMConfig.base_url must start with http:// or https:// (e.g. "
+                                               f"http://localhost:8000/v1), got {self.base_url!r}")
+        check_numbers(self, positive=("timeout", "act_deadline_s", "max_tokens"),
+                      non_negative=("retry_backoff_s", "max_retries", "max_reply_retries"),
+                      within={"temperature": (0.0, 2.0)})
 
     @property
     def is_configured(self) -> bool:
@@ -98,25 +90,13 @@ class LLMConfig:
                 variables[field.name] = name
         try:
             return cls(**values)
-        except LLMConfigError as error:
+        except ConfigValueError as error:
             name = variables[error.field]  # only values read here reach the checks
-            raise LLMConfigError(error.field, f"{name}={environ[name].strip()!r}: {error}") from None
+            raise ConfigValueError(error.field, f"{name}={environ[name].strip()!r}: {error}") from None
 
     def public_dict(self) -> dict[str, Any]:
         """The configuration without the API key (for transcripts)."""
         return {k: v for k, v in dataclasses.asdict(self).items() if k != "api_key"}
-
-
-class LLMConfigError(ValueError):
-    """A configuration value that cannot work; :attr:`field` names the :class:`LLMConfig` field."""
-
-    def __init__(self, field: str, message: str):
-        super().__init__(message)
-        self.field = field
-
-
-def _is_count(value: Any) -> bool:
-    return isinstance(value, int) and not isinstance(value, bool) and value >= 0
 
 
 def _parse_env_value(name: str, raw: str, type_name: str) -> Any:

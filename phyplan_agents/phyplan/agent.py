@@ -38,8 +38,9 @@ from typing import ClassVar
 
 import numpy as np
 
-from phyplan_agents.phyplan.planning import ConstructionGFlowNet, GFlowNetConfig, MCTSConfig, \
-    RewardCorrection, SearchResult, train_gflownet
+from phyplan_agents.common.gp_ucb import RewardCorrection
+from phyplan_agents.phyplan.planning import ConstructionGFlowNet, GFlowNetConfig, MCTSConfig, SearchResult, \
+    train_gflownet
 from phyplan_agents.phyplan.planning.planner import Construction, ContextPlanner
 from phyplan_agents.eval.protocol import Action, Agent, AgentCapabilities, Observation
 from phyplan_agents.phyplan.proxy import Proxy, make_proxy

@@ -49,6 +49,7 @@ import time
 
 import numpy as np
 
+from phyplan_agents.common.checks import check_numbers
 from phyplan_agents.eval.protocol import Action, Diagnostic, Observation
 from phyplan_agents.phyplan.model_adaptation import ModelAdaptConfig, OffsetPrior, OutcomeCorrectedProxy, \
     PhyPlanModelAdaptAgent
@@ -110,10 +111,7 @@ class LatentPhysicsPrior:
     def __post_init__(self):
         _grid("friction_scales", tuple(self.friction_scales), NOMINAL[0], 0.0)
         _grid("restitution_shifts", tuple(self.restitution_shifts), NOMINAL[1], -1.0)
-        for name in ("friction_sd", "restitution_sd"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ValueError(f"LatentPhysicsPrior.{name} must be a finite number > 0, got {value!r}")
+        check_numbers(self, positive=("friction_sd", "restitution_sd"), finite=("friction_sd", "restitution_sd"))
 
     @property
     def points(self) -> list[Physics]:

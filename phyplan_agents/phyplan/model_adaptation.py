@@ -1,6 +1,6 @@
 """PhyPlan-ModelAdapt: PhyPlan that corrects its proxy's *outcomes* from the real trials, not its rewards.
 
-The paper's residual GP (:mod:`~phyplan_agents.phyplan.planning.gp`) learns ``R_real - R_proxy``
+The paper's residual GP (:mod:`~phyplan_agents.common.gp_ucb`) learns ``R_real - R_proxy``
 over a construction's controls: that a tried action scored worse than predicted, not *why*. A
 reward is a distance to the goal, so the residual says nothing of the direction of the miss, and
 a correction fitted at one action does not tell the search where to aim instead.
@@ -33,6 +33,7 @@ import dataclasses
 import numpy as np
 import torch
 
+from phyplan_agents.common.checks import check_numbers
 from phyplan_agents.eval.protocol import Action, Observation
 from phyplan_agents.phyplan.agent import PhyPlanAgent, PhyPlanConfig
 from phyplan_agents.phyplan.planning.planner import Construction
@@ -57,14 +58,12 @@ class OffsetPrior:
     :param shift: standard deviation of ``b``.
     :param local: standard deviation of ``f``.
     :param lengthscale: ``f``'s lengthscale, as a fraction of each control's range.
-    :param noise: standard deviation of ``e`` (the realistic setting's per-trial scatter is 0.7-2.5 cm
-        on Launch, Slide, Bounce and Ricochet: docs/realistic.md).
+    :param noise: standard deviation of ``e`` (matched to the realistic setting's per-trial scatter,
+        docs/realistic.md).
     :param mode_switch: an offset longer than this (metres) is a different outcome, not a bias: the
         ball left the bridge, fell off the table or missed the wedge where the proxy had it land. Such
-        a trial says nothing about the shift and is not learnt from. On 20 dev contexts per task
-        (realistic), the offsets of PhyPlan-NoAdapt's trials from the proxy stay under 5 cm on Launch
-        and under 25 cm on every trial that ended at rest on Slide and Bounce, while the trials whose
-        ball fell to the floor on Bridge, Slide and Ricochet land 30-175 cm off.
+        a trial says nothing about the shift and is not learnt from (the offsets this threshold
+        separates: ``docs/phyplan.md``, "Mode switches are not biases").
     """
 
     shift: float = 0.04
@@ -74,10 +73,8 @@ class OffsetPrior:
     mode_switch: float = 0.25
 
     def __post_init__(self):
-        for name in ("shift", "local", "lengthscale", "noise", "mode_switch"):
-            value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and np.isfinite(value) and value > 0):
-                raise ValueError(f"OffsetPrior.{name} must be a finite number > 0, got {value!r}")
+        fields = ("shift", "local", "lengthscale", "noise", "mode_switch")
+        check_numbers(self, positive=fields, finite=fields)
 
     def covariance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """Prior covariance (n, m) of ``b + f`` between unit controls ``a`` (n, d) and ``b`` (m, d)."""

@@ -22,6 +22,7 @@ from typing import Literal
 import numpy as np
 import torch
 
+from phyplan_agents.common.checks import ConfigValueError, check_choices, check_numbers
 from phyplan_envs.description import ConstructionSpace
 
 UNDECIDED = -1  # the value of a position not decided yet in a partial construction
@@ -59,10 +60,11 @@ class GFlowNetConfig:
     rounds: int = 2
 
     def __post_init__(self):
-        if self.objective not in ("tb", "fm"):
-            raise ValueError(f"objective must be 'tb' or 'fm', got {self.objective!r}")
-        if not 1 <= self.rounds <= self.steps:
-            raise ValueError(f"rounds must be in 1..steps, got {self.rounds!r}")
+        check_choices(self, {"objective": ("tb", "fm")})
+        check_numbers(self, positive=("steps", "rounds"))
+        if self.rounds > self.steps:
+            raise ConfigValueError("rounds", f"GFlowNetConfig.rounds must be in 1..steps ({self.steps}), "
+                                             f"got {self.rounds!r}")
 
 
 class ConstructionGFlowNet(torch.nn.Module):

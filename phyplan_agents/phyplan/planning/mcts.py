@@ -37,6 +37,8 @@ from typing import Literal
 
 import numpy as np
 
+from phyplan_agents.common.checks import check_choices, check_numbers
+
 #: ``objective(owner, unit) -> rewards (N,)``: ``owner`` (N,) is the search each row belongs to and
 #: ``unit`` (N, width) its controls in [0, 1] (a search's first ``dims[owner]`` columns; the others
 #: are padding to ignore). One call of it is one batched proxy call.
@@ -83,13 +85,10 @@ class MCTSConfig:
     refinements: int = 0
 
     def __post_init__(self):
-        if self.divisions < 1 or self.iterations < 1 or self.completions < 1 or self.refinements < 0:
-            raise ValueError(f"divisions, iterations and completions must be >= 1, refinements >= 0, got {self}")
-        if self.exploration < 0 or self.epsilon < 0:
-            raise ValueError(f"exploration and epsilon must be >= 0, got {self}")
-        if self.backup not in ("softmax", "mean") or self.tree not in ("per_dimension", "single") \
-                or self.decide_by not in ("value", "ucb"):
-            raise ValueError(f"unknown backup, tree or decide_by in {self}")
+        check_numbers(self, positive=("divisions", "iterations", "completions"),
+                      non_negative=("refinements", "exploration", "epsilon"))
+        check_choices(self, {"backup": ("softmax", "mean"), "tree": ("per_dimension", "single"),
+                             "decide_by": ("value", "ucb")})
 
     @classmethod
     def paper(cls) -> MCTSConfig:

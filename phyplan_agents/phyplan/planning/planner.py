@@ -11,7 +11,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from phyplan_agents.phyplan.planning.gp import RewardCorrection
+from phyplan_agents.common.gp_ucb import RewardCorrection
 from phyplan_agents.phyplan.planning.mcts import BatchObjective, MCTSConfig, SearchResult, search_controls
 from phyplan_agents.eval.protocol import Action, ConstructionControls
 from phyplan_agents.phyplan.proxy import Proxy

@@ -1,10 +1,11 @@
-"""GP reward correction: the residual GP fits, and GP-UCB terms per (context, construction)."""
+"""GP reward correction: the residual GP fits, and GP-UCB terms per (context, construction) and for
+one construction's controls in [-1, 1]."""
 import numpy as np
 import pytest
 import torch
 
-from phyplan_agents.phyplan.planning import RewardCorrection, ResidualGP
-from phyplan_agents.phyplan.planning.gp import MIN_RESIDUAL_SCALE
+from phyplan_agents.common.gp import MIN_RESIDUAL_SCALE, ResidualGP
+from phyplan_agents.common.gp_ucb import GPUCB, RewardCorrection
 
 torch.set_num_threads(1)
 
@@ -67,3 +68,21 @@ def test_a_construction_without_controls_is_corrected_by_its_mean_residual():
 def test_negative_beta_is_rejected():
     with pytest.raises(ValueError, match="beta_sqrt"):
         RewardCorrection(beta_sqrt=-1.0)
+
+
+def test_gp_ucb_is_the_model_before_any_trial_then_corrects_and_explores():
+    construction = (12,)  # any construction: the correction only keys its GP by it
+    ucb = GPUCB(beta_sqrt=0.5, iterations=20)
+    ucb.reset(construction)
+    candidates = np.array([[0.0, 0.0], [0.05, 0.0], [0.9, 0.9]])
+    model = np.array([0.2, 0.1, 0.0])
+    np.testing.assert_array_equal(ucb.scores(candidates, model), model)
+    ucb.add(candidates[0], real_reward=-0.3, model_reward=0.2)  # the model was 0.5 too optimistic here
+    scores = ucb.scores(candidates, model)
+    assert scores[0] < model[0] - 0.2  # corrected where it was observed
+    bonus = scores - model
+    assert bonus[2] > bonus[1] + 0.05  # farther from the tried controls: more uncertainty, more bonus
+    ucb.reset(construction)
+    np.testing.assert_array_equal(ucb.scores(candidates, model), model)
+    with pytest.raises(ValueError, match="beta_sqrt must be >= 0, got -1"):
+        GPUCB(beta_sqrt=-1, iterations=20)

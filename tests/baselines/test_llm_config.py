@@ -64,11 +64,13 @@ def test_leaderboard_row_says_why_it_is_not_run(tmp_path, monkeypatch):
 @pytest.mark.parametrize("environ, message", [
     ({"PHYPLAN_LLM_TEMPERATURE": "hot"}, "PHYPLAN_LLM_TEMPERATURE='hot' is not a valid float"),
     ({"PHYPLAN_LLM_MAX_RETRIES": "2.5"}, "PHYPLAN_LLM_MAX_RETRIES='2.5' is not a valid int"),
-    ({"PHYPLAN_LLM_TEMPERATURE": "3"}, r"PHYPLAN_LLM_TEMPERATURE='3': LLM temperature must be in \[0, 2\], got 3.0"),
+    ({"PHYPLAN_LLM_TEMPERATURE": "3"},
+     r"PHYPLAN_LLM_TEMPERATURE='3': LLMConfig.temperature must be a number in \[0, 2\], got 3.0"),
     ({"OPENAI_BASE_URL": "localhost:8000/v1"},
-     "OPENAI_BASE_URL='localhost:8000/v1': LLM base_url must start with http:// or https://"),
-    ({"PHYPLAN_LLM_TIMEOUT": "0"}, "PHYPLAN_LLM_TIMEOUT='0': LLM timeout must be positive, got 0.0"),
-    ({"PHYPLAN_LLM_MAX_TOKENS": "0"}, "PHYPLAN_LLM_MAX_TOKENS='0': LLM max_tokens must be a positive integer or None"),
+     "OPENAI_BASE_URL='localhost:8000/v1': LLMConfig.base_url must start with http:// or https://"),
+    ({"PHYPLAN_LLM_TIMEOUT": "0"}, "PHYPLAN_LLM_TIMEOUT='0': LLMConfig.timeout must be a positive number, got 0.0"),
+    ({"PHYPLAN_LLM_MAX_TOKENS": "0"},
+     "PHYPLAN_LLM_MAX_TOKENS='0': LLMConfig.max_tokens must be a positive integer or None"),
     ({"PHYPLAN_LLM_MAX_REPLY_RETRIES": "-1"}, "max_reply_retries must be a non-negative integer, got -1"),
 ])
 def test_bad_values_are_named(environ, message):
@@ -77,10 +79,10 @@ def test_bad_values_are_named(environ, message):
 
 
 @pytest.mark.parametrize("settings, message", [
-    ({"temperature": -0.1}, r"LLM temperature must be in \[0, 2\], got -0.1"),
-    ({"max_retries": 1.5}, "LLM max_retries must be a non-negative integer, got 1.5"),
-    ({"retry_backoff_s": -1.0}, "LLM retry_backoff_s must be >= 0, got -1.0"),
-    ({"act_deadline_s": 0.0}, "LLM act_deadline_s must be positive, got 0.0"),
+    ({"temperature": -0.1}, r"LLMConfig.temperature must be a number in \[0, 2\], got -0.1"),
+    ({"max_retries": 1.5}, "LLMConfig.max_retries must be a non-negative integer, got 1.5"),
+    ({"retry_backoff_s": -1.0}, "LLMConfig.retry_backoff_s must be a non-negative number, got -1.0"),
+    ({"act_deadline_s": 0.0}, "LLMConfig.act_deadline_s must be a positive number, got 0.0"),
 ])
 def test_bad_fields_are_named(settings, message):
     with pytest.raises(ValueError, match=message):

@@ -1,4 +1,4 @@
-"""Fixtures shared by the agents' tests."""
+"""Fixtures shared by the baselines' tests."""
 import gymnasium as gym
 import pytest
 

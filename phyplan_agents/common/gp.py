@@ -1,15 +1,10 @@
-"""GP reward correction (docs/algorithms.md section 3, paper section 5): ``R~ = R_proxy + mu + beta^(1/2) sigma``.
+"""The exact GPs of PhyPlan and the baselines: :class:`MaternGP`, its MAP fit :func:`fit_map`, and
+:class:`ResidualGP`, the GP of reward residuals behind the GP-UCB correction (:mod:`~phyplan_agents.common.gp_ucb`).
 
-The discrepancy ``Delta r = R_real - R_proxy`` of one construction in one context is modelled by an
-exact GP over that construction's used controls, normalised to the unit cube. :class:`RewardCorrection`
-keeps one such GP per construction of the context being played and refits it after every real
-trial; the MCTS adds its GP-UCB term to every proxy reward it sees.
-
-Why not ``baselines/_gp.py``: it lives in ``baselines`` (PhyPlan may not import from there), and it
-standardises the residuals by their spread, which is undefined with one trial; it then takes a scale
-of 1 reward unit, so the first correction's bonus is 0.2-0.7 reward units, collapsing to ~0.02 at the
-second trial. Here the scale is the residuals' root mean square (floored), so with one trial the
-uncertainty away from it is about the size of the surprise that trial gave.
+:class:`ResidualGP` scales the residuals by their root mean square (floored), not by their spread,
+which is undefined with one trial: with one trial the uncertainty away from it is then about the
+size of the surprise that trial gave (``docs/phyplan.md``, "The GP correction"). MBPO's outcome GP
+(``baselines/_gp.py``) builds on the same :class:`MaternGP` and :func:`fit_map`.
 """
 from __future__ import annotations
 
@@ -18,6 +13,9 @@ import warnings
 import gpytorch
 import numpy as np
 import torch
+# The first torch optimiser of a process imports torch._dynamo (5-8 s): import it with the GPs, so that
+# an agent pays it when it is built, not inside its first context's reasoning time (fit_map's Adam).
+import torch._dynamo  # noqa: F401
 
 #: Smallest residual scale: below it a residual is within the reward's numerical noise.
 MIN_RESIDUAL_SCALE = 1e-2
@@ -101,47 +99,3 @@ class ResidualGP:
             posterior = self._model(x_t)
             mean, std = posterior.mean, posterior.variance.clamp_min(0.0).sqrt()
         return (mean * self.scale + self.offset).numpy(), (std * self.scale).numpy()
-
-
-class RewardCorrection:
-    """The GP-UCB corrections of one context: one :class:`ResidualGP` per construction tried.
-
-    :param beta_sqrt: the exploration weight beta^(1/2) on the GP's standard deviation (paper: 0.5).
-    :param iterations: Adam steps of each refit.
-    """
-
-    def __init__(self, beta_sqrt: float = 0.5, iterations: int = 40):
-        if not beta_sqrt >= 0:
-            raise ValueError(f"beta_sqrt must be >= 0, got {beta_sqrt!r}")
-        self.beta_sqrt = beta_sqrt
-        self.iterations = iterations
-        self._trials: dict[tuple[int, ...], tuple[list[np.ndarray], list[float]]] = {}
-        self._gps: dict[tuple[int, ...], ResidualGP] = {}
-
-    def reset(self) -> None:
-        """Forget the previous context's trials."""
-        self._trials.clear()
-        self._gps.clear()
-
-    def trials(self, construction: tuple[int, ...]) -> int:
-        """How many real trials of ``construction`` the correction has seen in this context."""
-        return len(self._trials.get(construction, ([], []))[1])
-
-    def add(self, construction: tuple[int, ...], unit_controls: np.ndarray, real_reward: float,
-            proxy_reward: float) -> None:
-        """Record a real trial of ``construction`` and refit its GP on all of its trials so far."""
-        points, residuals = self._trials.setdefault(construction, ([], []))
-        points.append(np.asarray(unit_controls, dtype=float))
-        residuals.append(float(real_reward) - float(proxy_reward))
-        if points[0].size:  # a construction without controls has one residual, no function of them
-            self._gps[construction] = ResidualGP(np.stack(points), np.array(residuals), self.iterations)
-
-    def ucb_terms(self, construction: tuple[int, ...], unit_controls: np.ndarray) -> np.ndarray:
-        """``mu + beta^(1/2) sigma`` at ``unit_controls`` (m, d); zeros for a construction not tried yet."""
-        if construction not in self._trials:
-            return np.zeros(len(unit_controls))
-        gp = self._gps.get(construction)
-        if gp is None:
-            return np.full(len(unit_controls), np.mean(self._trials[construction][1]))
-        mean, std = gp.predict(unit_controls)
-        return mean + self.beta_sqrt * std

@@ -1,6 +1,6 @@
 """The DQN baseline: trains on exactly its real samples, plays the reference construction, adapts by
-GP-UCB, caches its model; plus the helpers the learning baselines share (samples, controls, GP-UCB,
-the cache, MBPO's exact GP)."""
+GP-UCB, caches its model; plus the helpers the learning baselines share (samples, controls, MBPO's
+exact GP). The common layer's GP-UCB and model cache are tested in ``tests/common``."""
 import dataclasses
 
 import gymnasium as gym
@@ -8,8 +8,7 @@ import numpy as np
 import pytest
 import torch
 
-from baselines._control_selector import (GPUCB, ModelCache, UnitControls, collect_random_samples, default_cache_dir,
-                                         fingerprint_of, task_fingerprint_of)
+from baselines._control_selector import UnitControls, collect_random_samples
 from baselines._gp import ExactGP
 from baselines.dqn_agent import DQNAgent, DQNConfig
 from phyplan_agents.eval.protocol import check_action, check_agent
@@ -108,21 +107,12 @@ def test_the_model_is_cached_and_loads_without_real_trials(tmp_path, env_and_con
     np.testing.assert_allclose(loaded.q_values(probe), trained.q_values(probe))
 
 
-def test_the_cache_keys_on_task_seed_config_and_samples(tmp_path):
-    cache, config = ModelCache(tmp_path, "dqn"), tiny_config()
-    paths = {cache.path(LAUNCH, 0, fingerprint_of(config, 200), ".pt"),
-             cache.path("phyplan/Bounce-v0", 0, fingerprint_of(config, 200), ".pt"),
-             cache.path(LAUNCH, 1, fingerprint_of(config, 200), ".pt"),
-             cache.path(LAUNCH, 0, fingerprint_of(config, 199), ".pt"),
-             cache.path(LAUNCH, 0, fingerprint_of(tiny_config(train_steps=201), 200), ".pt")}
-    paths.add(cache.path(LAUNCH, 0, fingerprint_of(config, 200, version=2), ".pt"))  # the agent's code changed
-    # The task was revised: its reference construction or its goal distribution.
-    launch = task_fingerprint_of(LAUNCH)
-    for revised in ({**launch, "construction": [11]}, {**launch, "goal": {**launch["goal"], "sampler": "elsewhere"}}):
-        paths.add(cache.path(LAUNCH, 0, fingerprint_of(config, 200, task=revised), ".pt"))
-    assert len(paths) == 8
-    # Where the cache lives does not change the model.
-    assert fingerprint_of(tiny_config(cache_dir=tmp_path), 200) == fingerprint_of(config, 200)
+
+def test_the_configs_cache_folder_follows_the_environment(monkeypatch, tmp_path):
+    monkeypatch.setenv("PHYPLAN_MODEL_CACHE", str(tmp_path / "elsewhere"))
+    assert DQNConfig().cache_dir == tmp_path / "elsewhere"
+    monkeypatch.setenv("PHYPLAN_MODEL_CACHE", "off")
+    assert DQNConfig().cache_dir is None
 
 
 def test_an_unwritable_cache_is_a_warning_not_a_failed_fit(tmp_path):
@@ -133,16 +123,6 @@ def test_an_unwritable_cache_is_a_warning_not_a_failed_fit(tmp_path):
         agent.fit(LAUNCH, budget=5, seed=0, make_env=CountingFactory())
     assert agent.q is not None
 
-
-def test_cache_location_follows_the_environment(monkeypatch, tmp_path):
-    monkeypatch.delenv("PHYPLAN_MODEL_CACHE", raising=False)
-    monkeypatch.setenv("PHYPLAN_CACHE_DIR", str(tmp_path))
-    assert default_cache_dir() == tmp_path / "models"
-    monkeypatch.setenv("PHYPLAN_MODEL_CACHE", str(tmp_path / "elsewhere"))
-    assert DQNConfig().cache_dir == tmp_path / "elsewhere"
-    monkeypatch.setenv("PHYPLAN_MODEL_CACHE", "off")
-    assert DQNConfig().cache_dir is None
-    assert ModelCache(None, "dqn").path(LAUNCH, 0, {}, ".pt") is None
 
 
 @pytest.mark.parametrize("field, value", [("real_samples", 0), ("hidden_size", 2.5), ("candidates", -1),
@@ -209,21 +189,3 @@ def test_exact_gp_interpolates_and_its_mean_is_differentiable():
     assert gp.predict(np.zeros((1, 2)))[0][0] < 1, "conditioning returns a new GP"
     with pytest.raises(ValueError, match="2-d"):
         gp.predict(np.zeros(2))
-
-
-def test_gp_ucb_is_the_model_before_any_trial_then_corrects_and_explores(env_and_context):
-    controls = UnitControls(env_and_context[0])
-    ucb = GPUCB(beta_sqrt=0.5, iterations=20)
-    ucb.reset(controls)
-    candidates = np.array([[0.0, 0.0], [0.05, 0.0], [0.9, 0.9]])
-    model = np.array([0.2, 0.1, 0.0])
-    np.testing.assert_array_equal(ucb.scores(candidates, model), model)
-    ucb.add(candidates[0], real_reward=-0.3, model_reward=0.2)  # the model was 0.5 too optimistic here
-    scores = ucb.scores(candidates, model)
-    assert scores[0] < model[0] - 0.2  # corrected where it was observed
-    bonus = scores - model
-    assert bonus[2] > bonus[1] + 0.05  # farther from the tried controls: more uncertainty, more bonus
-    ucb.reset(controls)
-    np.testing.assert_array_equal(ucb.scores(candidates, model), model)
-    with pytest.raises(ValueError, match="beta_sqrt must be >= 0, got -1"):
-        GPUCB(beta_sqrt=-1, iterations=20)
