@@ -36,7 +36,7 @@ import numpy as np
 import torch
 
 import phyplan_envs
-from phyplan_agents.eval.harness import agent_seed, context_goal
+from phyplan_agents.eval.contexts import agent_seed, context_goal
 from phyplan_agents.phyplan.agent import PhyPlanAgent
 from phyplan_agents.phyplan.proxy import Proxy, make_proxy
 from proxy_accuracy import run_real

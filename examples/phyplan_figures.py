@@ -29,8 +29,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 import phyplan_envs  # noqa: E402
-from phyplan_agents import TaskDescription, results  # noqa: E402
-from phyplan_agents.eval.harness import context_goal  # noqa: E402
+from phyplan_agents import TaskDescription  # noqa: E402
+from phyplan_agents.eval import results  # noqa: E402
+from phyplan_agents.eval.contexts import context_goal  # noqa: E402
 from phyplan_agents.phyplan.agent import PhyPlanAgent, PhyPlanNoAdaptAgent  # noqa: E402
 from phyplan_envs.catalog import tool_variant  # noqa: E402
 

@@ -17,7 +17,7 @@ import gymnasium as gym
 import numpy as np
 
 import phyplan_envs
-from phyplan_agents.eval.harness import agent_seed, context_goal
+from phyplan_agents.eval.contexts import agent_seed, context_goal
 
 OUT_DIR = Path(__file__).resolve().parents[1] / "docs" / "img"
 

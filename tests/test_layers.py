@@ -21,6 +21,7 @@ LAYERS = {
     "phyplan_agents": 1,
     "phyplan_agents.eval": 1,
     "phyplan_agents.runtime": 1,
+    "phyplan_agents.leaderboard": 2,
     "phyplan_agents.common": 2,
     "phyplan_agents.phyplan": 3,
     "baselines": 4,
@@ -30,7 +31,8 @@ LAYERS = {
 BASELINES_ON_PHYPLAN = {"baselines.mcts_tool_control"}
 #: What an agent or the harness may import of the envs: the agents' API and the env's arguments.
 PUBLIC_ENV_MODULES = {"phyplan_envs", "phyplan_envs.description", "phyplan_envs.wrappers", "phyplan_envs.files",
-                      "phyplan_envs.realism", "phyplan_envs.perception", "phyplan_envs._version"}
+                      "phyplan_envs.realism", "phyplan_envs.perception", "phyplan_envs._version",
+                      "phyplan_envs.seeding"}
 #: The one declared exception: the PINN data lab builds MuJoCo skill scenes from env parts.
 ENV_INTERNALS_ALLOWED = "phyplan_agents.phyplan.pinn.lab"
 

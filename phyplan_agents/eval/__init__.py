@@ -1,14 +1,15 @@
-"""The evaluation framework: agent protocol, harness, agent process, executors, results, registry, CLIs.
+"""The evaluation contract: what an agent implements, how it is run, and what a run writes.
 
-* :mod:`.protocol`, :mod:`.harness`, :mod:`.agent_process`, :mod:`.executors`, :mod:`.results`: running agents;
+* :mod:`.contexts`: the splits, the context stream's seed, and each context's goal and seeds;
+* :mod:`.protocol`, :mod:`.agent_process`, :mod:`.executors`, :mod:`.harness`: the agent protocol,
+  the agent's own process, where units run, and the trial loop;
+* :mod:`.results`: where result files live (the one owner of their layout), what a trial writes
+  (:class:`~.results.TrialRecord`), and reading and writing them;
 * :mod:`.registry`: the ``phyplan.agents`` entry points, and ``module:Class`` paths;
-* :mod:`.aggregate`, :mod:`.report`, :mod:`.plots`, :mod:`.paper`, :mod:`.claims`: from result files to
-  the leaderboard and the paper's headline claims;
-* :mod:`.presets`: the leaderboard's protocols (``quick``, ``paper``);
 * :mod:`.provenance`, :mod:`.configuration`: the versions, and the agent's configuration and its hash,
   that every result file records;
-* :mod:`.evaluate` (``phyplan-eval``), :mod:`.leaderboard` (``phyplan-leaderboard``), :mod:`.cli` (their
-  shared options), :mod:`.adaptation` (the paper's Fig. 11: many trials on one context).
+* :mod:`.evaluate` (``phyplan-eval``), :mod:`.cli` (the options it shares with ``phyplan-leaderboard``).
 
-It depends on ``phyplan_envs`` only; it names no agent.
+It depends on ``phyplan_envs`` only; it names no agent, and the reports (:mod:`phyplan_agents.leaderboard`)
+build on it, never the reverse.
 """

@@ -3,18 +3,24 @@ from __future__ import annotations
 
 import argparse
 import sys
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import Executor
+from typing import Any
 
 import phyplan_envs
 from phyplan_agents.eval import provenance, results
+from phyplan_agents.eval.contexts import CONTEXT_SEED, SPLITS
 from phyplan_agents.eval.executors import EXECUTORS, RayExecutor
-from phyplan_agents.eval.harness import CONTEXT_SEED, DEFAULT_TRIALS, SweepError, UnitSpec, run_sweep
-from phyplan_agents.eval.presets import DEFAULT_SETTING, Preset, describe_field
+from phyplan_agents.eval.harness import DEFAULT_TRIALS, SweepError, UnitSpec, run_sweep
 from phyplan_agents.eval.registry import AgentSpec, agent_names
 
 #: The paper's task order (Table 1).
 TASK_ORDER = ("Bounce", "Launch", "Slide", "Bridge", "Ricochet")
+#: The setting both CLIs default to, the paper's; the leaderboard's default (quick) preset runs it too,
+#: so that ``phyplan-eval``'s results are in the folder the default leaderboard reads.
+DEFAULT_SETTING = "realistic"
+#: Describes, for ``--help``, each preset's value of one of its fields (the leaderboard's presets).
+PresetDefaults = Callable[[str], str]
 
 
 def parse_tasks(names: Sequence[str]) -> list[str]:
@@ -56,34 +62,30 @@ def fit_budget_of(args: argparse.Namespace, spec: AgentSpec) -> int:
     return spec.fit_budget if args.fit_budget is None or spec.fit_budget == 0 else args.fit_budget
 
 
-def _default_help(presets: Mapping[str, Preset] | None, field: str, default: object) -> str:
-    """``default: ...`` for an option's help: ``default``, or each preset's value of ``field``."""
-    if presets is None:
-        return f"default: {default}"
-    return "default: the preset's: " + ", ".join(f"{name} {describe_field(preset, field)}"
-                                               for name, preset in presets.items())
-
-
 def add_run_arguments(parser: argparse.ArgumentParser, contexts: int = 20,
-                      presets: Mapping[str, Preset] | None = None) -> None:
+                      preset_defaults: PresetDefaults | None = None) -> None:
     """The options shared by ``phyplan-eval`` and ``phyplan-leaderboard``.
 
-    With ``presets`` (the leaderboard's), the options a preset fills default to ``None`` (then
-    :func:`phyplan_agents.eval.leaderboard.apply_preset` fills them) and their help shows each preset's value.
+    With ``preset_defaults`` (the leaderboard's), the options a preset fills default to ``None`` (then
+    the leaderboard fills them from its preset) and their help shows ``preset_defaults(field)``.
     """
     def default(value: object) -> object:
-        return None if presets is not None else value
+        return None if preset_defaults is not None else value
 
-    parser.add_argument("--split", choices=results.SPLITS, default="test",
+    def default_help(field: str, value: object) -> str:
+        """``default: ...`` for an option's help: ``value``, or each preset's value of ``field``."""
+        return f"default: {value if preset_defaults is None else preset_defaults(field)}"
+
+    parser.add_argument("--split", choices=SPLITS, default="test",
                         help="context stream: 'dev' for tuning, 'test' for reporting (default: test)")
     parser.add_argument("--setting", choices=phyplan_envs.SETTING_NAMES, default=default(DEFAULT_SETTING),
                         help="'ideal' (exact perception, execution and physics) or 'realistic' (the paper's: "
                              "camera, actuation noise, unknown physics; docs/realistic.md) "
-                             f"({_default_help(presets, 'settings', DEFAULT_SETTING)})")
+                             f"({default_help('settings', DEFAULT_SETTING)})")
     parser.add_argument("--contexts", type=int, default=default(contexts),
-                        help=f"contexts per task ({_default_help(presets, 'contexts', contexts)})")
+                        help=f"contexts per task ({default_help('contexts', contexts)})")
     parser.add_argument("--seeds", type=int, nargs="+", default=default([0]),
-                        help=f"evaluation seeds ({_default_help(presets, 'seeds', 0)})")
+                        help=f"evaluation seeds ({default_help('seeds', 0)})")
     parser.add_argument("--trials", type=int, default=DEFAULT_TRIALS,
                         help=f"real trials per context (default: {DEFAULT_TRIALS}, the paper's budget)")
     parser.add_argument("--workers", type=int, default=1,
@@ -92,17 +94,17 @@ def add_run_arguments(parser: argparse.ArgumentParser, contexts: int = 20,
                         help="'process' (a local process pool) or 'ray' (the cluster in RAY_ADDRESS, "
                              "else a private local Ray with --workers CPUs)")
     parser.add_argument("--results", default=default(str(results.DEFAULT_ROOT)),
-                        help=f"results folder ({_default_help(presets, 'results_root', results.DEFAULT_ROOT)})")
+                        help=f"results folder ({default_help('results_root', results.DEFAULT_ROOT)})")
     parser.add_argument("--force", action="store_true", help="redo units that already have results")
     parser.add_argument("--test-seed", type=non_negative_int, default=default(CONTEXT_SEED), metavar="SEED",
                         help="seed of the test split's context stream "
-                             f"({_default_help(presets, 'test_seed', CONTEXT_SEED)}); a fresh one draws contexts "
+                             f"({default_help('test_seed', CONTEXT_SEED)}); a fresh one draws contexts "
                              "no one has looked at (docs/leaderboard.md, 'Dev and test'); the dev split's stream "
                              "never changes")
     registered_budget = "the agent's registered budget, 200 for DQN/PPO/MBPO; the paper's setting is 1000"
     parser.add_argument("--fit-budget", type=non_negative_int, default=None, metavar="N",
                         help="real trials each training agent's fit may spend "
-                             f"({_default_help(presets, 'fit_budget', registered_budget)}); ignored by agents that "
+                             f"({default_help('fit_budget', registered_budget)}); ignored by agents that "
                              "do not train")
     parser.add_argument("--trial-timeout", type=float, default=120.0,
                         help="seconds each reset/act/observe call may take (default: 120)")
@@ -114,12 +116,12 @@ def add_run_arguments(parser: argparse.ArgumentParser, contexts: int = 20,
 
 
 def units_for(args: argparse.Namespace, agents: Sequence[AgentSpec], tasks: Sequence[str],
-              preset: Preset | None = None) -> list[UnitSpec]:
-    """Every (agent, task, seed) unit the parsed options ask for (``preset``: recorded in each result file)."""
+              preset_record: dict[str, Any] | None = None) -> list[UnitSpec]:
+    """Every (agent, task, seed) unit the parsed options ask for (``preset_record``: written in each result file)."""
     return [UnitSpec(agent=spec.name, entry_point=spec.entry_point, task=task, split=args.split, seed=seed,
                      contexts=args.contexts, trials=args.trials, fit_budget=fit_budget_of(args, spec),
                      trial_timeout_s=args.trial_timeout, fit_timeout_s=args.fit_timeout, results_root=args.results,
-                     setting=args.setting, test_seed=args.test_seed, spec=spec, preset=preset)
+                     setting=args.setting, test_seed=args.test_seed, spec=spec, preset_record=preset_record)
             for spec in agents for task in tasks for seed in args.seeds]
 
 

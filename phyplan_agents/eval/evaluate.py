@@ -7,7 +7,6 @@ import sys
 from collections.abc import Sequence
 
 from phyplan_agents.eval import results
-from phyplan_agents.eval.aggregate import summarize_units
 from phyplan_agents.eval.cli import add_run_arguments, add_selection_arguments, parse_tasks, run_units, units_for
 from phyplan_agents.eval.executors import make_executor
 from phyplan_agents.eval.harness import UnitSpec
@@ -24,14 +23,15 @@ EXAMPLES = """examples:
 
 def unit_summary(unit: UnitSpec) -> str:
     """One line on a finished unit: its regret and success (after the trials its file holds), or why it has none."""
-    cell = summarize_units(unit.agent, unit.task, [results.read_json(unit.path)], unit.contexts)
+    headline = results.unit_headline(results.read_json(unit.path), unit.contexts)
     where = f"{unit.agent:>14} {unit.task:>9} seed {unit.seed}"
-    if cell.failed == cell.runs:
-        return (f"{where}: every context failed ({cell.failed}/{cell.runs}), counted at regret {cell.regret_mean:.3f}; "
-                f"first: {cell.errors[0]}  -> {unit.path}")
-    spread = f" +- {cell.regret_se:.3f}" if math.isfinite(cell.regret_se) else ""
-    return (f"{where}: regret after {cell.budget} trials {cell.regret_mean:.3f}{spread}, success "
-            f"{cell.success_rate:.0%}, failed {cell.failed}/{cell.runs}  -> {unit.path}")
+    failed, runs = headline.failed, headline.runs
+    if failed == runs:
+        return (f"{where}: every context failed ({failed}/{runs}), counted at regret {headline.regret_mean:.3f}; "
+                f"first: {headline.errors[0]}  -> {unit.path}")
+    spread = f" +- {headline.regret_se:.3f}" if math.isfinite(headline.regret_se) else ""
+    return (f"{where}: regret after {headline.budget} trials {headline.regret_mean:.3f}{spread}, success "
+            f"{headline.success_rate:.0%}, failed {failed}/{runs}  -> {unit.path}")
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -4,11 +4,13 @@ The unit of work is one (split, agent, task, seed), described by :class:`UnitSpe
 :func:`run_unit`, which writes one JSON file (see :mod:`phyplan_agents.eval.results`). :func:`run_sweep`
 runs many units on any ``concurrent.futures.Executor``.
 
-Per context the harness draws the goal from a dedicated RNG, resets the env to it, and plays up to
-``trials`` real trials: ``act`` -> check the action -> ``env.step`` -> ``observe``. The agent runs in
-its own process (:mod:`phyplan_agents.eval.agent_process`); an agent that raises, hangs past the
-deadline, dies, returns a malformed action or breaks its declared capabilities fails that context
-(recorded with the error) and the unit goes on with the next one.
+Per context the harness takes the goal of the context stream (:mod:`phyplan_agents.eval.contexts`),
+resets the env to it, and plays up to ``trials`` real trials: ``act`` -> check the action ->
+``env.step`` -> ``observe``, each recorded as a :class:`~phyplan_agents.eval.results.TrialRecord`
+from the env's ``info``. The agent runs in its own process (:mod:`phyplan_agents.eval.agent_process`);
+an agent that raises, hangs past the deadline, dies, returns a malformed action or breaks its
+declared capabilities fails that context (recorded with the error) and the unit goes on with the
+next one.
 """
 from __future__ import annotations
 
@@ -16,7 +18,6 @@ import contextlib
 import dataclasses
 import datetime
 import functools
-import math
 import os
 import platform
 import sys
@@ -35,45 +36,15 @@ from tqdm.auto import tqdm
 import phyplan_envs
 from phyplan_agents.eval import configuration, provenance, results
 from phyplan_agents.eval.agent_process import AgentFailure, AgentProcess, CallResult, CountedEnvFactory, EntryPoint
+from phyplan_agents.eval.contexts import CONTEXT_SEED, agent_seed, check_split, context_env_seed, context_goal
 from phyplan_agents.eval.executors import InProcessExecutor
 from phyplan_agents.eval.protocol import (AgentCapabilities, AgentProtocolError, Diagnostic, check_action,
                                           check_diagnostics)
 
 if TYPE_CHECKING:
-    from phyplan_agents.eval.presets import Preset
     from phyplan_agents.eval.registry import AgentSpec
 
-#: Entropy shared by every context of the benchmark: the dev split's always, the test split's unless a
-#: fresh test seed is given (``docs/leaderboard.md``, "Dev and test").
-CONTEXT_SEED = 2026
 DEFAULT_TRIALS = 5  # the paper's budget of real trials per context
-
-
-def _seed_sequence(base: int, task: str, split: str, index: int) -> np.random.SeedSequence:
-    # The task enters through its name's bytes: stable across runs and machines, unlike hash().
-    if split not in results.SPLITS:
-        raise ValueError(f"split must be one of {results.SPLITS}, got {split!r}")
-    return np.random.SeedSequence([base, results.SPLITS.index(split), index, *task.encode()])
-
-
-def context_goal(task: str, split: str, index: int, context_seed: int = CONTEXT_SEED) -> np.ndarray:
-    """The goal of context ``index`` of ``task`` in ``split`` of the stream ``context_seed``: the same
-    for every agent and run."""
-    if task not in phyplan_envs.TASKS:
-        raise ValueError(f"unknown task {task!r}; tasks are {list(phyplan_envs.TASK_NAMES)}")
-    rng = np.random.default_rng(_seed_sequence(context_seed, task, split, index))
-    return phyplan_envs.TASKS[task]().sample_goal(rng)
-
-
-def context_env_seed(task: str, split: str, index: int, context_seed: int = CONTEXT_SEED) -> int:
-    """The env seed of context ``index``: the realistic setting's draws (execution errors, true
-    materials, sensor noise) come from it, so every agent meets the same ones in that context."""
-    return int(_seed_sequence(context_seed, task, split, index).spawn(1)[0].generate_state(1)[0])
-
-
-def agent_seed(seed: int, task: str, split: str, index: int) -> int:
-    """The seed handed to ``agent.reset`` in one context of one evaluation seed."""
-    return int(_seed_sequence(seed, task, split, index).generate_state(1)[0])
 
 
 @dataclasses.dataclass(frozen=True)
@@ -96,7 +67,8 @@ class UnitSpec:
         :data:`CONTEXT_SEED`); a fresh one draws contexts no one has looked at.
     :param spec: the agent's registry entry, recorded with its configuration (None: an agent given
         only by its entry point).
-    :param preset: the leaderboard preset the unit belongs to, recorded in the result file.
+    :param preset_record: the record of the leaderboard preset the unit belongs to, written in the
+        result file (None: a unit run outside any preset).
     """
 
     agent: str
@@ -113,13 +85,13 @@ class UnitSpec:
     setting: str = "ideal"
     test_seed: int = CONTEXT_SEED
     spec: AgentSpec | None = None
-    preset: Preset | None = None
+    # Left out of the hash (a dict has none): units are the keys of a sweep's bookkeeping.
+    preset_record: dict[str, Any] | None = dataclasses.field(default=None, hash=False)
 
     def __post_init__(self):
         if self.task not in phyplan_envs.TASKS:
             raise ValueError(f"unknown task {self.task!r}; tasks are {list(phyplan_envs.TASK_NAMES)}")
-        if self.split not in results.SPLITS:
-            raise ValueError(f"split must be one of {results.SPLITS}, got {self.split!r}")
+        check_split(self.split)
         if self.setting not in phyplan_envs.SETTING_NAMES:
             raise ValueError(f"setting must be one of {phyplan_envs.SETTING_NAMES}, got {self.setting!r}")
         for name in ("seed", "fit_budget", "test_seed"):
@@ -162,8 +134,8 @@ class UnitSpec:
 
     @property
     def agent_output_dir(self) -> Path:
-        """Where the agent's own files of this unit go (``<unit file without .json>.files/``), beside its results."""
-        return self.path.with_suffix(".files")
+        """Where the agent's own files of this unit go, beside its results."""
+        return results.agent_output_dir(self.path)
 
     def header(self) -> dict[str, Any]:
         """What a result file must agree on to be resumed or reused."""
@@ -276,34 +248,27 @@ def _play_context(session: _AgentSession, env: gym.Env, unit: UnitSpec, index: i
     obs, _ = env.reset(seed=context_env_seed(unit.task, unit.split, index, unit.context_seed), options={"goal": goal})
     record: dict[str, Any] = {"index": index, "goal": goal.tolist(), "agent_seed": seed, "status": "ok",
                               "error": None, "reset_s": None, "reset_proxy_calls": None, "diagnostics": None,
-                              "trials": []}
+                              "trials": []}  # filled once the context is over (its place among the keys kept)
     description = env.unwrapped.description
+    trials: list[results.TrialRecord] = []
     try:
         capabilities = session.start()
         reply = session.call("reset", description, obs, seed)
         record.update(reset_s=reply.wall_s, reset_proxy_calls=reply.proxy_calls)
-        best_reward = -math.inf
         for number in range(1, unit.trials + 1):
             reply = session.call("act", obs)
+            # The protocol's check, for its own error; the env plays the same action and reports it in info.
             check_action(description, capabilities, reply.value)
             act_s, act_proxy_calls = reply.wall_s, reply.proxy_calls
             try:
                 obs, reward, terminated, truncated, info = env.step(reply.value)
             except Exception as error:
                 raise AgentFailure(f"env.step raised {type(error).__name__}: {error}") from None
-            best_reward = max(best_reward, reward)
+            trial = results.TrialRecord.from_step(number, reward, info, act_s)
+            trials.append(trial)
             # The agent learns what it commanded (after clipping), never what the env executed.
-            commanded = {"tools": np.array(info["construction"], dtype=np.int64),
-                         "controls": info["commanded_controls"].copy()}
-            trial = {"trial": number, "tools": list(info["construction"]),
-                     "controls": info["commanded_controls"].tolist(),
-                     "executed_controls": info["executed_controls"].tolist(),
-                     "reward": float(reward), "regret": 1.0 - best_reward, "success": bool(info["success"]),
-                     "outcome": info["outcome"].tolist(), "event": str(info["event"]), "invalid": info["invalid"] or None,
-                     "clipped": info["clipped"], "act_s": act_s, "observe_s": None, "proxy_calls": None}
-            record["trials"].append(trial)
-            reply = session.call("observe", commanded, float(reward), info["outcome"].copy(), obs)
-            trial.update(observe_s=reply.wall_s, proxy_calls=act_proxy_calls + reply.proxy_calls)
+            reply = session.call("observe", trial.commanded_action(), trial.reward, info["outcome"].copy(), obs)
+            trial.observe_s, trial.proxy_calls = reply.wall_s, act_proxy_calls + reply.proxy_calls
             if terminated or truncated:
                 break
         record["diagnostics"] = session.diagnostics()
@@ -311,6 +276,7 @@ def _play_context(session: _AgentSession, env: gym.Env, unit: UnitSpec, index: i
         record.update(status="failed", error=str(failure))
         with contextlib.suppress(AgentFailure, AgentProtocolError):  # the context records its first error
             record["diagnostics"] = session.diagnostics()
+    record["trials"] = [trial.to_json() for trial in trials]
     return record
 
 
@@ -337,15 +303,15 @@ def _stored_unit(unit: UnitSpec) -> _StoredUnit:
         stored.fits += data["fits"]
         stored.capabilities = data["capabilities"]
         stored.configuration = data.get("configuration")
-    partial = results.partial_dir(path)
-    if (partial / "header.json").exists():
-        _check_compatible(partial, results.read_json(partial / "header.json"), unit)
-        if (partial / "agent.json").exists():
-            agent = results.read_json(partial / "agent.json")
+    header_file, agent_file = results.partial_header_file(path), results.partial_agent_file(path)
+    if header_file.exists():
+        _check_compatible(results.partial_dir(path), results.read_json(header_file), unit)
+        if agent_file.exists():
+            agent = results.read_json(agent_file)
             stored.fits = agent["fits"]  # a resumed run writes every fit run so far
             stored.capabilities = agent["capabilities"]
             stored.configuration = agent.get("configuration") or stored.configuration
-        for file in sorted(partial.glob("context*.json")):
+        for file in results.partial_context_files(path):
             context = results.read_json(file)
             stored.contexts[context["index"]] = context
     for index, context in stored.contexts.items():
@@ -378,8 +344,7 @@ def run_unit(unit: UnitSpec, force: bool = False, progress: bool = False) -> Pat
     missing = [index for index in range(unit.contexts) if index not in stored.contexts]
     if not missing and path.exists():
         return path
-    partial = results.partial_dir(path)
-    results.write_json_atomic(partial / "header.json", unit.header())
+    results.write_json_atomic(results.partial_header_file(path), unit.header())
     started = _now()
     env = unit.make_env()
     counter_descriptor, counter_path = tempfile.mkstemp(prefix="phyplan-real-trials-")
@@ -391,7 +356,7 @@ def run_unit(unit: UnitSpec, force: bool = False, progress: bool = False) -> Pat
             stored.contexts[index] = _play_context(session, env, unit, index)
             results.write_json_atomic(results.context_file(path, index), stored.contexts[index])
             stored.capabilities = session.capabilities or stored.capabilities
-            results.write_json_atomic(partial / "agent.json", {
+            results.write_json_atomic(results.partial_agent_file(path), {
                 "fits": session.fits, "capabilities": stored.capabilities, "configuration": session.configuration})
     finally:
         session.close()
@@ -401,7 +366,7 @@ def run_unit(unit: UnitSpec, force: bool = False, progress: bool = False) -> Pat
         "header": unit.header(),
         "run": {"started": started, "finished": _now(), "host": platform.node(),
                 "agent_entry_point": str(unit.entry_point), "software": provenance.software_versions()},
-        "preset": None if unit.preset is None else unit.preset.record(),
+        "preset": unit.preset_record,
         # An agent that was never built has no known configuration: its hash is None.
         "configuration": session.configuration or {**unit.configuration(None), "config": None, "hash": None},
         "capabilities": stored.capabilities,
@@ -508,13 +473,11 @@ class _SweepLog:
                       f"{str(error).splitlines()[0]}", flush=True)
                 return
             data = results.read_json(unit.path)
-            contexts = [context for context in data["contexts"] if context["index"] < unit.contexts]
-            regret = np.mean([results.regret_curve(context, unit.trials)[-1] for context in contexts])
-            failed = sum(context["status"] != "ok" for context in contexts)
+            headline = results.unit_headline(data, unit.contexts)
             seconds = (datetime.datetime.fromisoformat(data["run"]["finished"]) -
                        datetime.datetime.fromisoformat(data["run"]["started"])).total_seconds()
-            print(f"{where} {_unit_name(unit)}: regret {regret:.3f} after {unit.trials} trials, "
-                  f"{failed}/{len(contexts)} contexts failed, {seconds:.0f} s", flush=True)
+            print(f"{where} {_unit_name(unit)}: regret {headline.regret_mean:.3f} after {headline.budget} trials, "
+                  f"{headline.failed}/{headline.runs} contexts failed, {seconds:.0f} s", flush=True)
 
 
 def _contexts_done(unit: UnitSpec) -> int:

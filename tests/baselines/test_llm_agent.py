@@ -19,7 +19,7 @@ from baselines.llm.config import LLMConfig
 from baselines.llm.prompt import miss_report
 from tests.support.fake_chat_server import FakeChatServer, http_error, raw, reply, slow
 from phyplan_agents import UnitSpec, run_unit
-from phyplan_agents.eval.harness import agent_seed
+from phyplan_agents.eval.contexts import agent_seed
 
 GOAL = np.array([-0.32, -0.21])
 SEED = 7

@@ -3,7 +3,7 @@ import pytest
 
 from baselines.llm.agent import LLMAgent, LLMToolsAgent, make_llm_agent
 from baselines.llm.config import NO_ENDPOINT_REASON, LLMConfig, endpoint_availability
-from phyplan_agents.eval.leaderboard import collect
+from phyplan_agents.leaderboard.aggregate import collect
 from phyplan_agents.eval.registry import AgentSpec
 
 LLM_VARIABLES = ("OPENAI_BASE_URL", "OPENAI_API_KEY", "OPENAI_MODEL", "PHYPLAN_LLM_MODEL", "PHYPLAN_LLM_BASE_URL",

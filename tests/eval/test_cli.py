@@ -1,37 +1,19 @@
-"""The CLIs' surface: either option spelling, task names in any case or as env ids, help with examples,
---version, one-line messages for missing optional packages, no progress redraws in a log, summaries."""
-import os
+"""phyplan-eval's surface: task names in any case or as env ids, the run as a module, the fit budget
+option, one-line messages for missing optional packages, summaries, and where Ray runs. (What both
+CLIs share is tested with the leaderboard's, in ``tests/leaderboard``.)"""
+import argparse
 import subprocess
 import sys
-import textwrap
-from pathlib import Path
 
 import pytest
 
-from phyplan_agents import Agent, AgentCapabilities, ConstructionControls, UnitSpec, run_unit
-from phyplan_agents.eval import evaluate, leaderboard
-from phyplan_agents.eval.cli import parse_tasks
+from phyplan_agents import Agent, AgentCapabilities, ConstructionControls, UnitSpec, get_agent, run_unit
+from phyplan_agents.eval import evaluate
+from phyplan_agents.eval.cli import add_run_arguments, parse_tasks, units_for
 from phyplan_agents.eval.executors import RayExecutor
+from tests.eval.helpers import run_cli
 
-REPO = Path(__file__).resolve().parents[2]
-
-
-def run_cli(module: str, *args: str, blocked: tuple[str, ...] = ()) -> subprocess.CompletedProcess:
-    """``python -m phyplan_agents.eval.<module> args`` with the packages ``blocked`` made unimportable."""
-    code = textwrap.dedent(f"""
-        import runpy, sys
-
-        class Blocker:  # as if these packages were not installed
-            def find_spec(self, name, path=None, target=None):
-                if name.split(".")[0] in {blocked!r}:
-                    raise ModuleNotFoundError(f"No module named {{name!r}}", name=name)
-
-        sys.meta_path.insert(0, Blocker())
-        sys.argv = ["{module}", *{list(args)!r}]
-        runpy.run_module("phyplan_agents.eval.{module}", run_name="__main__")
-    """)
-    return subprocess.run([sys.executable, "-c", code], env=dict(os.environ, PYTHONPATH=str(REPO)),
-                          capture_output=True, text=True, timeout=300)
+EVALUATE = "phyplan_agents.eval.evaluate"
 
 
 def test_tasks_in_any_case_or_as_env_ids():
@@ -41,32 +23,35 @@ def test_tasks_in_any_case_or_as_env_ids():
         parse_tasks(["Throw"])
 
 
-@pytest.mark.parametrize("main", [evaluate.main, leaderboard.main])
-def test_help_shows_examples_and_no_restructured_text(main, capsys):
-    with pytest.raises(SystemExit):
-        main(["--help"])
-    text = capsys.readouterr().out
-    assert "examples:" in text and "``" not in text and "--agent AGENT" in text and "--agents" in text
-    assert "--task TASK" in text and "--tasks" in text
+def test_eval_cli_runs_as_a_module_and_reports(tmp_path):
+    completed = subprocess.run(
+        [sys.executable, "-m", EVALUATE, "--agent", "random", "--task", "Launch", "--contexts", "1",
+         "--trials", "1", "--results", str(tmp_path), "--no-progress"], capture_output=True, text=True, timeout=120)
+    assert completed.returncode == 0, completed.stderr
+    assert "random" in completed.stdout and "regret after 1 trials" in completed.stdout
+    assert (tmp_path / "realistic" / "test" / "random" / "Launch" / "seed0.json").exists()  # the default setting
 
 
-@pytest.mark.parametrize("main", [evaluate.main, leaderboard.main])
-def test_version_names_the_package_and_its_stack(main, capsys):
+def test_fit_budget_option_overrides_only_the_training_agents():
+    parser = argparse.ArgumentParser()
+    add_run_arguments(parser, contexts=2)
+    specs = [get_agent("random"), get_agent("dqn")]
+    default = {u.agent: u.fit_budget for u in units_for(parser.parse_args([]), specs, ["Launch"])}
+    paper = {u.agent: u.fit_budget for u in units_for(parser.parse_args(["--fit-budget", "1000"]), specs, ["Launch"])}
+    assert default == {"random": 0, "dqn": get_agent("dqn").fit_budget} and paper == {"random": 0, "dqn": 1000}
     with pytest.raises(SystemExit):
-        main(["--version"])
-    text = capsys.readouterr().out
-    assert "phyplan 0." in text and "Python 3." in text and "mujoco" in text
+        parser.parse_args(["--fit-budget", "-5"])
 
 
 def test_a_missing_optional_package_is_one_line_naming_the_extra(tmp_path):
-    by_name = run_cli("evaluate", "--agent", "dqn", "--task", "Launch", "--results", str(tmp_path),
+    by_name = run_cli(EVALUATE, "--agent", "dqn", "--task", "Launch", "--results", str(tmp_path),
                       blocked=("torch",))
     assert by_name.returncode == 2 and "Traceback" not in by_name.stderr
     assert "needs the Python package(s) torch" in by_name.stderr and "pip install 'phyplan[agents]'" in by_name.stderr
     # A registered agent's class path is that agent (its spec, whose check names the extra).
-    registered = run_cli("evaluate", "--agent", "baselines.dqn_agent:DQNAgent", "--task", "Launch", blocked=("torch",))
+    registered = run_cli(EVALUATE, "--agent", "baselines.dqn_agent:DQNAgent", "--task", "Launch", blocked=("torch",))
     assert registered.returncode == 2 and "agent 'dqn' cannot run here" in registered.stderr
-    by_path = run_cli("evaluate", "--agent", "baselines.dqn_agent:QNetwork", "--task", "Launch", blocked=("torch",))
+    by_path = run_cli(EVALUATE, "--agent", "baselines.dqn_agent:QNetwork", "--task", "Launch", blocked=("torch",))
     assert by_path.returncode == 2 and "Traceback" not in by_path.stderr
     assert "needs the Python package 'torch'" in by_path.stderr and "phyplan[agents]" in by_path.stderr
 
@@ -79,23 +64,6 @@ def test_a_module_that_is_not_there_is_named_without_the_extras_hint(path, modul
     error = capsys.readouterr().err
     assert exit_info.value.code == 2 and f"cannot import module {module!r}" in error
     assert "phyplan[agents]" not in error and "needs the Python package" not in error
-
-
-def test_base_install_leaderboard_skips_plots_and_tests_in_one_line_each(tmp_path):
-    done = run_cli("evaluate", "--agents", "random", "random-tools", "--task", "Launch", "--contexts", "2",
-                   "--trials", "1", "--results", str(tmp_path))  # not a TTY: no progress redraws in the log
-    assert done.returncode == 0, done.stderr
-    assert "\r" not in done.stderr and "\r" not in done.stdout
-    # Both CLIs default to the quick preset's setting, so the default collect finds phyplan-eval's results.
-    done = run_cli("leaderboard", "--collect", "--agents", "random", "random-tools", "--tasks", "Launch",
-                   "--contexts", "2", "--results", str(tmp_path), blocked=("matplotlib", "scipy"))
-    assert done.returncode == 0 and "Traceback" not in done.stderr
-    assert done.stderr.strip() == "matplotlib is not installed: plots skipped (pip install 'phyplan[agents]' adds it)"
-    tables = tmp_path / "realistic" / "leaderboard"
-    assert sorted(path.name for path in tables.iterdir()) == ["leaderboard.csv", "leaderboard.md", "summary.md"]
-    assert "scipy is not installed, so no tests" in (tables / "leaderboard.md").read_text()
-    assert f"wrote the realistic setting's leaderboard: {tables / 'leaderboard.md'}" in done.stdout
-    assert f"the realistic setting: 2 agent(s) in {tmp_path / 'realistic' / 'test'}" in done.stdout
 
 
 class AlwaysRaises(Agent):

@@ -11,7 +11,7 @@ import pytest
 
 from phyplan_agents import Agent, AgentCapabilities, ConstructionControls, UnitSpec, context_goal, run_unit
 from phyplan_agents.eval import harness, results
-from phyplan_agents.eval.harness import agent_seed
+from phyplan_agents.eval.contexts import agent_seed
 
 
 class MidRangeAgent(Agent):

@@ -4,7 +4,7 @@ counted by a wrapper, with no patching of the env class."""
 import pytest
 
 from phyplan_agents import Agent, AgentCapabilities, ConstructionControls, UnitSpec, run_unit
-from phyplan_agents.eval import aggregate, report, results
+from phyplan_agents.eval import results
 from phyplan_agents.eval.agent_process import CountedEnvFactory, TrialCounter
 from phyplan_envs.env import PhyPlanEnv
 
@@ -71,15 +71,3 @@ def test_trials_are_counted_by_a_wrapper_not_by_patching_the_env(tmp_path):
     env.reset(seed=0)
     env.step(env.action_space.sample())
     assert counter.stat().st_size == 1
-
-
-def test_the_leaderboard_counts_fallbacks_and_names_the_software(tmp_path):
-    data = results.read_json(run_unit(unit(tmp_path, OverTheTop)))
-    cell = aggregate.summarize_units("llm", "Launch", [data], contexts=1)
-    assert cell.fallbacks == 2
-    text = report.render_markdown([aggregate.AgentRow("llm", None, "ok", {"Launch": cell})], ["Launch"], "test", 1,
-                                  [0], "test")
-    header = next(line for line in text.splitlines() if line.startswith("| agent | tools |"))
-    row = next(line for line in text.splitlines() if line.startswith("| llm |"))
-    assert "fallbacks" in header.split("|")[-3] and row.split("|")[-3].strip() == "2"
-    assert f"Results from phyplan {data['run']['software']['phyplan']}" in text

@@ -5,10 +5,11 @@ import argparse
 import numpy as np
 import pytest
 
-from phyplan_agents.eval import harness, results
+from phyplan_agents.eval import results
 from phyplan_agents.eval.agent_process import CountedEnvFactory
 from phyplan_agents.eval.cli import add_run_arguments, units_for
-from phyplan_agents.eval.harness import UnitSpec, agent_seed, context_env_seed, run_unit
+from phyplan_agents.eval.contexts import CONTEXT_SEED, agent_seed, context_env_seed
+from phyplan_agents.eval.harness import UnitSpec, run_unit
 from phyplan_agents.eval.registry import get_agent
 from phyplan_envs.realism import resolve_setting
 from tests.eval.test_harness import MidRangeAgent
@@ -42,7 +43,7 @@ def test_each_context_has_its_own_env_seed():
              for index in range(3)}
     assert len(seeds) == 12
     assert context_env_seed("Launch", "test", 0) == context_env_seed("Launch", "test", 0)
-    assert context_env_seed("Launch", "test", 0) != agent_seed(harness.CONTEXT_SEED, "Launch", "test", 0)
+    assert context_env_seed("Launch", "test", 0) != agent_seed(CONTEXT_SEED, "Launch", "test", 0)
 
 
 def test_a_realistic_unit_is_reproducible_and_records_what_ran(tmp_path):

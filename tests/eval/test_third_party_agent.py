@@ -41,9 +41,12 @@ def site(tmp_path_factory) -> Path:
     return site
 
 
+EVALUATE, LEADERBOARD = "phyplan_agents.eval.evaluate", "phyplan_agents.leaderboard"
+
+
 def cli(site: Path, module: str, *args: str) -> subprocess.CompletedProcess:
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(REPO), str(site)]))
-    done = subprocess.run([sys.executable, "-m", f"phyplan_agents.eval.{module}", *args], env=env,
+    done = subprocess.run([sys.executable, "-m", module, *args], env=env,
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     return done
@@ -51,24 +54,24 @@ def cli(site: Path, module: str, *args: str) -> subprocess.CompletedProcess:
 
 def test_a_third_party_agent_runs_by_name_and_by_class_path_and_is_collected(site, tmp_path):
     common = ["--contexts", "1", "--trials", "1", "--results", str(tmp_path), "--no-progress"]
-    by_name = cli(site, "evaluate", "--agent", "constant", "--task", "launch", *common)
+    by_name = cli(site, EVALUATE, "--agent", "constant", "--task", "launch", *common)
     assert "constant" in by_name.stdout and "regret after 1 trials" in by_name.stdout
     assert "+- nan" not in by_name.stdout  # one context: no spread to show
     # The class path and the spec's path are the registered agent: one results folder, however it is named.
-    cli(site, "evaluate", "--agents", "phyplan_constant:ConstantAgent", "--tasks", "phyplan/Launch-v0", "--seeds", "1",
+    cli(site, EVALUATE, "--agents", "phyplan_constant:ConstantAgent", "--tasks", "phyplan/Launch-v0", "--seeds", "1",
         *common)
-    cli(site, "evaluate", "--agents", "phyplan_constant:CONSTANT", "--tasks", "Launch", "--seeds", "2", *common)
+    cli(site, EVALUATE, "--agents", "phyplan_constant:CONSTANT", "--tasks", "Launch", "--seeds", "2", *common)
     agents = tmp_path / "realistic" / "test"  # the default setting, the quick leaderboard's
     assert sorted(path.name for path in agents.iterdir()) == ["constant"]
     assert sorted(path.name for path in (agents / "constant" / "Launch").glob("*.json")) == \
         ["seed0.json", "seed1.json", "seed2.json"]
 
-    cli(site, "leaderboard", "--agents", "constant", "--tasks", "Launch", "--out", str(tmp_path / "run"), *common)
+    cli(site, LEADERBOARD, "--agents", "constant", "--tasks", "Launch", "--out", str(tmp_path / "run"), *common)
     assert "| constant |" in (tmp_path / "run" / "leaderboard.md").read_text()
     # An unregistered class (here: the same one under another module name) is shown because it has results.
     (site / "phyplan_constant_copy.py").write_text(AGENT_MODULE)
-    cli(site, "evaluate", "--agents", "phyplan_constant_copy:ConstantAgent", "--tasks", "Launch", *common)
-    collected = cli(site, "leaderboard", "--collect", "--tasks", "Launch", "--contexts", "1", "--results",
+    cli(site, EVALUATE, "--agents", "phyplan_constant_copy:ConstantAgent", "--tasks", "Launch", *common)
+    collected = cli(site, LEADERBOARD, "--collect", "--tasks", "Launch", "--contexts", "1", "--results",
                     str(tmp_path), "--out", str(tmp_path / "collected"))
     assert "the realistic setting: 2 agent(s)" in collected.stdout and "the ideal setting: none" in collected.stdout
     table = (tmp_path / "collected" / "leaderboard.md").read_text()

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import phyplan_envs
 from phyplan_agents.eval import results
-from phyplan_agents.eval.harness import CONTEXT_SEED
+from phyplan_agents.eval.contexts import CONTEXT_SEED
 
 
 def context(index: int, rewards: list[float], status: str = "ok", seconds: float = 0.01) -> dict:

@@ -1,4 +1,4 @@
-"""The leaderboard's Markdown and CSV, from the cells of :mod:`phyplan_agents.eval.aggregate`."""
+"""The leaderboard's Markdown and CSV, from the cells of :mod:`.aggregate`."""
 from __future__ import annotations
 
 import csv
@@ -9,10 +9,10 @@ from pathlib import Path
 
 import numpy as np
 
-from phyplan_agents.eval.aggregate import AgentRow, CellResult, paired_wilcoxon
-from phyplan_agents.eval.claims import headline_claims
-from phyplan_agents.eval.paper import PAPER_REGRET
 from phyplan_agents.eval.provenance import is_installed
+from phyplan_agents.leaderboard.aggregate import AgentRow, CellResult, paired_wilcoxon
+from phyplan_agents.leaderboard.claims import headline_claims
+from phyplan_agents.leaderboard.paper import PAPER_REGRET
 from phyplan_envs._version import MUJOCO_VERSION
 
 
@@ -91,7 +91,7 @@ def _row_order(rows: Sequence[AgentRow], name: str) -> int:
 
 
 def claims_lines(rows: Sequence[AgentRow], tasks: Sequence[str]) -> list[str]:
-    """The paper's headline claims recomputed (:func:`~phyplan_agents.eval.claims.headline_claims`), as bullets."""
+    """The paper's headline claims recomputed (:func:`.claims.headline_claims`), as bullets."""
     return [f"- {claim.text}" for claim in headline_claims(rows, tasks)]
 
 

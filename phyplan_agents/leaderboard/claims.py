@@ -12,7 +12,7 @@ import dataclasses
 import math
 from collections.abc import Sequence
 
-from phyplan_agents.eval.aggregate import AgentRow
+from phyplan_agents.leaderboard.aggregate import AgentRow
 
 #: The paper's figures for each claim (Fig. 9 and its text).
 PAPER_CLAIMS = {"regret_vs_best_control_only": ("DQN", 0.45), "regret_vs_mbpo": 0.70, "speedup_vs_mbpo": 3.0}

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from phyplan_agents.eval.aggregate import AgentRow
+from phyplan_agents.leaderboard.aggregate import AgentRow
 
 
 def pyplot():

@@ -12,7 +12,8 @@ from typing import Any
 
 import phyplan_envs
 from phyplan_agents.eval import results
-from phyplan_agents.eval.harness import CONTEXT_SEED
+from phyplan_agents.eval.cli import DEFAULT_SETTING
+from phyplan_agents.eval.contexts import CONTEXT_SEED
 
 #: Where the paper preset's results are committed (``results/`` is not in git).
 COMMITTED_ROOT = Path("leaderboard_results")
@@ -63,8 +64,8 @@ class Preset:
 
 
 PRESETS: dict[str, Preset] = {preset.name: preset for preset in (
-    # The README's main job: the paper's (realistic) setting, without the ablation rows.
-    Preset("quick", contexts=5, seeds=(0,), settings=("realistic",), fit_budget=None, test_seed=CONTEXT_SEED,
+    # The README's main job: the CLIs' default setting (the paper's, realistic), without the ablation rows.
+    Preset("quick", contexts=5, seeds=(0,), settings=(DEFAULT_SETTING,), fit_budget=None, test_seed=CONTEXT_SEED,
            results_root=str(results.DEFAULT_ROOT), ablations=False,
            summary="5 test contexts per task, seed 0, the realistic setting, the registered (reduced) fit budgets, "
                    "no ablation rows (its run time on 2 cores: the README's 'The main job itself')"),
@@ -76,16 +77,13 @@ PRESETS: dict[str, Preset] = {preset.name: preset for preset in (
                    "results committed in leaderboard_results/"),
 )}
 DEFAULT_PRESET = "quick"
-#: The setting both CLIs default to: the quick preset's, so that ``phyplan-eval``'s results are in
-#: the folder the default leaderboard reads.
-DEFAULT_SETTING = PRESETS[DEFAULT_PRESET].settings[0]
 #: The options a preset fills when they are not given: (option's dest, the preset's field); ``--setting``
 #: picks one of the preset's ``settings``.
 PRESET_OPTIONS = {"contexts": "contexts", "seeds": "seeds", "fit_budget": "fit_budget", "test_seed": "test_seed",
                   "results": "results_root"}
 
 
-def describe_field(preset: Preset, field: str) -> str:
+def _describe_field(preset: Preset, field: str) -> str:
     """A preset's value of ``field`` as ``--help`` shows it."""
     value = getattr(preset, field)
     if field == "fit_budget" and value is None:
@@ -93,6 +91,11 @@ def describe_field(preset: Preset, field: str) -> str:
     if isinstance(value, tuple):
         return " and ".join(map(str, value))
     return str(value)
+
+
+def describe_defaults(field: str) -> str:
+    """The default ``--help`` shows for an option a preset fills: each preset's value of ``field``."""
+    return "the preset's: " + ", ".join(f"{name} {_describe_field(preset, field)}" for name, preset in PRESETS.items())
 
 
 def get_preset(name: str) -> Preset:

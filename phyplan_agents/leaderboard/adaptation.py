@@ -4,7 +4,7 @@ The paper plays 50 trials of one *Bounce* context with PhyPlan and PhyPlan-NoAda
 where the ball landed, relative to the goal, after each trial. This command does the same for any
 registered agents, in any settings::
 
-    python -m phyplan_agents.eval.adaptation --agents phyplan phyplan-noadapt phyplan-modeladapt \\
+    python -m phyplan_agents.leaderboard.adaptation --agents phyplan phyplan-noadapt phyplan-modeladapt \\
         --task Bounce --trials 50 --setting ideal realistic
 
 It runs one unit per (agent, setting) through the harness (context 0 of the split, resumable like
@@ -26,11 +26,12 @@ import numpy as np
 import phyplan_envs
 from phyplan_agents.eval import results
 from phyplan_agents.eval.cli import parse_tasks
+from phyplan_agents.eval.contexts import CONTEXT_SEED, SPLITS
 from phyplan_agents.eval.executors import make_executor
-from phyplan_agents.eval.harness import CONTEXT_SEED, SweepError, UnitSpec, run_sweep
-from phyplan_agents.eval.plots import pyplot
+from phyplan_agents.eval.harness import SweepError, UnitSpec, run_sweep
 from phyplan_agents.eval.provenance import is_installed
 from phyplan_agents.eval.registry import get_agent
+from phyplan_agents.leaderboard.plots import pyplot
 from phyplan_agents.runtime import setup_runtime
 
 #: The paper's Fig. 11: Bounce, 50 trials.
@@ -84,8 +85,8 @@ def plot_adaptation(path: Path, rows_by_unit: dict[UnitSpec, list[dict]], trials
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m phyplan_agents.eval.adaptation``; returns the exit status."""
-    parser = argparse.ArgumentParser(prog="python -m phyplan_agents.eval.adaptation",
+    """``python -m phyplan_agents.leaderboard.adaptation``; returns the exit status."""
+    parser = argparse.ArgumentParser(prog="python -m phyplan_agents.leaderboard.adaptation",
                                      description=__doc__.split("\n\n")[0],
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--agent", "--agents", dest="agents", nargs="+", metavar="AGENT", required=True,
@@ -96,7 +97,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--trials", type=int, default=PAPER_TRIALS,
                         help=f"real trials on the context (default: {PAPER_TRIALS}, as in the paper)")
     parser.add_argument("--seed", type=int, default=0, help="evaluation seed (default: 0)")
-    parser.add_argument("--split", choices=results.SPLITS, default="test", help="context stream (default: test)")
+    parser.add_argument("--split", choices=SPLITS, default="test", help="context stream (default: test)")
     parser.add_argument("--test-seed", type=int, default=CONTEXT_SEED,
                         help=f"the test split's context stream (default: {CONTEXT_SEED})")
     parser.add_argument("--trial-timeout", type=float, default=600.0,

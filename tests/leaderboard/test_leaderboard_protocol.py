@@ -1,20 +1,21 @@
-"""The evaluation protocol: presets, configuration hashes, the test seed, failed contexts counted,
-the paper's claims recomputed, the README's table from result files, and the Fig. 11 command."""
+"""The leaderboard's protocol: presets, one configuration and one context stream per table, failed
+contexts counted, the paper's claims recomputed, the README's table from result files, and the Fig. 11
+command."""
 import argparse
 import csv
-import dataclasses
 import json
 import math
 from pathlib import Path
 
 import pytest
 
-from phyplan_agents import UnitSpec, get_agent, run_unit
-from phyplan_agents.eval import adaptation, aggregate, claims, configuration, leaderboard, report, results
+from phyplan_agents import get_agent
+from phyplan_agents.eval import configuration, results
 from phyplan_agents.eval.cli import add_run_arguments, parse_tasks
-from phyplan_agents.eval.harness import CONTEXT_SEED, context_goal
-from phyplan_agents.eval.presets import COMMITTED_ROOT, PRESETS
+from phyplan_agents.eval.contexts import CONTEXT_SEED
 from phyplan_agents.eval.registry import AgentSpec, registered_agents
+from phyplan_agents.leaderboard import adaptation, aggregate, claims, cli, report
+from phyplan_agents.leaderboard.presets import COMMITTED_ROOT, PRESETS
 from tests.support.synthetic_results import context, write_unit
 
 REPO = Path(__file__).resolve().parents[2]
@@ -25,7 +26,7 @@ def parse(*argv: str) -> argparse.Namespace:
     parser = argparse.ArgumentParser()
     parser.add_argument("--preset", default="quick")
     add_run_arguments(parser, contexts=5)
-    parser.set_defaults(**dict.fromkeys(leaderboard.PRESET_OPTIONS), setting=None)
+    parser.set_defaults(**dict.fromkeys(cli.PRESET_OPTIONS), setting=None)
     return parser.parse_args(argv)
 
 
@@ -44,10 +45,10 @@ def test_the_paper_preset_is_the_papers_protocol():
 
 def test_the_quick_preset_leaves_out_the_ablation_rows_unless_named(monkeypatch, tmp_path):
     ran = []
-    monkeypatch.setattr(leaderboard, "run_units", lambda args, units, executor: ran.extend(units) or [])
+    monkeypatch.setattr(cli, "run_units", lambda args, units, executor: ran.extend(units) or [])
     try:
-        leaderboard.main(["--tasks", "Launch", "--contexts", "1", "--results", str(tmp_path),
-                          "--out", str(tmp_path / "out")])
+        cli.main(["--tasks", "Launch", "--contexts", "1", "--results", str(tmp_path),
+                  "--out", str(tmp_path / "out")])
     except SystemExit:
         pass  # nothing ran, so there is nothing to tabulate
     names = {unit.agent for unit in ran}
@@ -58,20 +59,20 @@ def test_the_quick_preset_leaves_out_the_ablation_rows_unless_named(monkeypatch,
 
 def test_options_override_a_preset_and_the_overrides_are_recorded():
     args = parse("--preset", "paper")
-    preset, settings = leaderboard.apply_preset(args)
+    preset, settings = cli.apply_preset(args)
     assert (args.contexts, args.seeds, args.fit_budget, args.results) == (30, (0,), 1000, "leaderboard_results")
     assert settings == ("ideal", "realistic") and preset.overridden == ()
     args = parse("--preset", "paper", "--contexts", "3", "--setting", "realistic", "--fit-budget", "50",
                  "--test-seed", "7")
-    preset, settings = leaderboard.apply_preset(args)
+    preset, settings = cli.apply_preset(args)
     assert (args.contexts, args.fit_budget, args.test_seed, settings) == (3, 50, 7, ("realistic",))
     assert preset.overridden == ("contexts", "fit_budget", "settings", "test_seed")
     assert preset.record()["settings"] == ["realistic"] and preset.record()["name"] == "paper"
 
 
 def test_a_leaderboard_run_records_its_preset_and_every_agents_configuration(tmp_path):
-    code = leaderboard.main(["--agents", "random", "--tasks", "Launch", "--contexts", "2", "--trials", "1",
-                             "--results", str(tmp_path), "--no-progress"])
+    code = cli.main(["--agents", "random", "--tasks", "Launch", "--contexts", "2", "--trials", "1",
+                     "--results", str(tmp_path), "--no-progress"])
     assert code == 0
     # The quick preset runs the realistic setting, whose results live in their own folder.
     data = json.loads((tmp_path / "realistic" / "test" / "random" / "Launch" / "seed0.json").read_text())
@@ -86,36 +87,6 @@ def test_a_leaderboard_run_records_its_preset_and_every_agents_configuration(tmp
 
 
 # --- configuration hashes ----------------------------------------------------------------------------------
-@dataclasses.dataclass(frozen=True)
-class Search:
-    depth: int = 20
-
-
-@dataclasses.dataclass(frozen=True)
-class Config:
-    search: Search = Search()
-    beta: float = 0.5
-    cache_dir: str = "/tmp/somewhere"
-    api_key: str = "sk-secret"
-
-
-class Configured:
-    config = Config()
-
-
-def test_the_configuration_hash_is_stable_and_sees_what_changes_behaviour():
-    config = configuration.agent_config(Configured())
-    assert config == {"search": {"depth": 20}, "beta": 0.5, "cache_dir": "/tmp/somewhere", "api_key": "<set>"}
-    base = configuration.configuration_hash("m:A", config, 1000)
-    assert base == configuration.configuration_hash("m:A", json.loads(json.dumps(config)), 1000)  # after a file
-    assert len(base) == configuration.HASH_LENGTH
-    assert base != configuration.configuration_hash("m:A", config, 200)  # the fit budget counts
-    assert base != configuration.configuration_hash("m:A", {**config, "search": {"depth": 21}}, 1000)
-    assert base != configuration.configuration_hash("m:B", config, 1000)
-    assert base == configuration.configuration_hash("m:A", {**config, "cache_dir": "/elsewhere"}, 1000)  # a location
-    assert configuration.agent_config(object()) is None
-
-
 def test_the_leaderboard_refuses_one_agent_with_two_configuration_hashes(tmp_path, capsys):
     first = write_unit(tmp_path, "dqn", "Launch", [context(0, [0.5])], config_hash="1111")
     second = write_unit(tmp_path, "dqn", "Bounce", [context(0, [0.5])], config_hash="2222")
@@ -123,34 +94,15 @@ def test_the_leaderboard_refuses_one_agent_with_two_configuration_hashes(tmp_pat
     with pytest.raises(configuration.ConfigurationMismatch) as error:
         aggregate.collect(tmp_path, "test", [spec], ["Launch", "Bounce"], [0], 1, paper_only_rows=False)
     assert all(text in str(error.value) for text in ("1111", "2222", str(first), str(second)))
-    code = leaderboard.main(["--collect", "--agents", "dqn", "--tasks", "Launch", "Bounce", "--contexts", "1",
-                             "--setting", "ideal", "--results", str(tmp_path)])
+    code = cli.main(["--collect", "--agents", "dqn", "--tasks", "Launch", "Bounce", "--contexts", "1",
+                     "--setting", "ideal", "--results", str(tmp_path)])
     assert code == 2 and "1111" in capsys.readouterr().err  # no table, and a one-line reason
     write_unit(tmp_path, "dqn", "Bounce", [context(0, [0.5])], config_hash="1111")
     rows = aggregate.collect(tmp_path, "test", [spec], ["Launch", "Bounce"], [0], 1, paper_only_rows=False)
     assert rows[0].cells["Bounce"].configuration_hashes == {"1111"}
 
 
-def test_a_resumed_unit_refuses_an_agent_whose_configuration_changed(tmp_path):
-    unit = UnitSpec(agent="random", entry_point="baselines.random_agent:RandomAgent", task="Launch", contexts=1,
-                    trials=1, results_root=str(tmp_path))
-    data = json.loads(run_unit(unit).read_text())
-    assert data["configuration"]["hash"] == unit.configuration(None)["hash"]
-    data["configuration"]["hash"] = "0123456789ab"  # as if it had been built with another config
-    unit.path.write_text(json.dumps(data))
-    with pytest.raises(configuration.ConfigurationMismatch, match="0123456789ab"):
-        run_unit(dataclasses.replace(unit, contexts=2))
-
-
 # --- the test seed -------------------------------------------------------------------------------------------
-def test_a_fresh_test_seed_draws_new_test_contexts_and_never_changes_dev():
-    assert not (context_goal("Launch", "test", 0, 7) == context_goal("Launch", "test", 0)).all()
-    fresh = UnitSpec(agent="a", entry_point="m:A", task="Launch", split="test", test_seed=7)
-    dev = UnitSpec(agent="a", entry_point="m:A", task="Launch", split="dev", test_seed=7)
-    assert fresh.header()["context_seed"] == 7 and dev.header()["context_seed"] == CONTEXT_SEED
-    assert (dev.context_goal(3) == context_goal("Launch", "dev", 3)).all()
-
-
 def test_results_of_two_test_seeds_cannot_share_a_table(tmp_path):
     write_unit(tmp_path, "random", "Launch", [context(0, [0.5])], context_seed=CONTEXT_SEED)
     write_unit(tmp_path, "random-tools", "Launch", [context(0, [0.5])], context_seed=7)
@@ -210,41 +162,41 @@ def test_missing_agents_make_a_claim_say_what_it_needs(tmp_path):
 # --- committed results and the README --------------------------------------------------------------------------
 def test_the_readme_block_is_what_the_result_files_give(tmp_path, capsys):
     rows = claim_rows(tmp_path)
-    summary = leaderboard.summary_markdown({"ideal": rows, "realistic": rows}, ["Bounce"])
-    readme = f"# title\n\ntext\n{leaderboard.README_BEGIN}\nstale table\n{leaderboard.README_END}\nmore\n"
-    updated = leaderboard.replace_readme_block(readme, summary)
-    assert leaderboard.readme_block(updated) == summary and updated.endswith(f"{leaderboard.README_END}\nmore\n")
+    summary = cli.summary_markdown({"ideal": rows, "realistic": rows}, ["Bounce"])
+    readme = f"# title\n\ntext\n{cli.README_BEGIN}\nstale table\n{cli.README_END}\nmore\n"
+    updated = cli.replace_readme_block(readme, summary)
+    assert cli.readme_block(updated) == summary and updated.endswith(f"{cli.README_END}\nmore\n")
     assert "| setting |" in summary.splitlines()[0] and "Headline claims, realistic setting:" in summary
     # The CLI writes the same from the files alone.
     readme_path = tmp_path / "README.md"
     readme_path.write_text(readme)
     names = ["phyplan", "dqn", "ppo", "mbpo"]
-    code = leaderboard.main(["--collect", "--agents", *names, "--tasks", "Bounce", "--contexts", "2", "--setting",
-                             "ideal", "--results", str(tmp_path), "--out", str(tmp_path / "out"),
-                             "--readme", str(readme_path)])
+    code = cli.main(["--collect", "--agents", *names, "--tasks", "Bounce", "--contexts", "2", "--setting",
+                     "ideal", "--results", str(tmp_path), "--out", str(tmp_path / "out"),
+                     "--readme", str(readme_path)])
     assert code == 0
     printed = capsys.readouterr().out  # the claims are printed too
     assert "headline claims, ideal setting:\n- phyplan's regret is 50 % lower than that of the best" in printed
-    expected = leaderboard.summary_markdown(
+    expected = cli.summary_markdown(
         {"ideal": aggregate.collect(tmp_path, "test", [get_agent(name) for name in names], ["Bounce"], [0], 2,
                                     paper_only_rows=False)}, ["Bounce"])
-    assert leaderboard.readme_block(readme_path.read_text()) == expected
+    assert cli.readme_block(readme_path.read_text()) == expected
     assert (tmp_path / "out" / "summary.md").read_text() == expected
     with pytest.raises(ValueError, match="must hold the lines"):
-        leaderboard.replace_readme_block("no markers", summary)
+        cli.replace_readme_block("no markers", summary)
 
 
 def test_the_readme_table_equals_the_committed_results():
     readme = (REPO / "README.md").read_text()
     committed = REPO / COMMITTED_ROOT
-    if leaderboard.README_BEGIN not in readme or not any(committed.glob("**/seed*.json")):
+    if cli.README_BEGIN not in readme or not any(committed.glob("**/seed*.json")):
         pytest.skip("no committed results yet (leaderboard_results/): nothing to compare the README with")
     preset = PRESETS["paper"]
     agents = registered_agents()
     tasks = parse_tasks(["all"])
     rows = {setting: aggregate.collect(results.setting_root(committed, setting), "test", agents, tasks, preset.seeds,
                                        preset.contexts, unregistered=True) for setting in preset.settings}
-    assert leaderboard.readme_block(readme) == leaderboard.summary_markdown(rows, tasks)
+    assert cli.readme_block(readme) == cli.summary_markdown(rows, tasks)
 
 
 # --- Fig. 11 -------------------------------------------------------------------------------------------------------
@@ -266,7 +218,7 @@ def test_the_plots_take_failed_contexts_and_an_agent_that_failed_everywhere(tmp_
     write_unit(tmp_path, "mbpo", "Launch", [context(0, [], status="failed")])  # nothing completed: nothing to time
     specs = [AgentSpec("dqn", "m:A", "a"), AgentSpec("mbpo", "m:B", "b")]
     rows = aggregate.collect(tmp_path, "test", specs, ["Launch"], [0], 2, paper_only_rows=False)
-    paths = leaderboard.write_leaderboard(tmp_path / "out", rows, ["Launch"], "test", 2, [0], "test")
+    paths = cli.write_leaderboard(tmp_path / "out", rows, ["Launch"], "test", 2, [0], "test")
     assert [path.name for path in paths][2:] == ["regret_vs_trial.png", "regret_vs_time.png"]
     assert all(path.stat().st_size > 10_000 for path in paths[2:])
     assert "| mbpo | reference | 1.00 ± – (1/1 failed)" in paths[0].read_text()

@@ -1,6 +1,6 @@
 """``phyplan-leaderboard``: run every available agent on every task under a preset, then tabulate, test and plot.
 
-A preset (:mod:`phyplan_agents.eval.presets`) fixes the protocol: ``quick`` (the default, the
+A preset (:mod:`phyplan_agents.leaderboard.presets`) fixes the protocol: ``quick`` (the default, the
 README's main job; the README says how long it takes) or ``paper`` (Table 1's: 30 test contexts per
 task, 1000 real samples per fit, both settings, results in the committed ``leaderboard_results/``).
 ``--contexts``, ``--seeds``, ``--fit-budget``, ``--setting`` and ``--test-seed`` override it. Each
@@ -35,14 +35,15 @@ from pathlib import Path
 
 import phyplan_envs
 from phyplan_agents.eval import results
-from phyplan_agents.eval.aggregate import AgentRow, collect
 from phyplan_agents.eval.cli import add_run_arguments, add_selection_arguments, parse_tasks, run_units, units_for
 from phyplan_agents.eval.executors import make_executor
-from phyplan_agents.eval.plots import plot_regret_vs_time, plot_regret_vs_trial
-from phyplan_agents.eval.presets import DEFAULT_PRESET, PRESET_OPTIONS, PRESETS, Preset, get_preset
 from phyplan_agents.eval.provenance import is_installed, mujoco_warning
 from phyplan_agents.eval.registry import AgentSpec, get_agent, registered_agents
-from phyplan_agents.eval.report import claims_lines, regret_table, render_markdown, write_csv
+from phyplan_agents.leaderboard.aggregate import AgentRow, collect
+from phyplan_agents.leaderboard.plots import plot_regret_vs_time, plot_regret_vs_trial
+from phyplan_agents.leaderboard.presets import (DEFAULT_PRESET, PRESET_OPTIONS, PRESETS, Preset, describe_defaults,
+                                                get_preset)
+from phyplan_agents.leaderboard.report import claims_lines, regret_table, render_markdown, write_csv
 from phyplan_agents.runtime import setup_runtime
 
 DESCRIPTION = """run every available agent on every task under a preset, then tabulate, test and plot.
@@ -132,9 +133,9 @@ def _out_folder(args: argparse.Namespace, setting: str, several: bool) -> Path:
 def _files_to_read(args: argparse.Namespace, settings: Sequence[str], agents: Sequence[AgentSpec] | None,
                    tasks: Sequence[str]) -> list[Path]:
     """The result files the tables will read (``agents`` None: every agent's under the results folder)."""
-    names = ["*"] if agents is None else [spec.name for spec in agents]  # names hold no glob characters
+    names = [None] if agents is None else [spec.name for spec in agents]
     return [path for setting in settings for name in names for task in tasks for seed in args.seeds
-            for path in results.setting_root(args.results, setting).glob(f"{args.split}/{name}/{task}/seed{seed}.json")]
+            for path in results.unit_files(results.setting_root(args.results, setting), args.split, task, seed, name)]
 
 
 def _recorded_mujoco(paths: Iterable[Path]) -> set[str]:
@@ -194,7 +195,7 @@ def _contexts_note(rows: Sequence[AgentRow], contexts: int, setting: str) -> str
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``phyplan-leaderboard`` (and ``python -m phyplan_agents.eval.leaderboard``); returns the exit status."""
+    """``phyplan-leaderboard`` (and ``python -m phyplan_agents.leaderboard``); returns the exit status."""
     parser = argparse.ArgumentParser(prog="phyplan-leaderboard", description=DESCRIPTION, epilog=EXAMPLES,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     add_selection_arguments(parser, default_tasks=["all"])
@@ -207,7 +208,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                              "is shown, registered or not)")
     parser.add_argument("--readme", metavar="PATH",
                         help="rewrite the leaderboard block of this README with summary.md's table")
-    add_run_arguments(parser, presets=PRESETS)  # left unset, the preset's options come from it (apply_preset)
+    add_run_arguments(parser, preset_defaults=describe_defaults)  # left unset, apply_preset fills them
     args = parser.parse_args(argv)
     try:
         preset, settings = apply_preset(args)
@@ -218,7 +219,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         available = [spec for spec in agents if availability[spec.name][0]]
         units = [unit for setting in settings
                  for unit in units_for(argparse.Namespace(**{**vars(args), "setting": setting}), available, tasks,
-                                       preset)]
+                                       preset.record())]
         executor = None if args.collect else make_executor(args.executor, args.workers)
     except ValueError as error:
         parser.error(str(error))
@@ -279,7 +280,3 @@ def _write_outputs(args: argparse.Namespace, preset: Preset, settings: Sequence[
         readme.write_text(replace_readme_block(readme.read_text(), summary_path.read_text()))
         written.append(f"wrote {readme}")
     return written
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,17 +1,14 @@
 """The leaderboard: tables, CSV, plots and significance tests from a tiny run; rows for agents not run."""
-import argparse
 import csv
 import json
 import math
-import subprocess
-import sys
 
 import pytest
 
 from phyplan_agents import UnitSpec, get_agent, run_sweep
-from phyplan_agents.eval import aggregate, leaderboard, report
-from phyplan_agents.eval.cli import add_run_arguments, units_for
 from phyplan_agents.eval.registry import AgentSpec
+from phyplan_agents.leaderboard import aggregate, cli, report
+from tests.support.synthetic_results import context, write_unit
 
 CONTEXTS = 3
 NO_ENDPOINT = AgentSpec("llm", "baselines.llm.agent:LLMAgent", "an LLM", paper_name="LLM",
@@ -26,7 +23,7 @@ def tiny_run(tmp_path_factory):
                         results_root=str(root)) for spec in agents], progress=False)
     rows = aggregate.collect(root, "test", [*agents, NO_ENDPOINT], ["Launch"], seeds=[0], contexts=CONTEXTS)
     out = root / "leaderboard"
-    paths = leaderboard.write_leaderboard(out, rows, ["Launch"], "test", CONTEXTS, [0], "phyplan-leaderboard (test)")
+    paths = cli.write_leaderboard(out, rows, ["Launch"], "test", CONTEXTS, [0], "phyplan-leaderboard (test)")
     return root, rows, {path.name: path for path in paths}
 
 
@@ -83,36 +80,16 @@ def test_paired_wilcoxon_is_one_sided_and_paired_over_shared_contexts():
 
 def test_collect_only_cli_reads_what_exists(tiny_run, tmp_path):
     root = tiny_run[0]
-    code = leaderboard.main(["--collect", "--agents", "random", "--tasks", "Launch", "--contexts", str(CONTEXTS),
-                             "--setting", "ideal", "--results", str(root), "--out", str(tmp_path)])
+    code = cli.main(["--collect", "--agents", "random", "--tasks", "Launch", "--contexts", str(CONTEXTS),
+                     "--setting", "ideal", "--results", str(root), "--out", str(tmp_path)])
     assert code == 0
     text = (tmp_path / "leaderboard.md").read_text()
     assert "| random |" in text and "| PhyPlan |" not in text  # --agents given: no paper-only rows
 
 
-def test_eval_cli_runs_as_a_module_and_reports(tmp_path):
-    completed = subprocess.run(
-        [sys.executable, "-m", "phyplan_agents.eval.evaluate", "--agent", "random", "--task", "Launch", "--contexts", "1",
-         "--trials", "1", "--results", str(tmp_path), "--no-progress"], capture_output=True, text=True, timeout=120)
-    assert completed.returncode == 0, completed.stderr
-    assert "random" in completed.stdout and "regret after 1 trials" in completed.stdout
-    assert (tmp_path / "realistic" / "test" / "random" / "Launch" / "seed0.json").exists()  # the default setting
-
-
-def test_eval_cli_rejects_unknown_names():
+def test_leaderboard_cli_rejects_unknown_names():
     with pytest.raises(SystemExit):
-        leaderboard.main(["--agents", "nope", "--collect"])
-
-
-def test_fit_budget_option_overrides_only_the_training_agents():
-    parser = argparse.ArgumentParser()
-    add_run_arguments(parser, contexts=2)
-    specs = [get_agent("random"), get_agent("dqn")]
-    default = {u.agent: u.fit_budget for u in units_for(parser.parse_args([]), specs, ["Launch"])}
-    paper = {u.agent: u.fit_budget for u in units_for(parser.parse_args(["--fit-budget", "1000"]), specs, ["Launch"])}
-    assert default == {"random": 0, "dqn": get_agent("dqn").fit_budget} and paper == {"random": 0, "dqn": 1000}
-    with pytest.raises(SystemExit):
-        parser.parse_args(["--fit-budget", "-5"])
+        cli.main(["--agents", "nope", "--collect"])
 
 
 def test_fits_that_loaded_a_cached_model_are_counted_apart_not_averaged_in(tiny_run):
@@ -129,3 +106,16 @@ def test_fits_that_loaded_a_cached_model_are_counted_apart_not_averaged_in(tiny_
     text = report.render_markdown([row], ["Launch"], "test", CONTEXTS, [0], "test")
     assert next(line for line in text.splitlines() if line.startswith("| dqn |") and "of 1" in line).endswith(
         "| – | – | 1 of 1 |")
+
+
+def test_the_leaderboard_counts_fallbacks_and_names_the_software(tmp_path):
+    reported = {**context(0, [0.5, 0.6]), "diagnostics": {"fallbacks": 2, "transcript": None}}
+    data = json.loads(write_unit(tmp_path, "llm", "Launch", [reported]).read_text())
+    cell = aggregate.summarize_units("llm", "Launch", [data], contexts=1)
+    assert cell.fallbacks == 2
+    text = report.render_markdown([aggregate.AgentRow("llm", None, "ok", {"Launch": cell})], ["Launch"], "test", 1,
+                                  [0], "test")
+    header = next(line for line in text.splitlines() if line.startswith("| agent | tools |"))
+    row = next(line for line in text.splitlines() if line.startswith("| llm |"))
+    assert "fallbacks" in header.split("|")[-3] and row.split("|")[-3].strip() == "2"
+    assert f"Results from phyplan {data['run']['software']['phyplan']}" in text

@@ -14,8 +14,8 @@ import numpy as np
 
 from phyplan_agents.eval import provenance, results
 from phyplan_agents.eval.configuration import ConfigurationMismatch
-from phyplan_agents.eval.paper import PAPER_REGRET, PAPER_TOOLS
 from phyplan_agents.eval.registry import AgentSpec
+from phyplan_agents.leaderboard.paper import PAPER_REGRET, PAPER_TOOLS
 
 
 @dataclasses.dataclass
@@ -65,8 +65,7 @@ class CellResult:
 
     @property
     def regret_se(self) -> float:
-        values = list(self.regret_by_context.values())
-        return float(np.std(values, ddof=1) / np.sqrt(len(values))) if len(values) > 1 else math.nan
+        return results.standard_error(list(self.regret_by_context.values()))
 
 
 def summarize_units(agent: str, task: str, units: Sequence[dict], contexts: int) -> CellResult:
@@ -105,8 +104,7 @@ def summarize_units(agent: str, task: str, units: Sequence[dict], contexts: int)
             successes.append(any(trial["success"] for trial in context["trials"]))
             if context["status"] != "ok":
                 cell.failed += 1
-                cell.errors.append(f"context {context['index']} (seed {unit['header']['seed']}, regret "
-                                   f"{curve[-1]:.2f}): {context['error']}")
+                cell.errors.append(results.context_failure(context, unit["header"]["seed"], curve[-1]))
                 continue
             thinking = results.reasoning_times(context)
             reasoning += thinking
@@ -133,13 +131,6 @@ def summarize_units(agent: str, task: str, units: Sequence[dict], contexts: int)
         cell.fit_wall_s = float(np.mean([fit["wall_s"] for fit in trained]))
         cell.fit_real_trials = float(np.mean([fit["real_trials"] for fit in trained]))
     return cell
-
-
-def summarize_unit(unit: dict, contexts: int) -> dict[str, float]:
-    """Headline figures of one result file (what ``phyplan-eval`` prints)."""
-    cell = summarize_units(unit["header"]["agent"], unit["header"]["task"], [unit], contexts)
-    return {"regret_mean": cell.regret_mean, "regret_se": cell.regret_se, "success_rate": cell.success_rate,
-            "failed": cell.failed, "runs": cell.runs}
 
 
 @dataclasses.dataclass
