@@ -15,7 +15,9 @@ Everything an agent or the env derives from it is reached from here, once:
   option counts, the rule that one tool cannot be in two slots, enumeration and sampling;
 * :func:`parse_action`: a user's action checked against the description;
 * :func:`reward`: the task reward, for numpy arrays and torch tensors alike;
-* :class:`TrialStatus`: how a trial ended (``info["event"]``).
+* :class:`TrialStatus`: how a trial ended (``info["event"]``);
+* :class:`Tolerances` (``description.tolerances``): what the robot's, the camera's and the
+  materials' datasheets declare about the setting (spreads, never a context's draws).
 """
 from __future__ import annotations
 
@@ -35,9 +37,9 @@ from phyplan_envs.control_layout import Control, ControlLayout
 from phyplan_envs.task import Goal, MaterialChoice, MovingObject, Slot, Task
 
 # The types a TaskDescription is made of are part of the agents' API: import them from here.
-__all__ = ["ConstructionSpace", "Control", "ControlLayout", "Fixture", "Goal", "Material", "MaterialChoice",
-           "MovingObject", "ParsedAction", "Slot", "TOOL_GEOMETRY", "TaskDescription", "ToolKind", "ToolVariant",
-           "TrialStatus", "options_of_kind", "parse_action", "reward"]
+__all__ = ["ConstructionSpace", "Control", "ControlLayout", "ExecutionTolerance", "Fixture", "Goal", "Material",
+           "MaterialChoice", "MovingObject", "ParsedAction", "Slot", "TOOL_GEOMETRY", "TaskDescription", "Tolerances",
+           "ToolKind", "ToolVariant", "TrialStatus", "options_of_kind", "parse_action", "reward"]
 
 #: Tool geometry constants every agent may use (docs/tasks.md section 1.5).
 TOOL_GEOMETRY: dict[str, dict[str, float]] = {
@@ -201,6 +203,51 @@ class ConstructionSpace:
 
 
 @dataclasses.dataclass(frozen=True)
+class ExecutionTolerance:
+    """A datasheet's figure for one executed quantity: the standard deviations of its error.
+
+    The error of a trial is the sum of a calibration error drawn once per context (the
+    camera-to-robot calibration) and a repeatability error drawn afresh every trial.
+    """
+
+    calibration_sd: float
+    repeatability_sd: float
+
+
+EXACT_EXECUTION = ExecutionTolerance(0.0, 0.0)
+
+
+@dataclasses.dataclass(frozen=True)
+class Tolerances:
+    """What the datasheets of the robot, the camera and the materials declare about the setting.
+
+    These are spreads an agent may plan with (a robust plan, a prior over the materials), never
+    what a context drew: the draws stay hidden (``info`` reports them, for evaluation only). The
+    ideal setting declares zeros everywhere. ``docs/realistic.md`` gives the figures and where
+    they come from.
+    """
+
+    #: Per entry of the controls vector, in its unit; a slot's polar angle (an extra in rad) errs by
+    #: a tangential position error, so its figure is in m at the slot's distance.
+    controls: tuple[ExecutionTolerance, ...] = ()
+    #: x and y each (m) of a tool whose place is fixed (on the pillar, above the object, at an anchor).
+    placement: ExecutionTolerance = EXACT_EXECUTION
+    #: Each material's true friction is its catalog value times a factor within 1 +- this.
+    friction_scale: float = 0.0
+    #: Each material's true restitution is within +- this of its catalog value (clipped into [0, 1]).
+    restitution_shift: float = 0.0
+    #: Each pendulum bob's true mass is its catalog value times a factor within 1 +- this.
+    bob_mass_scale: float = 0.0
+    #: The goal and the object's start are estimates from the RGB-D workspace camera, not the truth.
+    camera_perception: bool = False
+
+    @property
+    def exact(self) -> bool:
+        """True when nothing is declared uncertain (the ideal setting)."""
+        return self == Tolerances(controls=tuple(EXACT_EXECUTION for _ in self.controls))
+
+
+@dataclasses.dataclass(frozen=True)
 class TaskDescription:
     """Everything an agent may know about a task before its first trial."""
 
@@ -217,6 +264,7 @@ class TaskDescription:
     airborne: bool
     reference_construction: tuple[int, ...]
     tool_geometry: dict[str, dict[str, float]]
+    tolerances: Tolerances = Tolerances()
 
     @property
     def control_names(self) -> tuple[str, ...]:

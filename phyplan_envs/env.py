@@ -18,7 +18,8 @@ from phyplan_envs import catalog
 from phyplan_envs.description import ParsedAction, TaskDescription, TrialStatus, describe, parse_action, reward
 from phyplan_envs.perception import Estimates, RGBDSensor, SensorNoise, perceive
 from phyplan_envs.physics import Trajectory, TrialResult, TrialSimulator
-from phyplan_envs.realism import Actuation, ContextSeeds, RealismConfig, ScenePhysics, draw_physics, nominal_physics, resolve_setting
+from phyplan_envs.realism import (Actuation, ContextSeeds, RealismConfig, ScenePhysics, declared_tolerances, draw_physics,
+                                  nominal_physics, resolve_setting)
 from phyplan_envs.rendering import make_renderer
 from phyplan_envs.scene import build_scene
 from phyplan_envs.seeding import env_context_root
@@ -110,7 +111,10 @@ class PhyPlanEnv(gym.Env):
         self.record_trials = bool(record_trials)
         self._width, self._height = int(width), int(height)
         self._scene = build_scene(task)
-        self.description: TaskDescription = describe(task, self._scene.fixtures)
+        described = describe(task, self._scene.fixtures)
+        # The setting's datasheet figures are public; what a context draws is not (see realism).
+        self.description: TaskDescription = dataclasses.replace(
+            described, tolerances=declared_tolerances(self.realism, described.layout))
         self._simulator = TrialSimulator(self._scene, self.description.layout)
         self.action_space = action_space(self.description)
         self.observation_space = spaces.Dict({

@@ -21,6 +21,7 @@ import numpy as np
 
 from phyplan_envs import catalog, contacts
 from phyplan_envs.catalog import Material, ToolKind
+from phyplan_envs.description import ExecutionTolerance, Tolerances
 
 if TYPE_CHECKING:  # the scene module compiles MuJoCo models; only its type is needed here
     from phyplan_envs.control_layout import ControlLayout
@@ -222,6 +223,23 @@ def control_error(layout: ControlLayout, index: int) -> ErrorSpread:
         raise ValueError(f"extra control {control.name!r} in {control.unit!r} has no actuation error model: "
                          "extra controls are positions in m or placement angles in rad")
     return POSITION_ERROR
+
+
+def declared_tolerances(config: RealismConfig, layout: ControlLayout) -> Tolerances:
+    """What the datasheets declare in a setting: the spreads of the draws below at its scales.
+
+    An agent reads these from ``TaskDescription.tolerances``; the draws themselves stay hidden.
+    """
+    actuation, variation = config.actuation_noise, config.physics_variation
+
+    def scaled(spread: ErrorSpread) -> ExecutionTolerance:
+        return ExecutionTolerance(actuation * spread.systematic, actuation * spread.per_trial)
+
+    return Tolerances(
+        controls=tuple(scaled(control_error(layout, index)) for index in range(len(layout.controls))),
+        placement=scaled(POSITION_ERROR), friction_scale=variation * FRICTION_SPREAD,
+        restitution_shift=variation * RESTITUTION_SPREAD, bob_mass_scale=variation * BOB_MASS_SPREAD,
+        camera_perception=config.perception == "camera")
 
 
 def _placed_slot(placed_by: list[set[str]], control: str) -> int:

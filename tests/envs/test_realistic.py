@@ -15,7 +15,7 @@ from gymnasium.utils.env_checker import check_env
 from phyplan_envs import catalog, contacts, realism
 from phyplan_envs.catalog import ToolKind
 from phyplan_envs.control_layout import TOOL_CONTROLS, Control, ControlLayout, compose_controls
-from phyplan_envs.description import describe
+from phyplan_envs.description import ExecutionTolerance, describe
 from phyplan_envs.env import PhyPlanEnv
 from phyplan_envs.physics import TrialSimulator
 from phyplan_envs.realism import Actuation, ContextSeeds, RealismConfig, draw_physics, nominal_physics, resolve_setting
@@ -373,3 +373,35 @@ def test_realistic_env_pickles_continues_and_passes_the_checker():
 def test_bad_realism_arguments_raise_naming_the_value(kwargs, message):
     with pytest.raises(ValueError, match=message):
         PhyPlanEnv("Launch", **kwargs)
+
+
+@pytest.mark.parametrize("task", sorted(TASKS))
+def test_the_description_declares_the_settings_spreads_and_hides_every_draw(task):
+    ideal = PhyPlanEnv(task).description.tolerances
+    assert ideal.exact and not ideal.camera_perception and len(ideal.controls) == len(TASKS[task]().controls)
+    half = PhyPlanEnv(task, setting="realistic", actuation_noise=0.5, physics_variation=0.5)
+    env = _realistic(task)
+    declared = env.description.tolerances
+    assert declared.camera_perception and not declared.exact
+    assert (declared.friction_scale, declared.restitution_shift, declared.bob_mass_scale) == (
+        realism.FRICTION_SPREAD, realism.RESTITUTION_SPREAD, realism.BOB_MASS_SPREAD)
+    assert declared.placement == ExecutionTolerance(realism.POSITION_ERROR.systematic, realism.POSITION_ERROR.per_trial)
+    layout = env.description.layout
+    for index, tolerance in enumerate(declared.controls):
+        spread = realism.control_error(layout, index)
+        assert (tolerance.calibration_sd, tolerance.repeatability_sd) == (spread.systematic, spread.per_trial)
+        assert half.description.tolerances.controls[index].repeatability_sd == pytest.approx(0.5 * spread.per_trial)
+    assert half.description.tolerances.friction_scale == pytest.approx(0.5 * realism.FRICTION_SPREAD)
+    # Two contexts draw different physics, but agents see the same description (the start aside,
+    # which the camera estimates afresh).
+    env.reset(seed=1)
+    first = env.description.tolerances
+    info = env.step(reference_action(env))[4]
+    env.reset(seed=2)
+    assert env.description.tolerances == first == declared
+    nominal = {variant.option: variant.material for variant in catalog.TOOL_CATALOG}
+    for tool in info["tool_params"]:
+        if "friction" in tool:  # the true draw stays within the declared range
+            nominal_friction = nominal[tool["option"]].friction
+            assert abs(tool["friction"] - nominal_friction) <= declared.friction_scale * nominal_friction + 1e-12
+            assert abs(tool["restitution"] - nominal[tool["option"]].restitution) <= declared.restitution_shift + 1e-12
