@@ -205,10 +205,12 @@ class PhyPlanAgent(Agent):
         return self.planner.action(construction, self.plans[construction].unit)
 
     def observe(self, action: Action, reward: float, outcome_xy: np.ndarray, obs: Observation) -> None:
+        # After the last trial nothing is planned again, so its GP refit (the costliest part of an
+        # observe) would never be read.
+        if float(np.asarray(obs["trials_left"]).reshape(-1)[0]) == 0:
+            return
         construction = tuple(int(o) for o in action["tools"])
         self.planner.record_trial(construction, action, reward, self.plans[construction])
-        if float(np.asarray(obs["trials_left"]).reshape(-1)[0]) == 0:  # no plan is needed after the last trial
-            return
         config = self.config
         around = None if config.replan_radius is None else [self.plans[construction].unit]
         self.plans[construction] = self.planner.search([construction], config.replan_search, around=around,

@@ -45,6 +45,12 @@ class ConvexShape:
     radius: float
     orthogonal: bool
 
+    @functools.cached_property
+    def faces(self) -> list[tuple[torch.Tensor, float]]:
+        """(normal (3,), offset) of each face: the per-face loop of :func:`_project` without
+        unpacking the tensors at every call."""
+        return list(zip(self.normals, self.offsets.tolist()))
+
     @classmethod
     def from_planes(cls, normals: torch.Tensor, offsets: torch.Tensor) -> "ConvexShape":
         """From unit outward normals (F, 3) and offsets (F,); finds its bounding sphere."""
@@ -233,9 +239,9 @@ def _project(shape: ConvexShape, points: torch.Tensor, sweeps: int = 3) -> torch
         excess = (points @ shape.normals.T - shape.offsets).clamp(min=0.0)
         return points - excess @ shape.normals
     projected = points
-    corrections = torch.zeros(len(shape.offsets), *points.shape, dtype=DTYPE)
+    corrections = [torch.zeros_like(points) for _ in shape.faces]  # a list: no indexed copy into a stack
     for _ in range(sweeps):
-        for face, (normal, offset) in enumerate(zip(shape.normals, shape.offsets)):
+        for face, (normal, offset) in enumerate(shape.faces):
             shifted = projected + corrections[face]
             excess = (shifted @ normal - offset).clamp(min=0.0)
             projected = shifted - excess[:, None] * normal
