@@ -10,10 +10,11 @@ what a *different* physics predicts instead.
 
 Here a context's latent physics is two numbers: a friction scale ``s`` that multiplies every
 material friction the description carries and a restitution shift ``d`` added to every material
-restitution (:func:`with_latent_physics`). The realistic setting draws each material's friction as
-nominal x U(0.8, 1.2) and its restitution as nominal + U(-0.08, 0.08) (``phyplan_envs.realism``);
-a contact pair takes the mean of its two materials, so one common ``(s, d)`` is the pair-level
-summary of those draws. After each real trial, :class:`LatentPhysicsInference` takes the MAP
+restitution (:func:`with_latent_physics`). The description declares how far the materials may be
+from the catalog (``TaskDescription.tolerances``: in the realistic setting each friction within
+nominal x (1 +- 0.2), each restitution within nominal +- 0.08, the datasheets' figures); a contact
+pair takes the mean of its two materials, so one common ``(s, d)`` is the pair-level summary of
+the materials a context drew. After each real trial, :class:`LatentPhysicsInference` takes the MAP
 ``(s, d)`` on a grid (:class:`LatentPhysicsPrior`: by default s in 9 values over [0.75, 1.25] and
 d in 5 values over [-0.1, 0.1], the realism spreads with some margin for what else a latent
 absorbs) of
@@ -27,8 +28,9 @@ shift shared by the context's trials: a systematic execution bias moves every tr
 must not count as n independent pieces of evidence for a friction change. A trial that lands
 farther than ModelAdapt's ``mode_switch`` (25 cm) from every grid point's prediction (the puck fell
 off the table) is another outcome, not physics, and is left out. The prior's standard
-deviations are those of the realism's uniforms (spread / sqrt(3)), so with no informative trial the
-MAP is the nominal physics. The proxies of the grid are built once per task (a proxy is tensors
+deviations are those of uniforms over the declared ranges (range / sqrt(3)), so with no
+informative trial the MAP is the nominal physics, and where the description declares the materials
+exact (the ideal setting) the physics stays nominal and the agent is ModelAdapt. The proxies of the grid are built once per task (a proxy is tensors
 computed from a description plus the shared PINN skills) and reused by every context.
 
 :class:`PhyPlanLatentAdaptAgent` is ModelAdapt whose base proxy is the proxy of the MAP physics:
@@ -54,8 +56,7 @@ from phyplan_agents.eval.protocol import Action, Diagnostic, Observation
 from phyplan_agents.phyplan.model_adaptation import ModelAdaptConfig, OffsetPrior, OutcomeCorrectedProxy, \
     PhyPlanModelAdaptAgent
 from phyplan_agents.phyplan.proxy import Proxy, make_proxy
-from phyplan_envs.description import Material, TaskDescription
-from phyplan_envs.realism import FRICTION_SPREAD, RESTITUTION_SPREAD
+from phyplan_envs.description import Material, TaskDescription, Tolerances
 
 Physics = tuple[float, float]  # (friction scale s, restitution shift d)
 NOMINAL: Physics = (1.0, 0.0)
@@ -95,23 +96,35 @@ def _grid(name: str, values: tuple[float, ...], nominal: float, low: float) -> N
 
 @dataclasses.dataclass(frozen=True)
 class LatentPhysicsPrior:
-    """The grid of latent physics and its Gaussian prior (matched to the realism's uniform draws).
+    """The grid of latent physics and its Gaussian prior (matched to the declared material ranges).
 
     :param friction_scales: the values of ``s``; must include 1 (the nominal physics).
     :param restitution_shifts: the values of ``d``; must include 0.
-    :param friction_sd: the prior's standard deviation of ``s`` around 1 (U(0.8, 1.2): 0.2 / sqrt(3)).
-    :param restitution_sd: the prior's standard deviation of ``d`` around 0 (U(-0.08, 0.08): 0.08 / sqrt(3)).
+    :param friction_sd: the prior's standard deviation of ``s`` around 1; ``None``: that of a uniform
+        over the description's declared range (``tolerances.friction_scale`` / sqrt(3); realistic:
+        U(0.8, 1.2), 0.2 / sqrt(3)); 0 keeps ``s`` at 1.
+    :param restitution_sd: the prior's standard deviation of ``d`` around 0; ``None``: from
+        ``tolerances.restitution_shift`` likewise (realistic: U(-0.08, 0.08), 0.08 / sqrt(3)).
     """
 
     friction_scales: tuple[float, ...] = tuple(round(float(s), 4) for s in np.linspace(0.75, 1.25, 9))
     restitution_shifts: tuple[float, ...] = tuple(round(float(d), 4) for d in np.linspace(-0.1, 0.1, 5))
-    friction_sd: float = FRICTION_SPREAD / math.sqrt(3.0)
-    restitution_sd: float = RESTITUTION_SPREAD / math.sqrt(3.0)
+    friction_sd: float | None = None
+    restitution_sd: float | None = None
 
     def __post_init__(self):
         _grid("friction_scales", tuple(self.friction_scales), NOMINAL[0], 0.0)
         _grid("restitution_shifts", tuple(self.restitution_shifts), NOMINAL[1], -1.0)
-        check_numbers(self, positive=("friction_sd", "restitution_sd"), finite=("friction_sd", "restitution_sd"))
+        check_numbers(self, non_negative=("friction_sd", "restitution_sd"), finite=("friction_sd", "restitution_sd"))
+
+    def declared_by(self, tolerances: Tolerances) -> "LatentPhysicsPrior":
+        """This prior with every ``None`` standard deviation taken from the description's declared ranges."""
+        uniform_sd = 1.0 / math.sqrt(3.0)  # a uniform over (-w, w) has standard deviation w / sqrt(3)
+        return dataclasses.replace(
+            self,
+            friction_sd=tolerances.friction_scale * uniform_sd if self.friction_sd is None else self.friction_sd,
+            restitution_sd=(tolerances.restitution_shift * uniform_sd if self.restitution_sd is None
+                            else self.restitution_sd))
 
     @property
     def points(self) -> list[Physics]:
@@ -119,9 +132,19 @@ class LatentPhysicsPrior:
         return [(s, d) for s in self.friction_scales for d in self.restitution_shifts]
 
     def penalty(self, physics: Physics) -> float:
-        """The prior's negative log density of ``physics`` (up to a constant)."""
-        s, d = physics
-        return 0.5 * ((s - NOMINAL[0]) / self.friction_sd) ** 2 + 0.5 * ((d - NOMINAL[1]) / self.restitution_sd) ** 2
+        """The prior's negative log density of ``physics`` (up to a constant); infinite off nominal
+        where a standard deviation is 0. Needs the standard deviations (:meth:`declared_by`)."""
+        if self.friction_sd is None or self.restitution_sd is None:
+            raise ValueError("the prior's standard deviations are unset: take them from the task's "
+                             "tolerances with declared_by() first")
+        return _gaussian_penalty(physics[0] - NOMINAL[0], self.friction_sd) + \
+            _gaussian_penalty(physics[1] - NOMINAL[1], self.restitution_sd)
+
+
+def _gaussian_penalty(deviation: float, sd: float) -> float:
+    if sd == 0.0:
+        return 0.0 if deviation == 0.0 else math.inf
+    return 0.5 * (deviation / sd) ** 2
 
 
 class LatentPhysicsInference:
@@ -131,13 +154,14 @@ class LatentPhysicsInference:
     PINN is loaded again), and kept for every later context of the task.
 
     :param proxy: the task's nominal proxy.
-    :param latent: the grid and its prior.
+    :param latent: the grid and its prior (unset spreads: the proxy description's declared ranges).
     :param offsets: the prior of the residual landing offsets (ModelAdapt's).
     """
 
     def __init__(self, proxy: Proxy, latent: LatentPhysicsPrior = LatentPhysicsPrior(),
                  offsets: OffsetPrior = OffsetPrior()):
-        self.nominal, self.latent, self.offsets = proxy, latent, offsets
+        # The prior's unset spreads come from the ranges the task's description declares.
+        self.nominal, self.latent, self.offsets = proxy, latent.declared_by(proxy.description.tolerances), offsets
         self._proxies: dict[Physics, Proxy] = {}
         #: Wall-clock seconds of each :meth:`infer` call (the cost the docs report).
         self.seconds: list[float] = []

@@ -22,7 +22,9 @@ ENTRY_POINT = "phyplan_agents.phyplan.latent_adaptation:PhyPlanLatentAdaptAgent"
 
 @pytest.fixture(scope="module")
 def slide():
-    env = gym.make("phyplan/Slide-v0")
+    """Slide's description where the materials are declared uncertain (exact perception: the
+    object's start stays the catalog's, so a proxy of the description is the nominal one)."""
+    env = gym.make("phyplan/Slide-v0", setting="realistic", perception="exact")
     yield env.unwrapped.description
     env.close()
 
@@ -97,11 +99,24 @@ def test_the_map_of_the_full_grid_predicts_the_true_landings(slide):
     assert physics[0] > 1.0 and map_error.max() < 0.3 * nominal_error.max()
 
 
+def test_the_prior_takes_the_declared_ranges_and_an_exact_declaration_keeps_the_nominal_physics(slide):
+    declared = LatentPhysicsInference(make_proxy(slide)).latent
+    assert declared.friction_sd == pytest.approx(0.2 / np.sqrt(3)) and declared.restitution_sd == pytest.approx(0.08 / np.sqrt(3))
+    assert LatentPhysicsPrior(friction_sd=0.3).declared_by(slide.tolerances).friction_sd == 0.3  # an explicit one stays
+    with pytest.raises(ValueError, match="declared_by"):
+        LatentPhysicsPrior().penalty((1.0, 0.0))
+    exact = dataclasses.replace(slide, tolerances=dataclasses.replace(slide.tolerances, friction_scale=0.0,
+                                                                      restitution_shift=0.0))
+    tools, controls, outcomes = _trials(slide, (1.15, 0.0))  # evidence of a rougher table
+    assert LatentPhysicsInference(make_proxy(slide)).infer(tools, controls, outcomes)[0] > 1.0
+    assert LatentPhysicsInference(make_proxy(exact)).infer(tools, controls, outcomes) == (1.0, 0.0)
+
+
 @pytest.mark.parametrize("change, name", [
     (dict(friction_scales=(0.9, 1.1)), "friction_scales"),  # no nominal value
     (dict(friction_scales=(1.0, -0.5)), "friction_scales"),
     (dict(restitution_shifts=(0.0, float("nan"))), "restitution_shifts"),
-    (dict(friction_sd=0.0), "friction_sd"),
+    (dict(friction_sd=float("nan")), "friction_sd"),
     (dict(restitution_sd=-1.0), "restitution_sd"),
 ])
 def test_bad_latent_priors_are_refused_by_name(change, name):
