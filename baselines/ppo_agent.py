@@ -84,7 +84,8 @@ class PPOConfig(GPUCBSelectorConfig):
 
 def make_training_env(make_env: EnvFactory, reward_floor: float) -> gym.Env:
     """One context per episode, the reference construction's controls in [-1, 1], the goal as observation."""
-    env = RescaleAction(ReferenceTools(make_env(max_trials=1)), -1.0, 1.0)
+    # Bounds of ReferenceTools' dtype: Python floats are float64, and Gymnasium warns when its Box casts them down.
+    env = RescaleAction(ReferenceTools(make_env(max_trials=1)), np.float32(-1.0), np.float32(1.0))
     # The other observation entries are the same in every one-trial episode (start, trials left) or
     # zero (last outcome and reward): the goal is the whole context.
     env = FlattenObservation(FilterObservation(env, ["goal"]))

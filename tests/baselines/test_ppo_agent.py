@@ -45,6 +45,7 @@ def test_the_policy_starts_narrow_enough_that_few_samples_clip():
     np.testing.assert_allclose(agent.model.policy.log_std.detach().numpy(), -1.0, atol=0.01)  # one tiny update
 
 
+@pytest.mark.filterwarnings("error")  # e.g. Gymnasium's "precision lowered by casting to float32" for float64 bounds
 def test_the_training_env_is_the_reference_construction_in_the_unit_cube():
     env = make_training_env(CountingFactory(), reward_floor=-1.0)
     assert env.action_space.shape == (2,) and np.all(env.action_space.low == -1) and np.all(env.action_space.high == 1)
