@@ -28,6 +28,7 @@ import gymnasium as gym
 
 from phyplan_agents.eval.configuration import agent_config
 from phyplan_agents.eval.protocol import Agent, check_agent
+from phyplan_agents.eval.provenance import is_installed
 from phyplan_agents.runtime import setup_runtime
 
 #: An agent factory: a zero-argument callable, or an import string ``"package.module:attribute"``.
@@ -102,6 +103,24 @@ class CallResult:
     wall_s: float  # measured inside the agent's process: pure agent time, no pipe overhead
     proxy_calls: int  # proxy-simulator calls the agent reported making during the call
     real_trials: int  # real trials the agent ran during the call
+    cpu_s: float  # CPU time of the agent's process (all its threads, not its children) during the call
+
+
+#: The thread-count variables of the native thread pools agents use (OpenMP, OpenBLAS, MKL).
+_THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def _one_thread_per_pool() -> None:
+    """One thread in each native thread pool of the agent's process: a sweep runs one unit per core
+    (``--workers``), so more threads would only contend for the same cores. Libraries loaded later
+    read the variables when they load; those loaded already (numpy's OpenBLAS, which the fork server
+    imported) are limited through threadpoolctl where it is installed (the agents extra brings it,
+    through gpytorch's scikit-learn)."""
+    os.environ.update(dict.fromkeys(_THREAD_VARIABLES, "1"))
+    if is_installed("threadpoolctl"):
+        from threadpoolctl import threadpool_limits
+
+        threadpool_limits(1)  # applies at once and stays: nothing restores it
 
 
 def _serve(connection: Connection, entry_point: EntryPoint, environment: dict[str, str],
@@ -113,13 +132,14 @@ def _serve(connection: Connection, entry_point: EntryPoint, environment: dict[st
     os.chdir(working_directory)
     sys.path[:] = import_path
     setup_runtime(torch_threads=1)  # before the agent imports torch; parallel units share the cores
+    _one_thread_per_pool()
     agent: Agent | None = None
     try:
         while True:
             method, args = connection.recv()
             if method == "close":
                 return
-            start = time.perf_counter()
+            start, cpu_start = time.perf_counter(), time.process_time()
             try:
                 if method == "build":
                     agent = load_entry_point(entry_point)()
@@ -128,13 +148,13 @@ def _serve(connection: Connection, entry_point: EntryPoint, environment: dict[st
                     reply = ("ok", getattr(agent, method)(*args))
             except Exception as error:  # an agent's bug is a result to record, not a crash of the sweep
                 reply = ("error", _describe(error))
-            wall_s = time.perf_counter() - start
+            wall_s, cpu_s = time.perf_counter() - start, time.process_time() - cpu_start
             proxy_calls = int(getattr(agent, "proxy_calls", 0))
             try:
-                connection.send((*reply, wall_s, proxy_calls))
+                connection.send((*reply, wall_s, proxy_calls, cpu_s))
             except Exception as error:  # e.g. an action that cannot be pickled
                 connection.send(("error", f"{method}() returned a value that cannot be sent: {_describe(error)}",
-                                 wall_s, proxy_calls))
+                                 wall_s, proxy_calls, cpu_s))
     except (EOFError, KeyboardInterrupt):  # the harness is gone, or Ctrl-C: the harness handles it
         return
 
@@ -198,7 +218,7 @@ class AgentProcess:
             if not self._connection.poll(timeout_s):
                 self.kill()
                 raise AgentFailure(f"{method}() did not return within {timeout_s:g} s; the agent process was killed")
-            status, value, wall_s, proxy_calls = self._connection.recv()
+            status, value, wall_s, proxy_calls, cpu_s = self._connection.recv()
         except (EOFError, BrokenPipeError, ConnectionResetError):
             self._process.join(timeout=5)
             raise AgentFailure(f"the agent process died during {method}() "
@@ -207,7 +227,7 @@ class AgentProcess:
         self._proxy_calls_reported = proxy_calls
         if status == "error":
             raise AgentFailure(f"{method}() raised {value}")
-        return CallResult(value, wall_s, new_proxy_calls, count_real_trials(self._counter_path) - trials_before)
+        return CallResult(value, wall_s, new_proxy_calls, count_real_trials(self._counter_path) - trials_before, cpu_s)
 
     def is_alive(self) -> bool:
         return self._process.is_alive()

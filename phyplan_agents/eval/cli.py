@@ -10,7 +10,7 @@ from typing import Any
 import phyplan_envs
 from phyplan_agents.eval import provenance, results
 from phyplan_agents.eval.contexts import CONTEXT_SEED, SPLITS
-from phyplan_agents.eval.executors import EXECUTORS, RayExecutor
+from phyplan_agents.eval.executors import EXECUTORS, RayExecutor, make_executor, usable_cores
 from phyplan_agents.eval.harness import DEFAULT_TRIALS, SweepError, UnitSpec, run_sweep
 from phyplan_agents.eval.registry import AgentSpec, agent_names
 
@@ -88,8 +88,10 @@ def add_run_arguments(parser: argparse.ArgumentParser, contexts: int = 20,
                         help=f"evaluation seeds ({default_help('seeds', 0)})")
     parser.add_argument("--trials", type=int, default=DEFAULT_TRIALS,
                         help=f"real trials per context (default: {DEFAULT_TRIALS}, the paper's budget)")
-    parser.add_argument("--workers", type=int, default=1,
-                        help="units run in parallel (default: 1, in this process)")
+    parser.add_argument("--workers", type=int, default=usable_cores(),
+                        help="units run in parallel, each in a pool process with its agent single-threaded in "
+                             "a process of its own; 1 runs them one by one in this process (default: the usable "
+                             f"cores, {usable_cores()} here; never more than there are units)")
     parser.add_argument("--executor", choices=EXECUTORS, default="process",
                         help="'process' (a local process pool) or 'ray' (the cluster in RAY_ADDRESS, "
                              "else a private local Ray with --workers CPUs)")
@@ -123,6 +125,12 @@ def units_for(args: argparse.Namespace, agents: Sequence[AgentSpec], tasks: Sequ
                      trial_timeout_s=args.trial_timeout, fit_timeout_s=args.fit_timeout, results_root=args.results,
                      setting=args.setting, test_seed=args.test_seed, spec=spec, preset_record=preset_record)
             for spec in agents for task in tasks for seed in args.seeds]
+
+
+def executor_for(args: argparse.Namespace, units: Sequence[UnitSpec]) -> Executor:
+    """The executor of ``--executor`` and ``--workers`` for ``units``: no more workers than units, so a
+    single unit runs in this process rather than in a pool started for it."""
+    return make_executor(args.executor, min(args.workers, max(len(units), 1)))
 
 
 def run_units(args: argparse.Namespace, units: list[UnitSpec], executor: Executor) -> SweepError | None:

@@ -7,8 +7,8 @@ import sys
 from collections.abc import Sequence
 
 from phyplan_agents.eval import results
-from phyplan_agents.eval.cli import add_run_arguments, add_selection_arguments, parse_tasks, run_units, units_for
-from phyplan_agents.eval.executors import make_executor
+from phyplan_agents.eval.cli import (add_run_arguments, add_selection_arguments, executor_for, parse_tasks,
+                                     run_units, units_for)
 from phyplan_agents.eval.harness import UnitSpec
 from phyplan_agents.eval.registry import get_agent
 from phyplan_agents.runtime import setup_runtime
@@ -51,7 +51,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             available, reason = spec.check_available()
             if not available:
                 raise ValueError(f"agent {spec.name!r} cannot run here: {reason}")
-        executor = make_executor(args.executor, args.workers)
+        executor = executor_for(args, units)
     except ValueError as error:
         parser.error(str(error))
     setup_runtime()

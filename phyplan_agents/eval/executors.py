@@ -11,6 +11,14 @@ from phyplan_agents.eval.provenance import is_installed
 EXECUTORS = ("process", "ray")
 
 
+def usable_cores() -> int:
+    """The cores this process may run on (its CPU affinity where the platform has one, e.g. under
+    ``taskset`` or a container's CPU set), else every core: the default of ``--workers``."""
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
+
+
 class InProcessExecutor(Executor):
     """Runs each submitted call at once in this process (``--workers 1``): no pool to start, and a
     debugger or a test's monkeypatch sees the whole unit. Agents still run in their own process."""
@@ -63,7 +71,9 @@ class RayExecutor(Executor):
 
 
 def make_executor(kind: str = "process", workers: int = 1) -> Executor:
-    """The executor behind ``--executor`` and ``--workers``."""
+    """The executor behind ``--executor`` and ``--workers``: one worker runs units in this process;
+    more, a pool of that many processes, each unit's agent single-threaded in its own process
+    (:mod:`phyplan_agents.eval.agent_process`), so that ``workers`` units fill ``workers`` cores."""
     if kind not in EXECUTORS:
         raise ValueError(f"executor must be one of {EXECUTORS}, got {kind!r}")
     if not isinstance(workers, int) or workers < 1:

@@ -161,6 +161,8 @@ class _AgentSession:
         self._process: AgentProcess | None = None
         self._capabilities: AgentCapabilities | None = None
         self._setup_error: str | None = None
+        #: CPU seconds of the agent's process in every call but ``fit`` (whose fit record holds its own).
+        self.cpu_s = 0.0
 
     @property
     def capabilities(self) -> dict | None:
@@ -199,13 +201,15 @@ class _AgentSession:
 
     def _fit(self) -> None:
         unit = self._unit
-        fit = {"wall_s": None, "real_trials": None, "budget": unit.fit_budget, "proxy_calls": None, "error": None}
+        fit = {"wall_s": None, "real_trials": None, "budget": unit.fit_budget, "proxy_calls": None, "error": None,
+               "cpu_s": None}
         self.fits.append(fit)
         try:
             reply = self._call("fit", unit.env_id, unit.fit_budget, unit.seed,
                                CountedEnvFactory(unit.env_id, self._counter_path, unit.setting),
                                timeout_s=unit.fit_timeout_s)
-            fit.update(wall_s=reply.wall_s, real_trials=reply.real_trials, proxy_calls=reply.proxy_calls)
+            fit.update(wall_s=reply.wall_s, real_trials=reply.real_trials, proxy_calls=reply.proxy_calls,
+                       cpu_s=reply.cpu_s)
             if reply.real_trials > unit.fit_budget:
                 raise AgentProtocolError(f"fit() ran {reply.real_trials} real trials, over its budget of "
                                          f"{unit.fit_budget}")
@@ -229,11 +233,14 @@ class _AgentSession:
 
     def _call(self, method: str, *args: Any, timeout_s: float) -> CallResult:
         try:
-            return self._process.call(method, *args, timeout_s=timeout_s)
+            reply = self._process.call(method, *args, timeout_s=timeout_s)
         except AgentFailure:
             if not self._process.is_alive():  # killed at its deadline, or crashed: start afresh next time
                 self.close()
             raise
+        if method != "fit":
+            self.cpu_s += reply.cpu_s
+        return reply
 
     def close(self) -> None:
         if self._process is not None:
@@ -248,7 +255,11 @@ def _play_context(session: _AgentSession, env: gym.Env, unit: UnitSpec, index: i
     obs, _ = env.reset(seed=context_env_seed(unit.task, unit.split, index, unit.context_seed), options={"goal": goal})
     record: dict[str, Any] = {"index": index, "goal": goal.tolist(), "agent_seed": seed, "status": "ok",
                               "error": None, "reset_s": None, "reset_proxy_calls": None, "diagnostics": None,
-                              "trials": []}  # filled once the context is over (its place among the keys kept)
+                              "agent_cpu_s": None, "harness_cpu_s": None,
+                              "trials": []}  # filled once the context is over (their places among the keys kept)
+    # CPU time, beside the wall time of the agent's calls: what a run of the context cost the machine
+    # (the agent's process, building it included, and the harness's: the env's trials and camera).
+    agent_cpu_start, harness_cpu_start = session.cpu_s, time.process_time()
     description = env.unwrapped.description
     trials: list[results.TrialRecord] = []
     try:
@@ -276,7 +287,8 @@ def _play_context(session: _AgentSession, env: gym.Env, unit: UnitSpec, index: i
         record.update(status="failed", error=str(failure))
         with contextlib.suppress(AgentFailure, AgentProtocolError):  # the context records its first error
             record["diagnostics"] = session.diagnostics()
-    record["trials"] = [trial.to_json() for trial in trials]
+    record.update(agent_cpu_s=session.cpu_s - agent_cpu_start, harness_cpu_s=time.process_time() - harness_cpu_start,
+                  trials=[trial.to_json() for trial in trials])
     return record
 
 
@@ -466,7 +478,7 @@ class _SweepLog:
             ran = self._done - len(self._kept)
             left_s = (time.monotonic() - self._started) / ran * (self._total - self._done)
             where = f"[{self._done}/{self._total} units, " + \
-                (f"about {_duration(left_s)} left]" if self._done < self._total else "all done]")
+                (f"about {format_duration(left_s)} left]" if self._done < self._total else "all done]")
             if future.exception() is not None:
                 error = future.exception()
                 print(f"{where} {_unit_name(unit)}: could not run: {type(error).__name__}: "
@@ -474,8 +486,7 @@ class _SweepLog:
                 return
             data = results.read_json(unit.path)
             headline = results.unit_headline(data, unit.contexts)
-            seconds = (datetime.datetime.fromisoformat(data["run"]["finished"]) -
-                       datetime.datetime.fromisoformat(data["run"]["started"])).total_seconds()
+            seconds = results.unit_wall_s(data)
             print(f"{where} {_unit_name(unit)}: regret {headline.regret_mean:.3f} after {headline.budget} trials, "
                   f"{headline.failed}/{headline.runs} contexts failed, {seconds:.0f} s", flush=True)
 
@@ -488,7 +499,8 @@ def _contexts_done(unit: UnitSpec) -> int:
         return 0
 
 
-def _duration(seconds: float) -> str:
+def format_duration(seconds: float) -> str:
+    """A duration in the unit that reads best: seconds, minutes or hours."""
     if seconds < 120:
         return f"{seconds:.0f} s"
     return f"{seconds / 60:.0f} min" if seconds < 7200 else f"{seconds / 3600:.1f} h"

@@ -13,11 +13,15 @@ next context. When all contexts are done they are assembled into the unit file a
 folder is removed. The agent's own files of the unit go to ``seed<k>.files/`` beside it. Every
 file is written atomically (:func:`phyplan_envs.files.atomic_write`): a reader never sees half a file.
 
-Each context's ``trials`` are :class:`TrialRecord` s.
+Each context's ``trials`` are :class:`TrialRecord` s. Besides wall times (each call's, measured in the
+agent's process), newer files record CPU seconds: each fit's ``cpu_s``, and each
+context's ``agent_cpu_s`` (the agent's process: its calls, building it included) and ``harness_cpu_s``
+(the harness's process: the env's trials); :func:`unit_cpu_s` adds them up. Older files have none.
 """
 from __future__ import annotations
 
 import dataclasses
+import datetime
 import json
 import math
 import os
@@ -211,6 +215,25 @@ def reasoning_times(context: dict) -> list[float]:
         times.append(previous + trial["act_s"])
         previous = trial["observe_s"]
     return times
+
+
+def unit_wall_s(data: dict) -> float | None:
+    """The wall seconds the result file ``data`` records for its unit's run (the last run of a resumed
+    unit), from its ``run`` start and finish; None when it lacks either."""
+    run = data.get("run") or {}
+    if "started" not in run or "finished" not in run:
+        return None
+    return (datetime.datetime.fromisoformat(run["finished"]) -
+            datetime.datetime.fromisoformat(run["started"])).total_seconds()
+
+
+def unit_cpu_s(data: dict) -> float | None:
+    """The CPU seconds the result file ``data`` records: its fits' (the agent's process) and each
+    context's (the agent's process, and the harness's: the env's trials); None when a part has none
+    (files written before CPU time was recorded, or a fit cut off at its deadline)."""
+    parts = [fit.get("cpu_s") for fit in data["fits"]] + \
+            [context.get(key) for context in data["contexts"] for key in ("agent_cpu_s", "harness_cpu_s")]
+    return None if None in parts else float(sum(parts))
 
 
 def standard_error(values: Sequence[float]) -> float:

@@ -27,7 +27,7 @@ import phyplan_envs
 from phyplan_agents.eval import results
 from phyplan_agents.eval.cli import parse_tasks
 from phyplan_agents.eval.contexts import CONTEXT_SEED, SPLITS
-from phyplan_agents.eval.executors import make_executor
+from phyplan_agents.eval.executors import make_executor, usable_cores
 from phyplan_agents.eval.harness import SweepError, UnitSpec, run_sweep
 from phyplan_agents.eval.provenance import is_installed
 from phyplan_agents.eval.registry import get_agent
@@ -104,7 +104,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                         help="seconds each reset/act/observe call may take (default: 600)")
     parser.add_argument("--results", default=str(DEFAULT_ROOT), help=f"results folder (default: {DEFAULT_ROOT})")
     parser.add_argument("--out", help="output folder (default: the results folder)")
-    parser.add_argument("--workers", type=int, default=1, help="units run in parallel (default: 1)")
+    parser.add_argument("--workers", type=int, default=usable_cores(),
+                        help=f"units run in parallel; 1 runs them in this process (default: the usable cores, "
+                             f"{usable_cores()} here)")
     parser.add_argument("--collect", action="store_true", help="only plot results on disk; run nothing")
     parser.add_argument("--force", action="store_true", help="redo units that already have results")
     args = parser.parse_args(argv)
@@ -117,7 +119,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     status = 0
     if not args.collect:
         setup_runtime()
-        executor = make_executor("process", args.workers)
+        executor = make_executor("process", min(args.workers, max(len(todo), 1)))
         try:
             run_sweep(todo, executor, force=args.force)
         except SweepError as error:

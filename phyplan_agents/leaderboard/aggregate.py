@@ -18,6 +18,67 @@ from phyplan_agents.eval.registry import AgentSpec
 from phyplan_agents.leaderboard.paper import PAPER_REGRET, PAPER_TOOLS
 
 
+@dataclasses.dataclass(frozen=True)
+class UnitTraining:
+    """What training the model of one unit (one result file) cost: wall seconds and real trials."""
+
+    wall_s: float | None  # None: every fit loaded its model from the model cache, trained by a run not recorded here
+    real_trials: int
+    contexts: int  # the unit's contexts, every one of which the model served
+
+    @property
+    def share_s(self) -> float | None:
+        """Each context's share of the training time."""
+        return None if self.wall_s is None else self.wall_s / max(self.contexts, 1)
+
+
+def unit_training(unit: dict) -> UnitTraining:
+    """The training cost of the result file ``unit``: its fits that trained, summed (a unit whose agent
+    process was restarted refits; from the model cache it reloads the model its own first fit trained).
+
+    Training spends at least one real trial (the harness refuses a budget of 0), so a fit that ran
+    none loaded its model from the cache: its milliseconds are not what training costs. An agent
+    that does not train costs 0 s.
+    """
+    contexts = len(unit["contexts"])
+    if not (unit.get("capabilities") or {}).get("trains"):
+        return UnitTraining(0.0, 0, contexts)
+    trained = [fit for fit in unit["fits"] if fit["error"] is None and fit["real_trials"]]
+    if not trained:
+        return UnitTraining(None, 0, contexts)
+    return UnitTraining(float(sum(fit["wall_s"] for fit in trained)), sum(fit["real_trials"] for fit in trained),
+                        contexts)
+
+
+@dataclasses.dataclass
+class ComputeTime:
+    """What result files record of the time their runs took: CPU seconds where a file records them,
+    else its wall seconds; a file that records neither is counted in ``untimed_units``."""
+
+    cpu_s: float = 0.0
+    cpu_units: int = 0
+    wall_s: float = 0.0  # of the units without CPU time
+    wall_units: int = 0
+    untimed_units: int = 0
+
+    def add_unit(self, unit: dict) -> None:
+        cpu_s, wall_s = results.unit_cpu_s(unit), results.unit_wall_s(unit)
+        if cpu_s is not None:
+            self.cpu_s, self.cpu_units = self.cpu_s + cpu_s, self.cpu_units + 1
+        elif wall_s is not None:
+            self.wall_s, self.wall_units = self.wall_s + wall_s, self.wall_units + 1
+        else:
+            self.untimed_units += 1
+
+    def __add__(self, other: ComputeTime) -> ComputeTime:
+        return ComputeTime(*(getattr(self, field.name) + getattr(other, field.name)
+                             for field in dataclasses.fields(self)))
+
+    @property
+    def units(self) -> int:
+        return self.cpu_units + self.wall_units + self.untimed_units
+
+
 @dataclasses.dataclass
 class CellResult:
     """One agent on one task, over the requested contexts and seeds.
@@ -26,6 +87,12 @@ class CellResult:
     failed (1 if it played no trial), and in the success rate as no success; it is counted in
     ``failed`` and listed in ``errors``. Times and proxy calls are over the completed runs only (a
     run killed at its deadline has no time to report).
+
+    Time to solution, as the paper counts it, is a context's reasoning plus its share of the
+    per-task training: the wall time of the fit that trained the unit's model divided by the
+    contexts of the unit, all of which it served (:func:`unit_training`). A unit whose every fit
+    loaded its model from the model cache ran no real trials, and the run that trained the model is
+    not in its file: its share is unknown (nan, ``training_cached``), never 0 s.
     """
 
     agent: str
@@ -40,7 +107,11 @@ class CellResult:
     regret_curve_se: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
     cumulative_reasoning_s: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0))
     success_rate: float = math.nan
-    median_reasoning_s: float = math.nan
+    median_reasoning_s: float = math.nan  # per trial
+    median_context_reasoning_s: float = math.nan  # per context: reasoning over its whole budget
+    training_share_s: float = math.nan  # per context; 0 for an agent that does not train
+    training_cached: bool = False  # a unit's model came from the model cache: its training share is unknown
+    training_real_trials: float = math.nan  # real trials a unit's training spent, mean over the units that trained
     proxy_calls_per_context: float = math.nan  # as the agent reported them (reset and every trial)
     fit_wall_s: float = math.nan  # mean over the fits that trained
     fit_real_trials: float = math.nan
@@ -54,6 +125,12 @@ class CellResult:
     configuration_hashes: set[str] = dataclasses.field(default_factory=set)  # of the files that built the agent
     context_seeds: dict[int, str] = dataclasses.field(default_factory=dict)  # context stream -> a file played on it
     fit_budget: int | None = None  # the fit budget the units ran with
+    compute: ComputeTime = dataclasses.field(default_factory=ComputeTime)  # of the result files, whole
+
+    @property
+    def time_to_solution_s(self) -> float:
+        """Median reasoning per context plus the training share per context (nan when either is unknown)."""
+        return self.median_context_reasoning_s + self.training_share_s
 
     @property
     def has_results(self) -> bool:
@@ -78,7 +155,10 @@ def summarize_units(agent: str, task: str, units: Sequence[dict], contexts: int)
     cell.fit_budget = max(unit["header"]["fit_budget"] for unit in units)
     regrets: dict[int, list[float]] = {}
     curves, times, reasoning, successes, proxy_calls = [], [], [], [], []
-    for unit in units:
+    training_shares: list[float | None] = []  # one per context used
+    trainings = [unit_training(unit) for unit in units]
+    for unit, training in zip(units, trainings):
+        cell.compute.add_unit(unit)
         versions = unit.get("run", {}).get("software")
         if versions:
             cell.software.add(provenance.describe_versions(versions))
@@ -95,6 +175,7 @@ def summarize_units(agent: str, task: str, units: Sequence[dict], contexts: int)
             if context["index"] >= contexts:
                 continue
             cell.runs += 1
+            training_shares.append(training.share_s)
             fallbacks = (context.get("diagnostics") or {}).get("fallbacks")
             if isinstance(fallbacks, (int, float)):
                 cell.fallbacks = (cell.fallbacks or 0) + int(fallbacks)
@@ -121,11 +202,16 @@ def summarize_units(agent: str, task: str, units: Sequence[dict], contexts: int)
     if times:
         cell.cumulative_reasoning_s = np.mean(times, axis=0)
         cell.median_reasoning_s = float(np.median(reasoning))
+        cell.median_context_reasoning_s = float(np.median([total[-1] for total in times]))
         cell.proxy_calls_per_context = float(np.mean(proxy_calls))
+    cell.training_cached = None in training_shares
+    if training_shares and not cell.training_cached:
+        cell.training_share_s = float(np.mean(training_shares))
+    spent = [training.real_trials for training in trainings if training.wall_s is not None]
+    if spent:
+        cell.training_real_trials = float(np.mean(spent))
     fits = [fit for unit in units for fit in unit["fits"] if fit["error"] is None]
-    # Training spends at least one real trial (the harness refuses a budget of 0), so a fit that ran
-    # none loaded its model from the cache: its milliseconds are not what training costs.
-    trained = [fit for fit in fits if fit["real_trials"]]
+    trained = [fit for fit in fits if fit["real_trials"]]  # the others loaded a cached model (unit_training)
     cell.fits_trained, cell.fits_from_cache = len(trained), len(fits) - len(trained)
     if trained:
         cell.fit_wall_s = float(np.mean([fit["wall_s"] for fit in trained]))
@@ -169,6 +255,14 @@ class AgentRow:
         """Cumulative reasoning time per context after the budget, mean over ``tasks``."""
         totals = [self.cells[task].cumulative_reasoning_s for task in tasks]
         return float(np.mean([total[-1] for total in totals])) if all(len(t) for t in totals) else math.nan
+
+    def mean_training_share_s(self, tasks: Sequence[str]) -> float:
+        """Each context's share of the per-task training, mean over ``tasks`` (nan when one is unknown)."""
+        return float(np.mean([self.cells[task].training_share_s for task in tasks]))
+
+    def compute(self, tasks: Sequence[str]) -> ComputeTime:
+        """The recorded time of the row's result files on ``tasks``."""
+        return sum((self.cells[task].compute for task in tasks), ComputeTime())
 
     def mean_success(self, tasks: Sequence[str]) -> float:
         return float(np.mean([self.cells[task].success_rate for task in tasks]))

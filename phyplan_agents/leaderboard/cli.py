@@ -15,7 +15,9 @@ per setting when there are several):
   one-sided Wilcoxon signed-rank tests, the configuration hashes and the failed contexts;
 - ``leaderboard.csv``: one row per (agent, task);
 - ``regret_vs_trial.png``: best-so-far regret after each trial, per task;
-- ``regret_vs_time.png``: regret against cumulative reasoning time, averaged over tasks (paper Fig. 9).
+- ``regret_vs_time.png``: regret against cumulative reasoning time, averaged over tasks (paper Fig. 9);
+- ``regret_vs_time_with_training.png``: the same against time to solution (reasoning plus each
+  context's share of the per-task training).
 
 ``summary.md`` (in ``--out``, else beside the first setting's tables) holds the table of every
 setting and the claims: what the
@@ -23,7 +25,9 @@ README shows (``--readme README.md`` rewrites the README's block from it). ``--c
 reads results already on disk.
 
 The run starts by saying what it runs, which agents it skips and why, and whether the installed
-MuJoCo is not the one the results were recorded with; it ends by naming the files it wrote.
+MuJoCo is not the one the results were recorded with; it ends with the compute time of the results
+it tabulated (per agent and in total: CPU seconds where the files record them, else wall) and the
+files it wrote.
 """
 from __future__ import annotations
 
@@ -35,24 +39,25 @@ from pathlib import Path
 
 import phyplan_envs
 from phyplan_agents.eval import results
-from phyplan_agents.eval.cli import add_run_arguments, add_selection_arguments, parse_tasks, run_units, units_for
-from phyplan_agents.eval.executors import make_executor
+from phyplan_agents.eval.cli import (add_run_arguments, add_selection_arguments, executor_for, parse_tasks,
+                                     run_units, units_for)
 from phyplan_agents.eval.provenance import is_installed, mujoco_warning
 from phyplan_agents.eval.registry import AgentSpec, get_agent, registered_agents
 from phyplan_agents.leaderboard.aggregate import AgentRow, collect
 from phyplan_agents.leaderboard.plots import plot_regret_vs_time, plot_regret_vs_trial
 from phyplan_agents.leaderboard.presets import (DEFAULT_PRESET, PRESET_OPTIONS, PRESETS, Preset, describe_defaults,
                                                 get_preset)
-from phyplan_agents.leaderboard.report import claims_lines, regret_table, render_markdown, write_csv
+from phyplan_agents.leaderboard.report import (claims_lines, compute_time_lines, regret_table, render_markdown,
+                                               write_csv)
 from phyplan_agents.runtime import setup_runtime
 
 DESCRIPTION = """run every available agent on every task under a preset, then tabulate, test and plot.
 
 Presets: """ + "; ".join(f"{name}: {preset.summary}" for name, preset in PRESETS.items()) + """.
 Writes leaderboard.md (the paper's Table 1 layout, its headline claims recomputed, success rates,
-reasoning and training times, paired Wilcoxon tests), leaderboard.csv, regret_vs_trial.png and
-regret_vs_time.png (with matplotlib) per setting, and summary.md (every setting's table) into
-the output folder."""
+reasoning and training times, time to solution, paired Wilcoxon tests), leaderboard.csv,
+regret_vs_trial.png, regret_vs_time.png and regret_vs_time_with_training.png (with matplotlib) per
+setting, and summary.md (every setting's table) into the output folder."""
 EXAMPLES = """examples:
   phyplan-leaderboard                                   the quick preset: 5 contexts per task, seed 0
   phyplan-leaderboard --preset paper                    the paper's protocol (hours), into leaderboard_results/
@@ -94,9 +99,10 @@ def write_leaderboard(out: Path, rows: Sequence[AgentRow], tasks: Sequence[str],
     if not is_installed("matplotlib"):
         print("matplotlib is not installed: plots skipped (pip install 'phyplan[agents]' adds it)", file=sys.stderr)
         return paths
-    paths += [out / "regret_vs_trial.png", out / "regret_vs_time.png"]
+    paths += [out / "regret_vs_trial.png", out / "regret_vs_time.png", out / "regret_vs_time_with_training.png"]
     plot_regret_vs_trial(paths[2], rows, tasks)
     plot_regret_vs_time(paths[3], rows, tasks)
+    plot_regret_vs_time(paths[4], rows, tasks, with_training=True)
     return paths
 
 
@@ -220,7 +226,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         units = [unit for setting in settings
                  for unit in units_for(argparse.Namespace(**{**vars(args), "setting": setting}), available, tasks,
                                        preset.record())]
-        executor = None if args.collect else make_executor(args.executor, args.workers)
+        executor = None if args.collect else executor_for(args, units)
     except ValueError as error:
         parser.error(str(error))
     everything = args.agents is None
@@ -256,6 +262,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     for setting, rows in rows_by_setting.items():
         print(f"The paper's headline claims, {setting} setting:", *claims_lines(rows, tasks), sep="\n")
+    print(*compute_time_lines(rows_by_setting, tasks), sep="\n")
     print(*written, sep="\n")
     if failed:
         print(failed, file=sys.stderr)

@@ -9,8 +9,9 @@ from pathlib import Path
 
 import numpy as np
 
+from phyplan_agents.eval.harness import format_duration
 from phyplan_agents.eval.provenance import is_installed
-from phyplan_agents.leaderboard.aggregate import AgentRow, CellResult, paired_wilcoxon
+from phyplan_agents.leaderboard.aggregate import AgentRow, CellResult, ComputeTime, paired_wilcoxon
 from phyplan_agents.leaderboard.claims import headline_claims
 from phyplan_agents.leaderboard.paper import PAPER_REGRET
 from phyplan_envs._version import MUJOCO_VERSION
@@ -35,6 +36,23 @@ def _percent(fraction: float) -> str:
 
 def _milliseconds(seconds: float) -> str:
     return "–" if not math.isfinite(seconds) else f"{1000 * seconds:.3g} ms"
+
+
+def _seconds(seconds: float) -> str:
+    return "–" if not math.isfinite(seconds) else f"{seconds:.3g} s"
+
+
+def _training_share_text(cell: CellResult) -> str:
+    """A cell's training share per context; "cached" when its model came from the model cache (unknown)."""
+    return "cached" if cell.training_cached else _seconds(cell.training_share_s)
+
+
+def _time_to_solution_text(cell: CellResult) -> str:
+    """``total (reasoning + training share)`` per context; "?" for a total whose training is unknown."""
+    if not math.isfinite(cell.median_context_reasoning_s):
+        return "–"
+    total = "?" if cell.training_cached else _seconds(cell.time_to_solution_s)
+    return f"{total} ({_seconds(cell.median_context_reasoning_s)} + {_training_share_text(cell)})"
 
 
 def _table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
@@ -124,7 +142,8 @@ def render_markdown(rows: Sequence[AgentRow], tasks: Sequence[str], split: str, 
     lines += regret_table({setting: rows}, tasks)
     lines += ["", "## The paper's headline claims, recomputed", "",
               "Over the tasks above: regret is the mean over tasks of the regret after the budget, reasoning "
-              "time the mean over tasks of the cumulative reasoning time per context.", ""]
+              "time the mean over tasks of the cumulative reasoning time per context; time to solution adds each "
+              "context's share of the per-task training (see \"Time to solution\" below).", ""]
     lines += claims_lines(rows, tasks)
     ran = [row for row in rows if any(cell.has_results for cell in row.cells.values())]
     lines += ["", f"## Success rate (goal reached within {budget} trials)", ""]
@@ -141,6 +160,17 @@ def render_markdown(rows: Sequence[AgentRow], tasks: Sequence[str], split: str, 
                     [[row.name, *(_milliseconds(row.cells[t].median_reasoning_s) for t in tasks),
                       _fit_text(row, tasks, "fit_wall_s", "{:.1f} s"), _fit_text(row, tasks, "fit_real_trials", "{:.0f}"),
                       _cached_fits_text(row, tasks)]
+                     for row in ran])
+    lines += ["", "## Time to solution per context (reasoning + training share)", "",
+              "As the paper counts it: the median over contexts of a context's reasoning time (its `reset`, "
+              "`act`s and `observe`s, as above), plus the context's share of the per-task training (the wall "
+              "time of the fit that trained the unit's model divided by the contexts of the unit, which it "
+              "all served; 0 for an agent that does not train). \"cached\": the model was loaded from the "
+              "model cache, trained by a run these result files do not record, so its share is unknown, not 0 s. "
+              "Training real trials: real trials a unit's training spent.", ""]
+    lines += _table(["agent", *tasks, "training real trials"],
+                    [[row.name, *(_time_to_solution_text(row.cells[t]) for t in tasks),
+                      _fit_text(row, tasks, "training_real_trials", "{:.0f}")]
                      for row in ran])
     lines += ["", "## Regret after each trial (best so far, mean over contexts)", ""]
     lines += _table(["agent", "task", *(f"trial {t}" for t in range(1, budget + 1))],
@@ -202,8 +232,11 @@ def _fallbacks_text(row: AgentRow, tasks: Sequence[str]) -> str:
 
 
 def _fit_text(row: AgentRow, tasks: Sequence[str], field: str, form: str) -> str:
+    """A training figure, mean over the tasks that trained; "cached" when every fit loaded a cached model."""
     values = [getattr(row.cells[t], field) for t in tasks if math.isfinite(getattr(row.cells[t], field))]
-    return form.format(np.mean(values)) if values else "–"
+    if values:
+        return form.format(np.mean(values))
+    return "cached" if any(row.cells[t].training_cached for t in tasks) else "–"
 
 
 def _cached_fits_text(row: AgentRow, tasks: Sequence[str]) -> str:
@@ -215,7 +248,9 @@ def _cached_fits_text(row: AgentRow, tasks: Sequence[str]) -> str:
 CSV_FIELDS = ("split", "agent", "paper_name", "task", "status", "tools", "budget", "runs", "failed", "contexts_ok",
               "regret_mean", "regret_se", "success_rate", "median_reasoning_s", "proxy_calls_per_context", "fit_wall_s",
               "fit_real_trials", "fits_trained", "fits_from_cache", "fallbacks",
-              "paper_regret", "paper_regret_se")
+              "paper_regret", "paper_regret_se", "median_context_reasoning_s", "training_share_s", "training",
+              "time_to_solution_s", "training_real_trials", "cpu_s", "cpu_units", "wall_s_without_cpu",
+              "units_without_cpu")
 
 
 def write_csv(path: Path, rows: Sequence[AgentRow], tasks: Sequence[str], split: str) -> None:
@@ -238,4 +273,48 @@ def write_csv(path: Path, rows: Sequence[AgentRow], tasks: Sequence[str], split:
                     "fits_from_cache": cell.fits_from_cache,
                     "fallbacks": "" if cell.fallbacks is None else cell.fallbacks,
                     "paper_regret": paper[0], "paper_regret_se": paper[1],
+                    "median_context_reasoning_s": cell.median_context_reasoning_s,
+                    "training_share_s": cell.training_share_s, "training": _training_status(cell),
+                    "time_to_solution_s": cell.time_to_solution_s, "training_real_trials": cell.training_real_trials,
+                    "cpu_s": cell.compute.cpu_s, "cpu_units": cell.compute.cpu_units,
+                    "wall_s_without_cpu": cell.compute.wall_s, "units_without_cpu": cell.compute.wall_units,
                 })
+
+
+def _training_status(cell: CellResult) -> str:
+    """The CSV's ``training``: "cached" (share unknown), "none" (the agent does not train), "trained",
+    or "" for a cell without results."""
+    if cell.training_cached:
+        return "cached"
+    if not math.isfinite(cell.training_share_s):
+        return ""
+    return "trained" if cell.training_share_s > 0 else "none"
+
+
+def _units(count: int) -> str:
+    return f"{count} unit" + ("" if count == 1 else "s")
+
+
+def _compute_text(compute: ComputeTime) -> str:
+    """Recorded CPU time, and the wall time of the units that record none, each saying which it is."""
+    parts = ([f"{format_duration(compute.cpu_s)} CPU ({_units(compute.cpu_units)})"] if compute.cpu_units else []) + \
+            ([f"{format_duration(compute.wall_s)} wall ({_units(compute.wall_units)} without CPU time)"]
+             if compute.wall_units else []) + \
+            ([f"{_units(compute.untimed_units)} without any time"] if compute.untimed_units else [])
+    return " + ".join(parts) or "no units"
+
+
+def compute_time_lines(rows_by_setting: dict[str, Sequence[AgentRow]], tasks: Sequence[str]) -> list[str]:
+    """What the tabulated results cost to make, per agent and in total: the CPU seconds the result
+    files record (the agent's process: its fit and its calls; the harness's: the env's trials), else
+    the unit's wall time, saying which."""
+    by_agent: dict[str, ComputeTime] = {}
+    for rows in rows_by_setting.values():
+        for row in rows:
+            by_agent[row.name] = by_agent.get(row.name, ComputeTime()) + row.compute(tasks)
+    timed = {name: compute for name, compute in by_agent.items() if compute.units}
+    total = sum(timed.values(), ComputeTime())
+    return [f"Compute time of the tabulated results ({', '.join(rows_by_setting)} setting; CPU where a result "
+            "file records it, else its run's wall time):",
+            *(f"  {name}: {_compute_text(compute)}" for name, compute in timed.items()),
+            f"  total: {_compute_text(total)}"]

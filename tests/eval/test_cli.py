@@ -1,16 +1,18 @@
 """phyplan-eval's surface: task names in any case or as env ids, the run as a module, the fit budget
-option, one-line messages for missing optional packages, summaries, and where Ray runs. (What both
-CLIs share is tested with the leaderboard's, in ``tests/leaderboard``.)"""
+option, workers, one-line messages for missing optional packages, summaries, and where Ray runs.
+(What both CLIs share is tested with the leaderboard's, in ``tests/leaderboard``.)"""
 import argparse
+import os
 import subprocess
 import sys
+from concurrent.futures import ProcessPoolExecutor
 
 import pytest
 
 from phyplan_agents import Agent, AgentCapabilities, ConstructionControls, UnitSpec, get_agent, run_unit
 from phyplan_agents.eval import evaluate
-from phyplan_agents.eval.cli import add_run_arguments, parse_tasks, units_for
-from phyplan_agents.eval.executors import RayExecutor
+from phyplan_agents.eval.cli import add_run_arguments, executor_for, parse_tasks, units_for
+from phyplan_agents.eval.executors import InProcessExecutor, RayExecutor, usable_cores
 from tests.eval.helpers import run_cli
 
 EVALUATE = "phyplan_agents.eval.evaluate"
@@ -41,6 +43,26 @@ def test_fit_budget_option_overrides_only_the_training_agents():
     assert default == {"random": 0, "dqn": get_agent("dqn").fit_budget} and paper == {"random": 0, "dqn": 1000}
     with pytest.raises(SystemExit):
         parser.parse_args(["--fit-budget", "-5"])
+
+
+def test_workers_default_to_the_usable_cores_and_never_outnumber_the_units(monkeypatch):
+    parser = argparse.ArgumentParser()
+    add_run_arguments(parser)
+    assert parser.parse_args([]).workers == usable_cores() >= 1
+    assert f"the usable cores, {usable_cores()} here" in " ".join(parser.format_help().split())
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0, 3, 5}, raising=False)
+    assert usable_cores() == 3  # the affinity (taskset, a container), not every core of the machine
+    monkeypatch.delattr(os, "sched_getaffinity", raising=False)
+    monkeypatch.setattr(os, "cpu_count", lambda: 7)
+    assert usable_cores() == 7
+    args = argparse.Namespace(executor="process", workers=4)
+    assert isinstance(executor_for(args, ["one unit"]), InProcessExecutor)
+    pool = executor_for(args, ["a", "b"])
+    assert isinstance(pool, ProcessPoolExecutor) and pool._max_workers == 2
+    pool.shutdown()
+    assert isinstance(executor_for(argparse.Namespace(executor="process", workers=1), ["a", "b"]), InProcessExecutor)
+    with pytest.raises(ValueError, match="workers must be a positive integer"):
+        executor_for(argparse.Namespace(executor="process", workers=0), ["a", "b"])
 
 
 def test_a_missing_optional_package_is_one_line_naming_the_extra(tmp_path):

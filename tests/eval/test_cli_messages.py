@@ -7,15 +7,19 @@ from phyplan_agents.eval import evaluate, executors, harness, results
 from tests.eval.helpers import TINY, random_unit, truncate
 
 
-def test_a_log_gets_one_line_per_finished_unit(tmp_path, capsys):
-    assert evaluate.main([*TINY, "--tasks", "Launch", "Bounce", "--results", str(tmp_path)]) == 0
+@pytest.mark.parametrize("workers", ["1", "2"])
+def test_a_log_gets_one_line_per_finished_unit_in_process_or_from_a_pool(workers, tmp_path, capsys):
+    command = [*TINY, "--tasks", "Launch", "Bounce", "--workers", workers, "--results", str(tmp_path)]
+    assert evaluate.main(command) == 0
     lines = capsys.readouterr().out.splitlines()  # captured: not a terminal
-    assert lines[0].startswith("[1/2 units, about ")
-    assert " left] random/Launch/seed0 (ideal setting): regret " in lines[0]
-    assert lines[1].startswith("[2/2 units, all done] random/Bounce/seed0 (ideal setting): regret ")
-    assert lines[1].endswith(" s") and "after 1 trials, 0/1 contexts failed" in lines[1]
+    first, second = lines[:2]  # a pool finishes its units in any order
+    assert first.startswith("[1/2 units, about ") and " left] random/" in first
+    assert second.startswith("[2/2 units, all done] random/")
+    assert {line.split("] ")[1].split("/")[1] for line in (first, second)} == {"Launch", "Bounce"}
+    assert all(line.endswith(" s") and "(ideal setting): regret " in line and "after 1 trials, 0/1 contexts failed"
+               in line for line in (first, second))
     # A rerun keeps the finished units and says so.
-    assert evaluate.main([*TINY, "--tasks", "Launch", "Bounce", "--results", str(tmp_path)]) == 0
+    assert evaluate.main(command) == 0
     assert capsys.readouterr().out.splitlines()[0] == "2 of 2 units are finished already and kept (--force redoes them)"
 
 

@@ -167,6 +167,7 @@ def test_fit_is_timed_and_its_real_trials_counted(tmp_path):
     data = results.read_json(run_unit(unit(tmp_path, FittingAgent, fit_budget=3)))
     (fit,) = data["fits"]
     assert fit["real_trials"] == 3 and fit["budget"] == 3 and fit["error"] is None and fit["wall_s"] > 0
+    assert fit["cpu_s"] > 0  # its three trials ran in the agent's process
     assert all(c["status"] == "ok" for c in data["contexts"])
 
 

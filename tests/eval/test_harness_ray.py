@@ -20,7 +20,7 @@ def comparable(path):
     data = results.read_json(path)
     del data["run"]  # start and finish times
     for context in data["contexts"]:
-        context["reset_s"] = None
+        context["reset_s"] = context["agent_cpu_s"] = context["harness_cpu_s"] = None
         for trial in context["trials"]:
             trial["act_s"] = trial["observe_s"] = None
     return data

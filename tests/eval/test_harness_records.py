@@ -1,11 +1,15 @@
 """What the harness hands the agent and records: the commanded action (never the executed one) to
 ``observe``, both in the result file, the agent's diagnostics, the software versions; real trials are
-counted by a wrapper, with no patching of the env class."""
+counted by a wrapper, with no patching of the env class; CPU time is recorded, and the agent's
+process is single-threaded."""
+import time
+
 import pytest
 
 from phyplan_agents import Agent, AgentCapabilities, ConstructionControls, UnitSpec, run_unit
 from phyplan_agents.eval import results
 from phyplan_agents.eval.agent_process import CountedEnvFactory, TrialCounter
+from phyplan_agents.eval.provenance import is_installed
 from phyplan_envs.env import PhyPlanEnv
 
 
@@ -71,3 +75,37 @@ def test_trials_are_counted_by_a_wrapper_not_by_patching_the_env(tmp_path):
     env.reset(seed=0)
     env.step(env.action_space.sample())
     assert counter.stat().st_size == 1
+
+
+class BusyAgent(OverTheTop):
+    """Spends CPU in every ``act`` and reports the threads of its process's native thread pools."""
+
+    def act(self, obs):
+        deadline = time.process_time() + 0.05
+        while time.process_time() < deadline:
+            pass
+        return super().act(obs)
+
+    def diagnostics(self):
+        import torch
+        from threadpoolctl import threadpool_info
+
+        return {"torch_threads": torch.get_num_threads(),
+                "most_native_threads": max(pool["num_threads"] for pool in threadpool_info())}
+
+
+def test_cpu_time_is_recorded_per_context_and_files_without_it_still_read(tmp_path):
+    data = results.read_json(run_unit(unit(tmp_path, BusyAgent)))
+    (context,) = data["contexts"]
+    assert context["agent_cpu_s"] >= 2 * 0.05  # two trials, each act spending 50 ms of CPU
+    assert context["harness_cpu_s"] > 0  # the env's trials
+    assert results.unit_cpu_s(data) == pytest.approx(context["agent_cpu_s"] + context["harness_cpu_s"])
+    assert results.unit_wall_s(data) >= 0
+    older = {**data, "contexts": [{k: v for k, v in context.items() if not k.endswith("cpu_s")}], "run": {}}
+    assert results.unit_cpu_s(older) is None and results.unit_wall_s(older) is None
+
+
+@pytest.mark.skipif(not is_installed("threadpoolctl") or not is_installed("torch"), reason="needs threadpoolctl, torch")
+def test_an_agent_runs_single_threaded_in_its_process(tmp_path):
+    (context,) = results.read_json(run_unit(unit(tmp_path, BusyAgent)))["contexts"]
+    assert context["diagnostics"] == {"torch_threads": 1, "most_native_threads": 1}

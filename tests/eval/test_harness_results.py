@@ -17,7 +17,8 @@ def random_unit(root, **options) -> UnitSpec:
 
 
 def without_timing(data):
-    return [{**c, "reset_s": None, "trials": [{k: v for k, v in t.items() if not k.endswith("_s")} for t in c["trials"]]}
+    return [{**{k: v for k, v in c.items() if not k.endswith("_s")},
+             "trials": [{k: v for k, v in t.items() if not k.endswith("_s")} for t in c["trials"]]}
             for c in data["contexts"]]
 
 

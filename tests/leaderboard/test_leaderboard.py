@@ -64,7 +64,7 @@ def test_csv_has_one_row_per_agent_and_task(tiny_run):
 
 
 def test_plots_are_written(tiny_run):
-    for name in ("regret_vs_trial.png", "regret_vs_time.png"):
+    for name in ("regret_vs_trial.png", "regret_vs_time.png", "regret_vs_time_with_training.png"):
         assert tiny_run[2][name].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         assert tiny_run[2][name].stat().st_size > 10_000
 
@@ -96,6 +96,7 @@ def test_fits_that_loaded_a_cached_model_are_counted_apart_not_averaged_in(tiny_
     root = tiny_run[0]
     unit = json.loads(next(root.glob("test/random/Launch/seed*.json")).read_text())
     fit = {"budget": 200, "proxy_calls": 0, "error": None}
+    unit = {**unit, "capabilities": {**unit["capabilities"], "trains": True}}
     trained = {**unit, "fits": [{**fit, "wall_s": 12.0, "real_trials": 200}]}
     loaded = {**unit, "header": {**unit["header"], "seed": 1}, "fits": [{**fit, "wall_s": 0.02, "real_trials": 0}]}
     cell = aggregate.summarize_units("dqn", "Launch", [trained, loaded], CONTEXTS)
@@ -105,7 +106,7 @@ def test_fits_that_loaded_a_cached_model_are_counted_apart_not_averaged_in(tiny_
     row = aggregate.AgentRow("dqn", None, "ok", {"Launch": only_loaded})
     text = report.render_markdown([row], ["Launch"], "test", CONTEXTS, [0], "test")
     assert next(line for line in text.splitlines() if line.startswith("| dqn |") and "of 1" in line).endswith(
-        "| – | – | 1 of 1 |")
+        "| cached | cached | 1 of 1 |")  # unknown, never 0 s
 
 
 def test_the_leaderboard_counts_fallbacks_and_names_the_software(tmp_path):

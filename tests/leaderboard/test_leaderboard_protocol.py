@@ -219,7 +219,8 @@ def test_the_plots_take_failed_contexts_and_an_agent_that_failed_everywhere(tmp_
     specs = [AgentSpec("dqn", "m:A", "a"), AgentSpec("mbpo", "m:B", "b")]
     rows = aggregate.collect(tmp_path, "test", specs, ["Launch"], [0], 2, paper_only_rows=False)
     paths = cli.write_leaderboard(tmp_path / "out", rows, ["Launch"], "test", 2, [0], "test")
-    assert [path.name for path in paths][2:] == ["regret_vs_trial.png", "regret_vs_time.png"]
+    assert [path.name for path in paths][2:] == ["regret_vs_trial.png", "regret_vs_time.png",
+                                                 "regret_vs_time_with_training.png"]
     assert all(path.stat().st_size > 10_000 for path in paths[2:])
     assert "| mbpo | reference | 1.00 ± – (1/1 failed)" in paths[0].read_text()
 
