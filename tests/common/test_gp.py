@@ -1,13 +1,64 @@
-"""GP reward correction: the residual GP fits, and GP-UCB terms per (context, construction) and for
-one construction's controls in [-1, 1]."""
+"""GP reward correction: the plain-torch GP against gpytorch's, the residual GP fits, and GP-UCB terms
+per (context, construction) and for one construction's controls in [-1, 1]."""
 import numpy as np
 import pytest
 import torch
 
-from phyplan_agents.common.gp import MIN_RESIDUAL_SCALE, ResidualGP
+from phyplan_agents.common.gp import (MIN_RESIDUAL_SCALE, RESIDUAL_PRIORS, MaternPosterior, MaternPriors,
+                                      ResidualGP, map_hyperparameters)
 from phyplan_agents.common.gp_ucb import GPUCB, RewardCorrection
 
 torch.set_num_threads(1)
+
+# baselines/_gp.py's priors and noise floor (MBPO's outcome GP, controls in [-1, 1]).
+_MBPO_PRIORS = MaternPriors(lengthscale=(3.0, 3.0), outputscale=(2.0, 1.0), min_noise=1e-6)
+
+
+def _fit_both(x: torch.Tensor, y: torch.Tensor, priors: MaternPriors, queries: torch.Tensor
+              ) -> tuple[dict[str, torch.Tensor], dict[str, torch.Tensor], tuple, tuple]:
+    """The fitted hyperparameters, then the posterior mean and variance at ``queries``, of the torch
+    GP and of the gpytorch reference (40 Adam steps, lr 0.1, as the residual GP)."""
+    pytest.importorskip("gpytorch")
+    from benchmarks.gp_speed import GpytorchResidualGP
+    reference = GpytorchResidualGP(x, y, priors, iterations=40, learning_rate=0.1)
+    fitted = map_hyperparameters(x, y, priors, iterations=40, learning_rate=0.1)
+    ours = {name: torch.as_tensor(value, dtype=torch.float64) for name, value in fitted.values()._asdict().items()}
+    return (ours, reference.hyperparameters(), MaternPosterior(x, y, fitted).mean_and_variance(queries),
+            reference.mean_and_variance(queries))
+
+
+@pytest.mark.parametrize("priors", [RESIDUAL_PRIORS, _MBPO_PRIORS], ids=["residual", "mbpo"])
+def test_the_torch_gp_fits_and_predicts_as_gpytorchs_up_to_round_off(priors):
+    # Uncentred targets: centred pairs are the next test's.
+    rng = np.random.default_rng(0)
+    for points in range(1, 7):
+        dims = int(rng.integers(2, 11))
+        x, y = torch.as_tensor(rng.uniform(size=(points, dims))), torch.as_tensor(rng.normal(size=points))
+        queries = torch.cat([torch.as_tensor(rng.uniform(size=(200, dims))), x])  # the trials' own controls too
+        ours, reference, (mean, variance), (reference_mean, reference_variance) = _fit_both(x, y, priors, queries)
+        for name, value in reference.items():
+            torch.testing.assert_close(ours[name], value, rtol=1e-8, atol=0.0, msg=f"{name}, {points} points")
+        torch.testing.assert_close(mean, reference_mean, rtol=0.0, atol=1e-8)
+        torch.testing.assert_close(variance, reference_variance, rtol=1e-8, atol=1e-12)
+
+
+def test_two_centred_trials_agree_up_to_the_constant_means_round_off():
+    # Two centred targets (a, -a), as ResidualGP standardises two trials, zero the constant mean's
+    # gradient at the start but for round-off; Adam's normalised steps grow it to the learning rate's
+    # size, and the constant settles within 0.01 of zero, of either sign. gpytorch with float32 instead of
+    # float64 constants differs from itself as much (docs/phyplan.md, "The GP correction").
+    rng = np.random.default_rng(1)
+    for _ in range(6):
+        dims = int(rng.integers(2, 11))
+        x, y = torch.as_tensor(rng.uniform(size=(2, dims))), torch.tensor([1.0, -1.0], dtype=torch.float64)
+        queries = torch.cat([torch.as_tensor(rng.uniform(size=(200, dims))), x])
+        ours, reference, (mean, variance), (reference_mean, reference_variance) = _fit_both(x, y, RESIDUAL_PRIORS,
+                                                                                             queries)
+        assert abs(float(ours["constant"])) < 0.02 and abs(float(reference["constant"])) < 0.02
+        for name in ("lengthscale", "outputscale", "noise"):
+            torch.testing.assert_close(ours[name], reference[name], rtol=1e-3, atol=0.0)
+        torch.testing.assert_close(mean, reference_mean, rtol=0.0, atol=0.03)
+        torch.testing.assert_close(variance, reference_variance, rtol=1e-3, atol=0.0)
 
 
 def test_residual_gp_interpolates_its_points_and_is_unsure_away_from_them():
