@@ -27,7 +27,8 @@ class ReferenceTools(gym.ActionWrapper, gym.utils.RecordConstructorArgs):
 
     The action is a ``Box`` over the controls the construction uses (see
     ``ControlLayout.used_by``), in physical units; unused controls are set to the middle of their
-    range. ``gymnasium.wrappers.RescaleAction(env, -1, 1)`` normalises it.
+    range. ``gymnasium.wrappers.RescaleAction(env, np.float32(-1), np.float32(1))`` normalises it
+    (float32 bounds, as the Box is: Python floats make Gymnasium warn that it lowers their precision).
 
     :param env: a PhyPlan environment.
     :param construction: tool options per slot, then material choice indices; default the

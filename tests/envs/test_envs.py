@@ -17,7 +17,7 @@ from phyplan_envs.wrappers import DiscreteActions, HybridBox, ReferenceTools
 from tests.support.actions import reference_action
 
 WRAPPERS = {
-    "reference_rescaled": lambda env: RescaleAction(ReferenceTools(env), -1.0, 1.0),
+    "reference_rescaled": lambda env: RescaleAction(ReferenceTools(env), np.float32(-1.0), np.float32(1.0)),
     "discrete": lambda env: DiscreteActions(env, n=16, seed=0),
     "hybrid_box": HybridBox,
 }
