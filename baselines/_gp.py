@@ -1,27 +1,30 @@
 """The exact GP behind MBPO's outcome model: ``y = f(x) + noise``, ``f ~ GP(constant, ARD Matern-5/2)``.
 
-Hyperparameters come from maximum a posteriori marginal likelihood (gpytorch); the posterior is then
-computed here. The residual GP of the GP-UCB correction (DQN, PPO, PhyPlan) is
-``phyplan_agents.common.gp.ResidualGP``, on the same :class:`MaternGP` and :func:`fit_map`; this one
-differs in what MBPO needs of it: a mean that is differentiable in the inputs and cheap to evaluate
-hundreds of times per trial, conditioning on a context's trials without refitting, and saving to
-the model cache.
+The hyperparameters are the maximum a posteriori marginal likelihood ones
+(:func:`~phyplan_agents.common.gp.map_hyperparameters`) and the posterior is
+:class:`~phyplan_agents.common.gp.MaternPosterior`: the plain-torch GP of the residual GP behind the
+GP-UCB correction (DQN, PPO, PhyPlan; ``phyplan_agents.common.gp.ResidualGP``). This one differs in
+what MBPO needs of it: standardised targets, a mean that is differentiable in the inputs and cheap
+to evaluate hundreds of times per trial, conditioning on a context's trials without refitting, and
+saving to the model cache.
 """
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
-import gpytorch
 import numpy as np
 import torch
 
-from phyplan_agents.common.gp import MaternGP, fit_map
-
+from phyplan_agents.common.gp import MaternHyperparameters, MaternPosterior, MaternPriors, map_hyperparameters
 
 # Weak priors for standardised targets and inputs of order one (controls in [-1, 1]); they matter
 # for the first trials of a context, when the marginal likelihood alone is degenerate.
 LENGTHSCALE_PRIOR = (3.0, 3.0)
 OUTPUTSCALE_PRIOR = (2.0, 1.0)
+#: MBPO's priors; the noise prior is the default one (Gamma(1.1, 20)), and the noise floor lower than
+#: the residual GP's.
+PRIORS = MaternPriors(LENGTHSCALE_PRIOR, OUTPUTSCALE_PRIOR, min_noise=1e-6)
 
 
 class ExactGP:
@@ -30,86 +33,63 @@ class ExactGP:
     Targets are standardised internally; :meth:`mean` and :meth:`predict` answer in the original
     units. Build one with :meth:`fit` (optimises the hyperparameters) or :meth:`from_state`
     (restores a fitted one without optimising).
+
+    :param posterior: the posterior of ``f`` given the standardised targets.
+    :param y_offset: the targets' offset: ``y = standardised * y_scale + y_offset``.
+    :param y_scale: the targets' scale.
     """
 
-    def __init__(self, x: torch.Tensor, y: torch.Tensor, y_offset: float, y_scale: float):
-        self._y_offset, self._y_scale = y_offset, y_scale
-        self._likelihood = gpytorch.likelihoods.GaussianLikelihood(
-            noise_prior=gpytorch.priors.GammaPrior(1.1, 20.0),
-            noise_constraint=gpytorch.constraints.GreaterThan(1e-6))
-        self._model = MaternGP(x, (y - y_offset) / y_scale, self._likelihood, LENGTHSCALE_PRIOR,
-                               OUTPUTSCALE_PRIOR).double()  # the likelihood too
+    def __init__(self, posterior: MaternPosterior, y_offset: float, y_scale: float):
+        self._posterior, self._y_offset, self._y_scale = posterior, y_offset, y_scale
 
     @classmethod
     def fit(cls, x: np.ndarray | torch.Tensor, y: np.ndarray | torch.Tensor, iterations: int = 100,
             learning_rate: float = 0.1) -> ExactGP:
         """Fit the hyperparameters to ``(x, y)`` by ``iterations`` Adam steps on the log posterior."""
-        x, y = _as_inputs(x), torch.as_tensor(y, dtype=torch.float64).reshape(-1)
+        x, y = _as_inputs(x), _as_targets(y)
         if len(x) != len(y) or len(x) == 0:
             raise ValueError(f"need as many targets as inputs (at least one), got {len(x)} inputs, {len(y)} targets")
         if iterations < 0:
             raise ValueError(f"iterations must be >= 0, got {iterations!r}")
         spread = float(y.std()) if len(y) > 1 else 0.0
-        gp = cls(x, y, y_offset=float(y.mean()), y_scale=spread if spread > 1e-9 else 1.0)
-        fit_map(gp._model, iterations, learning_rate)
-        gp._freeze()
-        return gp
-
-    def _freeze(self) -> None:
-        """Fix the hyperparameters and precompute the posterior: ``K + noise I = L L^T`` and
-        ``alpha = (K + noise I)^-1 (y - c)``."""
-        model = self._model
-        model.eval()  # and its likelihood, a submodule
-        for parameter in model.parameters():
-            # Callers differentiate through the mean with respect to the inputs only (MBPO's policy).
-            parameter.requires_grad_(False)
-        x, y = model.train_inputs[0], model.train_targets
-        covariance = model.covar_module(x).to_dense() + model.likelihood.noise * torch.eye(len(x), dtype=x.dtype)
-        self._cholesky = torch.linalg.cholesky(covariance)
-        self._alpha = torch.cholesky_solve((y - model.mean_module.constant)[:, None], self._cholesky)[:, 0]
+        y_offset, y_scale = float(y.mean()), spread if spread > 1e-9 else 1.0
+        standardised = (y - y_offset) / y_scale
+        hyperparameters = map_hyperparameters(x, standardised, PRIORS, iterations, learning_rate)
+        return cls(MaternPosterior(x, standardised, hyperparameters), y_offset, y_scale)
 
     @property
     def num_points(self) -> int:
-        return len(self._model.train_targets)
+        return len(self._posterior.y)
 
-    # The posterior is computed here rather than by gpytorch's prediction strategy, which rebuilds the
-    # joint train/test kernel on every call: MBPO evaluates the mean hundreds of times per trial.
     def mean(self, x: torch.Tensor) -> torch.Tensor:
         """The posterior mean of ``f`` at ``x`` (m, d), differentiable with respect to ``x``."""
-        model = self._model
-        cross = model.covar_module(x.double(), model.train_inputs[0]).to_dense()
-        return (model.mean_module.constant + cross @ self._alpha) * self._y_scale + self._y_offset
+        return self._posterior.mean(x.double()) * self._y_scale + self._y_offset
 
     def predict(self, x: np.ndarray | torch.Tensor) -> tuple[np.ndarray, np.ndarray]:
         """The posterior mean and standard deviation of ``f`` (not of a noisy observation) at ``x``."""
-        x = _as_inputs(x)
-        model = self._model
-        with torch.no_grad():
-            cross = model.covar_module(model.train_inputs[0], x).to_dense()
-            whitened = torch.linalg.solve_triangular(self._cholesky, cross, upper=False)
-            variance = model.covar_module(x, diag=True) - (whitened ** 2).sum(dim=0)
-            mean = model.mean_module.constant + cross.T @ self._alpha
-        return ((mean * self._y_scale + self._y_offset).numpy(),
-                (variance.clamp_min(0.0).sqrt() * self._y_scale).numpy())
+        mean, variance = self._posterior.mean_and_variance(_as_inputs(x))
+        return (mean * self._y_scale + self._y_offset).numpy(), (variance.sqrt() * self._y_scale).numpy()
 
     def conditioned_on(self, x: np.ndarray | torch.Tensor, y: np.ndarray | torch.Tensor) -> ExactGP:
-        """A GP that has also seen ``(x, y)``, with these hyperparameters (no optimisation); this one is unchanged."""
-        x, y = _as_inputs(x), torch.as_tensor(y, dtype=torch.float64).reshape(-1)
-        state = self.state()
-        return ExactGP.from_state({**state, "x": torch.cat([state["x"], x]), "y": torch.cat([state["y"], y])})
+        """A GP that has also seen ``(x, y)``, with these hyperparameters and target scaling (no
+        optimisation); this one is unchanged."""
+        posterior = self._posterior
+        standardised = (_as_targets(y) - self._y_offset) / self._y_scale
+        return ExactGP(MaternPosterior(torch.cat([posterior.x, _as_inputs(x)]), torch.cat([posterior.y, standardised]),
+                                       posterior.hyperparameters), self._y_offset, self._y_scale)
 
     def state(self) -> dict[str, Any]:
-        """Everything :meth:`from_state` needs (tensors and floats; ``torch.save`` it)."""
-        model = self._model
-        return {"x": model.train_inputs[0], "y": model.train_targets * self._y_scale + self._y_offset,
-                "y_offset": self._y_offset, "y_scale": self._y_scale, "parameters": model.state_dict()}
+        """Everything :meth:`from_state` needs (tensors, floats and tuples; ``torch.save`` it)."""
+        posterior = self._posterior
+        return {"x": posterior.x, "standardised_y": posterior.y, "y_offset": self._y_offset, "y_scale": self._y_scale,
+                "raw_hyperparameters": posterior.hyperparameters.raw,
+                "priors": dataclasses.asdict(posterior.hyperparameters.priors)}
 
     @classmethod
     def from_state(cls, state: dict[str, Any]) -> ExactGP:
-        gp = cls(state["x"], state["y"], state["y_offset"], state["y_scale"])
-        gp._model.load_state_dict(state["parameters"])
-        gp._freeze()
-        return gp
+        hyperparameters = MaternHyperparameters(MaternPriors(**state["priors"]), state["raw_hyperparameters"])
+        return cls(MaternPosterior(state["x"], state["standardised_y"], hyperparameters), state["y_offset"],
+                   state["y_scale"])
 
 
 def _as_inputs(x: np.ndarray | torch.Tensor) -> torch.Tensor:
@@ -117,3 +97,7 @@ def _as_inputs(x: np.ndarray | torch.Tensor) -> torch.Tensor:
     if x.ndim != 2:
         raise ValueError(f"GP inputs must be a 2-d (points, features) array, got shape {tuple(x.shape)}")
     return x
+
+
+def _as_targets(y: np.ndarray | torch.Tensor) -> torch.Tensor:
+    return torch.as_tensor(y, dtype=torch.float64).reshape(-1)

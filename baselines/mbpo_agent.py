@@ -154,6 +154,7 @@ class MBPOAgent(LearnedControlSelector):
     """
 
     cache_name = "mbpo"
+    cache_version = 2  # 2: the GPs saved as their raw hyperparameters and priors, not gpytorch state dicts
 
     def __init__(self, config: MBPOConfig | None = None):
         super().__init__(config or MBPOConfig())

@@ -20,21 +20,21 @@ LLM_TOOLS = AgentSpec("llm-tools", "baselines.llm.agent:LLMToolsAgent", requires
 # 1000 real samples; the default budget (200) keeps the quick leaderboard to a few minutes
 # (docs/baselines.md); `--fit-budget 1000` (or a UnitSpec with fit_budget=1000) runs the paper's setting.
 DQN = AgentSpec("dqn", "baselines.dqn_agent:DQNAgent", paper_name="DQN", fit_budget=DEFAULT_FIT_BUDGET,
-                requires=("torch", "gpytorch"), extra="agents",
+                requires=("torch",), extra="agents",
                 summary="PHYRE-style Q(goal, controls) network on random real trials; best of 1000 random controls "
                         "by Q + GP-UCB")
 PPO = AgentSpec("ppo", "baselines.ppo_agent:PPOAgent", paper_name="PPO", fit_budget=DEFAULT_FIT_BUDGET,
-                requires=("torch", "gpytorch", "stable_baselines3"), extra="agents",
+                requires=("torch", "stable_baselines3"), extra="agents",
                 summary="stable-baselines3 PPO on the reference construction; best of 1000 policy samples by GP-UCB")
 PPO_NOADAPT = AgentSpec("ppo-noadapt", "baselines.ppo_agent:PPONoAdaptAgent", fit_budget=DEFAULT_FIT_BUDGET,
-                        requires=("torch", "gpytorch", "stable_baselines3"), extra="agents", ablation=True,
+                        requires=("torch", "stable_baselines3"), extra="agents", ablation=True,
                         summary="PPO without its GP: the policy's mean, then one fresh policy sample per trial (the "
                                 "same trained policy as ppo)")
 MBPO = AgentSpec("mbpo", "baselines.mbpo_agent:MBPOAgent", paper_name="MBPO", fit_budget=DEFAULT_FIT_BUDGET,
-                 requires=("torch", "gpytorch"), extra="agents",
+                 requires=("torch",), extra="agents",
                  summary="PILCO-style policy trained through a GP outcome model of random real trials; GP adaptation "
                          "in each context")
 MCTS_TOOL_CONTROL = AgentSpec("mcts-tool-control", "baselines.mcts_tool_control:MCTSToolControlAgent",
-                              paper_name="MCTS Tool+Control", requires=("torch", "gpytorch"), extra="agents",
+                              paper_name="MCTS Tool+Control", requires=("torch",), extra="agents",
                               summary="outer MCTS over the construction (2 iterations) instead of the GFlowNet, then "
                                       "PhyPlan's controls")

@@ -8,9 +8,10 @@ prediction batches of the planner's sizes (a few hundred candidates per search c
 batch), on one torch thread, with
 
 * **gpytorch**: :class:`GpytorchResidualGP`, the earlier implementation of
-  :class:`~phyplan_agents.common.gp.ResidualGP`'s GP (gpytorch's ``ExactGP`` through
-  :class:`~phyplan_agents.common.gp.MaternGP` and :func:`~phyplan_agents.common.gp.fit_map`, predicting with
-  ``fast_pred_var``), kept here as the reference (``tests/common/test_gp.py`` checks the two agree);
+  :class:`~phyplan_agents.common.gp.ResidualGP`'s GP (gpytorch's ``ExactGP`` through :class:`MaternGP`,
+  fitted as :func:`~phyplan_agents.common.gp.map_hyperparameters` fits, predicting with ``fast_pred_var``),
+  kept here as the reference (``tests/common/test_gp.py`` checks the two agree; MBPO's outcome GP,
+  ``baselines/_gp.py``, ran on the same model and fit);
 * **torch**: :func:`~phyplan_agents.common.gp.map_hyperparameters` and
   :class:`~phyplan_agents.common.gp.MaternPosterior`, what ``ResidualGP`` runs.
 
@@ -30,19 +31,42 @@ import gpytorch
 import numpy as np
 import torch
 
-from phyplan_agents.common.gp import (RESIDUAL_PRIORS, MaternGP, MaternPosterior, MaternPriors, fit_map,
+from phyplan_agents.common.gp import (RESIDUAL_PRIORS, GammaPrior, MaternPosterior, MaternPriors,
                                       map_hyperparameters)
 
 ITERATIONS, LEARNING_RATE = 40, 0.1  # RewardCorrection's refit
 
+# Cholesky up to this many points: gpytorch's default (800) switches to approximate conjugate
+# gradients, which are slower and noisier than an exact solve at MBPO's sizes (<= a few 1000).
+_MAX_CHOLESKY_SIZE = 10_000
+
+
+class MaternGP(gpytorch.models.ExactGP):
+    """The gpytorch model of :class:`~phyplan_agents.common.gp.MaternPosterior`: constant mean, scaled ARD
+    Matern-5/2 kernel, Gamma priors on the lengthscale and the signal variance as ``(concentration, rate)``
+    pairs."""
+
+    def __init__(self, x: torch.Tensor, y: torch.Tensor, likelihood: gpytorch.likelihoods.GaussianLikelihood,
+                 lengthscale_prior: GammaPrior, outputscale_prior: GammaPrior):
+        super().__init__(x, y, likelihood)
+        self.mean_module = gpytorch.means.ConstantMean()
+        matern = gpytorch.kernels.MaternKernel(nu=2.5, ard_num_dims=x.shape[-1],
+                                               lengthscale_prior=gpytorch.priors.GammaPrior(*lengthscale_prior))
+        self.covar_module = gpytorch.kernels.ScaleKernel(matern,
+                                                         outputscale_prior=gpytorch.priors.GammaPrior(*outputscale_prior))
+
+    def forward(self, x: torch.Tensor) -> gpytorch.distributions.MultivariateNormal:
+        return gpytorch.distributions.MultivariateNormal(self.mean_module(x), self.covar_module(x))
+
 
 class GpytorchResidualGP:
-    """The gpytorch GP that :class:`~phyplan_agents.common.gp.ResidualGP` ran before plain torch:
-    the reference for the speed and the equality of the torch implementation.
+    """The gpytorch GP that :class:`~phyplan_agents.common.gp.ResidualGP` (and, with its priors, MBPO's
+    outcome GP) ran before plain torch: the reference for the speed and the equality of the torch
+    implementation.
 
     Its priors and noise floor are built in float64: built in gpytorch's default dtype (float32), as
-    ``ResidualGP`` built them, the noise prior's concentration 1.1 and the floor 1e-5 were float32
-    roundings (off by 2e-8 and 2.5e-8 relative), which ``.double()`` keeps.
+    ``ResidualGP`` and MBPO built them, the noise prior's concentration 1.1 and the floors 1e-5 and
+    MBPO's 1e-6 were float32 roundings (off by 2e-8, 2.5e-8 and 2.5e-9 relative), which ``.double()`` keeps.
     """
 
     def __init__(self, x: torch.Tensor, y: torch.Tensor, priors: MaternPriors, iterations: int, learning_rate: float):
@@ -55,7 +79,22 @@ class GpytorchResidualGP:
             self.model = MaternGP(x, y, likelihood, priors.lengthscale, priors.outputscale)
         finally:
             torch.set_default_dtype(default_dtype)
-        fit_map(self.model, iterations, learning_rate)
+        self._fit_map(iterations, learning_rate)
+
+    def _fit_map(self, iterations: int, learning_rate: float) -> None:
+        """``iterations`` Adam steps on the log posterior (marginal likelihood plus the priors) of the
+        hyperparameters (the likelihood's included), then evaluation mode."""
+        model = self.model
+        model.train()
+        objective = gpytorch.mlls.ExactMarginalLogLikelihood(model.likelihood, model)
+        optimiser = torch.optim.Adam(model.parameters(), lr=learning_rate)  # the likelihood is a submodule
+        with gpytorch.settings.max_cholesky_size(_MAX_CHOLESKY_SIZE):
+            for _ in range(iterations):
+                optimiser.zero_grad()
+                loss = -objective(model(*model.train_inputs), model.train_targets)
+                loss.backward()
+                optimiser.step()
+        model.eval()
 
     def hyperparameters(self) -> dict[str, torch.Tensor]:
         """The fitted lengthscales, signal variance, noise variance and constant mean."""

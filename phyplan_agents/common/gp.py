@@ -1,12 +1,13 @@
 """The exact GPs of PhyPlan and the baselines: the MAP fit :func:`map_hyperparameters` and the posterior
-:class:`MaternPosterior` of a constant-mean, scaled ARD Matern-5/2 GP with Gaussian noise, in plain torch;
-:class:`ResidualGP`, the GP of reward residuals behind the GP-UCB correction (:mod:`~phyplan_agents.common.gp_ucb`),
-on them; and the gpytorch :class:`MaternGP` and :func:`fit_map` of MBPO's outcome GP (``baselines/_gp.py``).
+:class:`MaternPosterior` of a constant-mean, scaled ARD Matern-5/2 GP with Gaussian noise, in plain torch,
+and :class:`ResidualGP`, the GP of reward residuals behind the GP-UCB correction
+(:mod:`~phyplan_agents.common.gp_ucb`), on them. MBPO's outcome GP (``baselines/_gp.py``) is on them too.
 
-The plain-torch GP is the model, parametrisation, objective and optimiser of gpytorch's (``MaternGP`` +
-``fit_map``, which it replaced under :class:`ResidualGP`), computed without gpytorch's per-call overhead
-(modules, lazy tensors, settings contexts), which was nearly all of a fit's time on a handful of points
-(``docs/phyplan.md``, "The GP correction"); ``tests/common/test_gp.py`` checks that the two agree.
+The GP is the model, parametrisation, objective and optimiser of gpytorch's ``ExactGP`` that it
+replaced, computed without gpytorch's per-call overhead (modules, lazy tensors, settings contexts),
+which was nearly all of a fit's time on a handful of points (``docs/phyplan.md``, "The GP
+correction"); ``tests/common/test_gp.py`` checks that the two agree, against the gpytorch reference
+kept in ``benchmarks/gp_speed.py``.
 
 :class:`ResidualGP` scales the residuals by their root mean square (floored), not by their spread,
 which is undefined with one trial: with one trial the uncertainty away from it is then about the
@@ -18,7 +19,6 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
-import gpytorch
 import numpy as np
 import torch
 import torch.nn.functional as F
@@ -82,7 +82,6 @@ class MaternHyperparameters:
         positive = F.softplus(self.raw)
         return MaternValues(noise=float(positive[0]) + self.priors.min_noise, constant=float(self.raw[1]),
                             outputscale=float(positive[2]), lengthscale=positive[3:])
-
 
 
 def _matern52(squared_differences: torch.Tensor, lengthscale: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -231,43 +230,3 @@ class ResidualGP:
         mean, variance = self._posterior.mean_and_variance(torch.as_tensor(np.asarray(x, dtype=float),
                                                                            dtype=torch.float64))
         return (mean * self.scale + self.offset).numpy(), (variance.sqrt() * self.scale).numpy()
-
-
-# Cholesky up to this many points: gpytorch's default (800) switches to approximate conjugate
-# gradients, which are slower and noisier than an exact solve at the sizes used (<= a few 1000).
-_MAX_CHOLESKY_SIZE = 10_000
-
-
-class MaternGP(gpytorch.models.ExactGP):
-    """The gpytorch model of :class:`MaternPosterior` (constant mean, scaled ARD Matern-5/2 kernel, Gamma
-    priors on the lengthscale and the signal variance as ``(concentration, rate)`` pairs), for
-    standardised targets: MBPO's outcome GP (``baselines/_gp.py``) is built on it and :func:`fit_map`.
-    """
-
-    def __init__(self, x: torch.Tensor, y: torch.Tensor, likelihood: gpytorch.likelihoods.GaussianLikelihood,
-                 lengthscale_prior: GammaPrior, outputscale_prior: GammaPrior):
-        super().__init__(x, y, likelihood)
-        self.mean_module = gpytorch.means.ConstantMean()
-        matern = gpytorch.kernels.MaternKernel(nu=2.5, ard_num_dims=x.shape[-1],
-                                               lengthscale_prior=gpytorch.priors.GammaPrior(*lengthscale_prior))
-        self.covar_module = gpytorch.kernels.ScaleKernel(matern,
-                                                         outputscale_prior=gpytorch.priors.GammaPrior(*outputscale_prior))
-
-    def forward(self, x: torch.Tensor) -> gpytorch.distributions.MultivariateNormal:
-        return gpytorch.distributions.MultivariateNormal(self.mean_module(x), self.covar_module(x))
-
-
-def fit_map(model: gpytorch.models.ExactGP, iterations: int, learning_rate: float) -> None:
-    """Fit an exact gpytorch GP's hyperparameters (its likelihood's included) to its training data by
-    ``iterations`` Adam steps on the log posterior (marginal likelihood plus the priors), then put it
-    in evaluation mode: :func:`map_hyperparameters` for a gpytorch model."""
-    model.train()
-    objective = gpytorch.mlls.ExactMarginalLogLikelihood(model.likelihood, model)
-    optimiser = torch.optim.Adam(model.parameters(), lr=learning_rate)  # the likelihood is a submodule
-    with gpytorch.settings.max_cholesky_size(_MAX_CHOLESKY_SIZE):
-        for _ in range(iterations):
-            optimiser.zero_grad()
-            loss = -objective(model(*model.train_inputs), model.train_targets)
-            loss.backward()
-            optimiser.step()
-    model.eval()

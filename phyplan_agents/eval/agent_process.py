@@ -114,8 +114,7 @@ def _one_thread_per_pool() -> None:
     """One thread in each native thread pool of the agent's process: a sweep runs one unit per core
     (``--workers``), so more threads would only contend for the same cores. Libraries loaded later
     read the variables when they load; those loaded already (numpy's OpenBLAS, which the fork server
-    imported) are limited through threadpoolctl where it is installed (the agents extra brings it,
-    through gpytorch's scikit-learn)."""
+    imported) are limited through threadpoolctl where it is installed (the agents extra lists it)."""
     os.environ.update(dict.fromkeys(_THREAD_VARIABLES, "1"))
     if is_installed("threadpoolctl"):
         from threadpoolctl import threadpool_limits

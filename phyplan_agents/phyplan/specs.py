@@ -4,7 +4,7 @@ Light on purpose: listing the agents imports this module, not the planner (nor t
 """
 from phyplan_agents.eval.registry import AgentSpec
 
-_NEEDS = dict(requires=("torch", "gpytorch"), extra="agents")
+_NEEDS = dict(requires=("torch",), extra="agents")
 _ABLATION = dict(_NEEDS, ablation=True)  # rows of the ablation study: the paper preset runs them
 
 PHYPLAN = AgentSpec("phyplan", "phyplan_agents.phyplan.agent:PhyPlanAgent", paper_name="PhyPlan", **_NEEDS,

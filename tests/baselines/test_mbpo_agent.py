@@ -1,10 +1,15 @@
-"""The MBPO baseline: its policy really trains through the GP mean (the original silently did not),
-each context adapts the GP and the controls, contexts do not leak into each other, the model is cached."""
+"""The MBPO baseline: its outcome GP computes what the gpytorch one it replaced did, its policy really
+trains through the GP mean (the original silently did not), each context adapts the GP and the
+controls, contexts do not leak into each other, the model is cached."""
+import io
+
 import numpy as np
 import pytest
 import torch
 
+from baselines._gp import PRIORS, ExactGP
 from baselines.mbpo_agent import MBPOAgent, MBPOConfig, Policy, policy_loss, predicted_reward
+from phyplan_agents.common.gp import MaternHyperparameters
 from phyplan_agents.eval.protocol import check_action, check_agent
 from tests.support.learning_agents import (LAUNCH, CountingFactory, assert_registered_and_runs_in_the_harness,
                                           fit_then_load_from_cache)
@@ -30,6 +35,49 @@ def fitted() -> tuple[MBPOAgent, CountingFactory]:
 def training_goals(agent: MBPOAgent) -> torch.Tensor:
     return agent.model.goal_mean + agent.model.goal_std * torch.randn(32, 2, dtype=torch.float64,
                                                                       generator=torch.Generator().manual_seed(0))
+
+
+def outcome_problem(points: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Inputs as MBPO's (standardised goal and controls in [-1, 1]) and a smooth outcome in metres."""
+    x = rng.uniform(-1, 1, (points, 4))
+    return x, 1.5 + 0.4 * np.sin(3 * x[:, 0]) * x[:, 2] + 0.2 * x[:, 3] ** 2 + 1e-3 * rng.normal(size=points)
+
+
+def test_the_outcome_gp_fits_and_predicts_as_the_gpytorch_one_it_replaced():
+    pytest.importorskip("gpytorch", reason="the gpytorch reference needs gpytorch (the test extra)")
+    from benchmarks.gp_speed import GpytorchResidualGP
+    rng = np.random.default_rng(0)
+    x, y = outcome_problem(120, rng)
+    queries = np.concatenate([rng.uniform(-1, 1, (200, 4)), x[:20]])
+    gp = ExactGP.fit(x, y, iterations=30)
+    offset, scale = y.mean(), y.std(ddof=1)
+    reference = GpytorchResidualGP(torch.as_tensor(x), torch.as_tensor((y - offset) / scale), PRIORS, iterations=30,
+                                   learning_rate=0.1)
+    hyperparameters = MaternHyperparameters(PRIORS, gp.state()["raw_hyperparameters"]).values()._asdict()
+    for name, value in reference.hyperparameters().items():
+        np.testing.assert_allclose(hyperparameters[name], value.numpy(), rtol=1e-10, err_msg=name)
+    reference_mean, reference_variance = reference.mean_and_variance(torch.as_tensor(queries))
+    mean, std = gp.predict(queries)
+    np.testing.assert_allclose(mean, reference_mean.numpy() * scale + offset, rtol=1e-10)
+    np.testing.assert_allclose(std, reference_variance.sqrt().numpy() * scale, rtol=1e-10)
+    np.testing.assert_allclose(gp.mean(torch.as_tensor(queries)).numpy(), mean, rtol=1e-12)
+
+
+def test_conditioning_keeps_the_hyperparameters_and_the_state_restores_the_gp():
+    rng = np.random.default_rng(1)
+    x, y = outcome_problem(40, rng)
+    queries = rng.uniform(-1, 1, (50, 4))
+    gp = ExactGP.fit(x[:30], y[:30], iterations=20)
+    conditioned = gp.conditioned_on(x[30:], y[30:])
+    assert (gp.num_points, conditioned.num_points) == (30, 40)
+    for kept in ("raw_hyperparameters", "y_offset", "y_scale"):  # no refit, the same standardisation
+        assert torch.equal(torch.as_tensor(conditioned.state()[kept]), torch.as_tensor(gp.state()[kept])), kept
+    saved = io.BytesIO()
+    torch.save(conditioned.state(), saved)
+    saved.seek(0)
+    loaded = ExactGP.from_state(torch.load(saved, weights_only=True))  # as the model cache loads it
+    for ours, theirs in zip(loaded.predict(queries), conditioned.predict(queries)):
+        np.testing.assert_array_equal(ours, theirs)
 
 
 def test_fit_spends_the_budget_on_the_gp(fitted):

@@ -4,21 +4,19 @@ import numpy as np
 import pytest
 import torch
 
+from baselines._gp import PRIORS as MBPO_PRIORS
 from phyplan_agents.common.gp import (MIN_RESIDUAL_SCALE, RESIDUAL_PRIORS, MaternPosterior, MaternPriors,
                                       ResidualGP, map_hyperparameters)
 from phyplan_agents.common.gp_ucb import GPUCB, RewardCorrection
 
 torch.set_num_threads(1)
 
-# baselines/_gp.py's priors and noise floor (MBPO's outcome GP, controls in [-1, 1]).
-_MBPO_PRIORS = MaternPriors(lengthscale=(3.0, 3.0), outputscale=(2.0, 1.0), min_noise=1e-6)
-
 
 def _fit_both(x: torch.Tensor, y: torch.Tensor, priors: MaternPriors, queries: torch.Tensor
               ) -> tuple[dict[str, torch.Tensor], dict[str, torch.Tensor], tuple, tuple]:
     """The fitted hyperparameters, then the posterior mean and variance at ``queries``, of the torch
     GP and of the gpytorch reference (40 Adam steps, lr 0.1, as the residual GP)."""
-    pytest.importorskip("gpytorch")
+    pytest.importorskip("gpytorch", reason="the gpytorch reference needs gpytorch (the test extra)")
     from benchmarks.gp_speed import GpytorchResidualGP
     reference = GpytorchResidualGP(x, y, priors, iterations=40, learning_rate=0.1)
     fitted = map_hyperparameters(x, y, priors, iterations=40, learning_rate=0.1)
@@ -27,7 +25,7 @@ def _fit_both(x: torch.Tensor, y: torch.Tensor, priors: MaternPriors, queries: t
             reference.mean_and_variance(queries))
 
 
-@pytest.mark.parametrize("priors", [RESIDUAL_PRIORS, _MBPO_PRIORS], ids=["residual", "mbpo"])
+@pytest.mark.parametrize("priors", [RESIDUAL_PRIORS, MBPO_PRIORS], ids=["residual", "mbpo"])
 def test_the_torch_gp_fits_and_predicts_as_gpytorchs_up_to_round_off(priors):
     # Uncentred targets: centred pairs are the next test's.
     rng = np.random.default_rng(0)

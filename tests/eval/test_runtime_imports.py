@@ -44,7 +44,7 @@ def test_importing_phyplan_envs_leaves_the_environment_alone(platform):
 def test_importing_the_agent_packages_changes_no_process_state():
     out = run_python("""
         import os, sys
-        import torch, torch._dynamo, gymnasium, mujoco, dm_control.mjcf, gpytorch, stable_baselines3
+        import torch, torch._dynamo, gymnasium, mujoco, dm_control.mjcf, stable_baselines3
         before = dict(os.environ), torch.get_num_threads()  # what third parties did at import is theirs
         import phyplan_agents, phyplan_agents.phyplan.planning, phyplan_agents.phyplan.pinn
         import phyplan_agents.phyplan.agent
