@@ -36,7 +36,9 @@ def rerun_of(data: dict, contexts: int, root: Path) -> dict:
 
 
 @pytest.mark.parametrize("relative, contexts", UNITS)
-@recorded_with(committed(UNITS[0][0])["run"]["software"]["mujoco"])
+@recorded_with(committed(UNITS[0][0])["run"]["software"]["mujoco"],
+               instead="a rerun may differ in its trials, and the calibration-law tests (tests/envs/test_contacts.py, "
+                       "test_physics_laws.py) are what holds")
 def test_a_rerun_of_a_committed_unit_gives_its_trials_bit_for_bit(relative, contexts, tmp_path):
     data = committed(relative)
     assert {committed(path)["run"]["software"]["mujoco"] for path, _ in UNITS} == {data["run"]["software"]["mujoco"]}
