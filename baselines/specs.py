@@ -17,8 +17,8 @@ LLM_TOOLS = AgentSpec("llm-tools", "baselines.llm.agent:LLMToolsAgent", requires
                       availability="baselines.llm.config:endpoint_availability",
                       summary="the LLM baseline that also chooses the construction (tools per slot, material choices)")
 # The learning control selectors train on random real trials. Their configs default to the paper's
-# 1000 real samples; the default budget (200) keeps the quick leaderboard to a few minutes
-# (docs/baselines.md); `--fit-budget 1000` (or a UnitSpec with fit_budget=1000) runs the paper's setting.
+# 1000 real samples; the default budget (200) is the quick leaderboard's (its run time: the README's
+# "The main job itself"); `--fit-budget 1000` (or a UnitSpec with fit_budget=1000) runs the paper's setting.
 DQN = AgentSpec("dqn", "baselines.dqn_agent:DQNAgent", paper_name="DQN", fit_budget=DEFAULT_FIT_BUDGET,
                 requires=("torch",), extra="agents",
                 summary="PHYRE-style Q(goal, controls) network on random real trials; best of 1000 random controls "

@@ -53,12 +53,6 @@ def unit_path(root: str | os.PathLike, split: str, agent: str, task: str, seed: 
     return Path(root) / _unit_relative_path(split, agent, task, seed)
 
 
-def unit_files(root: str | os.PathLike, split: str, task: str, seed: int, agent: str | None = None) -> list[Path]:
-    """The finished result files of ``task`` and ``seed`` in ``split`` under ``root``: ``agent``'s, or
-    every agent's (None). Agent names hold no glob characters."""
-    return sorted(Path(root).glob(str(_unit_relative_path(split, agent or "*", task, seed))))
-
-
 def setting_root(root: str | os.PathLike, setting: str) -> Path:
     """The results folder of one env setting: ``root`` itself for the ideal setting (where results
     always were), ``root/<setting>`` for another, so that the settings' results are kept apart."""

@@ -25,16 +25,16 @@ README shows (``--readme README.md`` rewrites the README's block from it). ``--c
 reads results already on disk.
 
 The run starts by saying what it runs, which agents it skips and why, and whether the installed
-MuJoCo is not the one the results were recorded with; it ends with the compute time of the results
-it tabulated (per agent and in total: CPU seconds where the files record them, else wall) and the
-files it wrote.
+MuJoCo is not the pinned one; once the results are read, it warns when they were recorded with
+another MuJoCo than the installed one; it ends with the compute time of the results it tabulated
+(per agent and in total: CPU seconds where the files record them, else wall) and the files it wrote.
 """
 from __future__ import annotations
 
 import argparse
 import dataclasses
 import sys
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 
 import phyplan_envs
@@ -136,31 +136,15 @@ def _out_folder(args: argparse.Namespace, setting: str, several: bool) -> Path:
     return results.setting_root(args.results, setting) / "leaderboard"
 
 
-def _files_to_read(args: argparse.Namespace, settings: Sequence[str], agents: Sequence[AgentSpec] | None,
-                   tasks: Sequence[str]) -> list[Path]:
-    """The result files the tables will read (``agents`` None: every agent's under the results folder)."""
-    names = [None] if agents is None else [spec.name for spec in agents]
-    return [path for setting in settings for name in names for task in tasks for seed in args.seeds
-            for path in results.unit_files(results.setting_root(args.results, setting), args.split, task, seed, name)]
-
-
-def _recorded_mujoco(paths: Iterable[Path]) -> set[str]:
-    """The MuJoCo versions the result files ``paths`` were recorded with."""
-    versions = set()
-    for path in paths:
-        try:
-            version = ((results.read_json(path).get("run") or {}).get("software") or {}).get("mujoco")
-        except results.CorruptResultFile:
-            continue  # the unit that resumes it, or the table that reads it, says so
-        if version:
-            versions.add(version)
-    return versions
+def _results_folders(args: argparse.Namespace, settings: Sequence[str]) -> str:
+    return ", ".join(str(results.setting_root(args.results, setting)) for setting in settings)
 
 
 def _print_header(args: argparse.Namespace, preset: Preset, settings: Sequence[str], agents: Sequence[AgentSpec],
-                  availability: dict[str, tuple[bool, str]], tasks: Sequence[str], everything: bool) -> None:
-    """What the run does, every agent it skips and why, and a warning when MuJoCo is not the results' own."""
-    folders = ", ".join(str(results.setting_root(args.results, setting)) for setting in settings)
+                  availability: dict[str, tuple[bool, str]], tasks: Sequence[str]) -> None:
+    """What the run does, every agent it skips and why, and, before a run, a warning when the installed
+    MuJoCo is not the pinned one (the results' own versions are checked once they are read)."""
+    folders = _results_folders(args, settings)
     overridden = f" (overridden: {', '.join(preset.overridden)})" if preset.overridden else ""
     action = "tabulating the results in" if args.collect else "results in"
     print(f"phyplan-leaderboard: preset {preset.name}{overridden}: {' and '.join(settings)} setting, {args.split} "
@@ -171,7 +155,12 @@ def _print_header(args: argparse.Namespace, preset: Preset, settings: Sequence[s
             available, reason = availability[spec.name]
             if not available:
                 print(f"skipping {spec.name}: {reason}", flush=True)
-    recorded = _recorded_mujoco(_files_to_read(args, settings, None if everything else agents, tasks))
+    if not args.collect:
+        _warn_of_mujoco(set(), folders)
+
+
+def _warn_of_mujoco(recorded: set[str], folders: str) -> None:
+    """One line on stderr when the installed MuJoCo is not the one of ``recorded`` (empty: the pinned one)."""
     warning = mujoco_warning(recorded, folders)
     if warning:
         print(warning, file=sys.stderr, flush=True)
@@ -230,7 +219,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ValueError as error:
         parser.error(str(error))
     everything = args.agents is None
-    _print_header(args, preset, settings, agents, availability, tasks, everything)
+    _print_header(args, preset, settings, agents, availability, tasks)
     if args.collect:
         line, any_found = _found_results_line(args, settings)
         print(line)
@@ -254,6 +243,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         note = _contexts_note(rows_by_setting[setting], args.contexts, setting)
         if note:
             print(note)
+    # The versions the tables' files were recorded with, as collect read them (no second read).
+    recorded = {version for rows in rows_by_setting.values() for row in rows for cell in row.cells.values()
+                for version in cell.mujoco_versions}
+    if recorded:
+        _warn_of_mujoco(recorded, _results_folders(args, settings))
     try:
         written = _write_outputs(args, preset, settings, rows_by_setting, tasks, command)
     except OSError as error:  # e.g. --collect on a read-only results folder
