@@ -26,7 +26,7 @@ from typing import Any
 
 import gymnasium as gym
 
-from phyplan_agents.eval.configuration import agent_config
+from phyplan_agents.eval.configuration import agent_config, weights_record
 from phyplan_agents.eval.protocol import Agent, check_agent
 from phyplan_agents.eval.provenance import is_installed
 from phyplan_agents.runtime import setup_runtime
@@ -142,7 +142,7 @@ def _serve(connection: Connection, entry_point: EntryPoint, environment: dict[st
             try:
                 if method == "build":
                     agent = load_entry_point(entry_point)()
-                    reply = ("ok", (check_agent(agent), agent_config(agent)))
+                    reply = ("ok", (check_agent(agent), agent_config(agent), weights_record(agent.weights())))
                 else:
                     reply = ("ok", getattr(agent, method)(*args))
             except Exception as error:  # an agent's bug is a result to record, not a crash of the sweep

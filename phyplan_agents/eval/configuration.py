@@ -4,7 +4,9 @@ Every result file records the agent's configuration: its registry entry (the
 :class:`~phyplan_agents.eval.registry.AgentSpec` fields) and, when the agent exposes its
 hyperparameters as a dataclass in ``agent.config`` (as every agent of this project does), that
 dataclass as a dict. The configuration hash is a stable digest of what changes the agent's
-behaviour: its entry point, its config dataclass and the fit budget it ran with. A spec's
+behaviour: its entry point, its config dataclass, the fit budget it ran with and, for an agent that
+loads trained parameters it ships (PhyPlan's PINN skills), a digest of those files
+(:func:`weights_record`), so that retrained weights are a new configuration. A spec's
 ``summary``, ``requires`` and the like are recorded but not hashed (rewording a summary does not
 change a result), and neither are config fields that only say where files go (names ending in
 ``_dir`` or ``_path``, e.g. a model cache). Secrets (field names containing ``key``, ``token``,
@@ -21,7 +23,8 @@ import hashlib
 import json
 import os
 import re
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
+from pathlib import Path
 from typing import Any
 
 #: Config fields that say where files go, not how the agent behaves: recorded, not hashed.
@@ -82,18 +85,43 @@ def _behaviour(config: dict[str, Any] | None) -> dict[str, Any] | None:
             for key, value in config.items() if not _LOCATION_FIELD.fullmatch(key)}
 
 
-def configuration_hash(entry_point: str, config: dict[str, Any] | None, fit_budget: int) -> str:
-    """The stable hash of an agent's configuration: entry point, config (locations left out), fit budget."""
-    payload = json.dumps({"entry_point": entry_point, "config": _behaviour(config), "fit_budget": fit_budget},
-                         sort_keys=True, separators=(",", ":"), allow_nan=True)
-    return hashlib.sha256(payload.encode()).hexdigest()[:HASH_LENGTH]
+def weights_record(files: Iterable[str | os.PathLike]) -> dict[str, Any] | None:
+    """The digest of the trained-parameter files an agent loads (its ``weights()``), or None if it loads none.
+
+    ``{"files": {name: sha256 of its bytes}, "digest": sha256 over the names and their digests}``; the
+    names are the files' base names, so the digest does not depend on where the package is installed.
+    """
+    paths = [Path(file) for file in files]
+    if not paths:
+        return None
+    names = [path.name for path in paths]
+    if len(set(names)) != len(names):
+        raise ValueError(f"the weight files an agent loads need distinct names, got {sorted(map(str, paths))}")
+    missing = [str(path) for path in paths if not path.is_file()]
+    if missing:
+        raise FileNotFoundError(f"the agent declares weight files that do not exist: {missing}")
+    digests = {path.name: hashlib.sha256(path.read_bytes()).hexdigest() for path in sorted(paths, key=lambda p: p.name)}
+    return {"files": digests, "digest": hashlib.sha256(json.dumps(digests, sort_keys=True).encode()).hexdigest()}
+
+
+def configuration_hash(entry_point: str, config: dict[str, Any] | None, fit_budget: int,
+                       weights: dict[str, Any] | None = None) -> str:
+    """The stable hash of an agent's configuration: entry point, config (locations left out), fit budget and
+    the digest of the weights it loads (left out of the payload for an agent that loads none, so such an
+    agent's hash is what it was before weights were hashed)."""
+    payload = {"entry_point": entry_point, "config": _behaviour(config), "fit_budget": fit_budget}
+    if weights is not None:
+        payload["weights"] = weights["digest"]
+    text = json.dumps(payload, sort_keys=True, separators=(",", ":"), allow_nan=True)
+    return hashlib.sha256(text.encode()).hexdigest()[:HASH_LENGTH]
 
 
 def configuration_record(spec: dict[str, Any], entry_point: str, config: dict[str, Any] | None,
-                         fit_budget: int) -> dict[str, Any]:
-    """What a result file records under ``configuration``: the spec, the config, the fit budget and the hash."""
-    return {"spec": spec, "config": config, "fit_budget": fit_budget,
-            "hash": configuration_hash(entry_point, config, fit_budget)}
+                         fit_budget: int, weights: dict[str, Any] | None = None) -> dict[str, Any]:
+    """What a result file records under ``configuration``: the spec, the config, the fit budget, the
+    weights' digests (:func:`weights_record`; None for an agent that loads none) and the hash."""
+    return {"spec": spec, "config": config, "fit_budget": fit_budget, "weights": weights,
+            "hash": configuration_hash(entry_point, config, fit_budget, weights)}
 
 
 class ConfigurationMismatch(ValueError):

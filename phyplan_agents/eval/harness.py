@@ -121,11 +121,12 @@ class UnitSpec:
     def context_goal(self, index: int) -> np.ndarray:
         return context_goal(self.task, self.split, index, self.context_seed)
 
-    def configuration(self, config: dict | None) -> dict[str, Any]:
-        """The result file's ``configuration`` of the agent built with ``config`` (its ``agent.config``)."""
+    def configuration(self, config: dict | None, weights: dict | None = None) -> dict[str, Any]:
+        """The result file's ``configuration`` of the agent built with ``config`` (its ``agent.config``)
+        that loads ``weights`` (:func:`~phyplan_agents.eval.configuration.weights_record` of its ``weights()``)."""
         spec = configuration.spec_record(self.spec) if self.spec is not None else \
             {"name": self.agent, "entry_point": str(self.entry_point)}
-        return configuration.configuration_record(spec, str(self.entry_point), config, self.fit_budget)
+        return configuration.configuration_record(spec, str(self.entry_point), config, self.fit_budget, weights)
 
     @property
     def path(self) -> Path:
@@ -178,8 +179,8 @@ class _AgentSession:
         unit = self._unit
         self._process = AgentProcess(unit.entry_point, self._counter_path, output_dir=unit.agent_output_dir)
         try:
-            self._capabilities, config = self._call("build", timeout_s=unit.fit_timeout_s).value
-            self._check_configuration(unit.configuration(config))
+            self._capabilities, config, weights = self._call("build", timeout_s=unit.fit_timeout_s).value
+            self._check_configuration(unit.configuration(config, weights))
             if self._capabilities.trains:
                 self._fit()
         except (AgentFailure, AgentProtocolError) as error:

@@ -19,7 +19,8 @@ from __future__ import annotations
 
 import abc
 import dataclasses
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -64,7 +65,8 @@ class Agent(abc.ABC):
     :meth:`fit`. An agent with a proxy simulator adds the number of proxy calls it makes to
     :attr:`proxy_calls`; the harness records how many each trial cost. An agent that keeps its
     hyperparameters in a dataclass attribute ``config`` has it recorded in each result file, and
-    hashed (:mod:`phyplan_agents.eval.configuration`).
+    hashed (:mod:`phyplan_agents.eval.configuration`); one that loads trained parameters it ships
+    lists their files in :meth:`weights`, whose digest is recorded and hashed too.
     """
 
     capabilities: ClassVar[AgentCapabilities]
@@ -95,6 +97,15 @@ class Agent(abc.ABC):
     def observe(self, action: Action, reward: float, outcome_xy: np.ndarray, obs: Observation) -> None:
         """Feedback after a real trial: the action as commanded (controls clipped to their bounds),
         its reward, the outcome xy and the next observation. The default ignores it."""
+
+    def weights(self) -> Sequence[Path]:
+        """The files of trained parameters the agent loads (shipped models, pretrained networks).
+
+        Their digest is part of the configuration hash, so results of retrained weights are never
+        mixed with the old ones. Models the agent trains in ``fit`` are not listed here: each unit
+        records its fit. The default: none.
+        """
+        return ()
 
     def diagnostics(self) -> dict[str, Diagnostic]:
         """Figures about the context just played (since the last ``reset``), e.g. ``{"fallbacks": 2}``.

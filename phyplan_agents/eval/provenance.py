@@ -21,13 +21,14 @@ RECORDED_DISTRIBUTIONS = {"mujoco": "mujoco", "gymnasium": "gymnasium", "torch":
 
 
 @functools.cache
-def git_commit() -> str | None:
-    """The commit of the checkout the package is imported from (``+dirty`` with local changes), if it is one."""
-    source = Path(__file__).resolve().parents[2]
+def git_commit(source: Path = Path(__file__).resolve().parents[2]) -> str | None:
+    """The commit of the checkout ``source`` (by default the one the package is imported from), if it is
+    one; ``+dirty`` when the tree differs from it: a changed tracked file, or an untracked one that git
+    does not ignore (a new module can change what runs as much as an edit)."""
     try:
         commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=source, capture_output=True, text=True,
                                 timeout=10, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=source,
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=normal"], cwd=source,
                                capture_output=True, text=True, timeout=10, check=True).stdout.strip()
     except (OSError, subprocess.SubprocessError):  # no git, or not a checkout (an installed wheel)
         return None

@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable
+from pathlib import Path
 from typing import ClassVar
 
 import numpy as np
@@ -43,6 +44,7 @@ from phyplan_agents.phyplan.planning import ConstructionGFlowNet, GFlowNetConfig
     train_gflownet
 from phyplan_agents.phyplan.planning.planner import Construction, ContextPlanner
 from phyplan_agents.eval.protocol import Action, Agent, AgentCapabilities, Observation
+from phyplan_agents.phyplan.pinn.storage import skill_files
 from phyplan_agents.phyplan.proxy import Proxy, make_proxy
 from phyplan_envs.description import TaskDescription
 
@@ -170,6 +172,10 @@ class PhyPlanAgent(Agent):
     def proxy_calls(self) -> int:
         """Proxy-simulator calls made so far (the harness records how many each trial cost)."""
         return sum(proxy.calls for proxy in self.proxies.values())
+
+    def weights(self) -> tuple[Path, ...]:
+        """The shipped skill models the proxies it builds load (hashed into its configuration)."""
+        return skill_files()
 
     def reset(self, task: TaskDescription, obs: Observation, seed: int) -> None:
         if task.env_id not in self.proxies:

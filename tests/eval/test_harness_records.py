@@ -2,12 +2,13 @@
 ``observe``, both in the result file, the agent's diagnostics, the software versions; real trials are
 counted by a wrapper, with no patching of the env class; CPU time is recorded, and the agent's
 process is single-threaded."""
+import subprocess
 import time
 
 import pytest
 
 from phyplan_agents import Agent, AgentCapabilities, ConstructionControls, UnitSpec, run_unit
-from phyplan_agents.eval import results
+from phyplan_agents.eval import provenance, results
 from phyplan_agents.eval.agent_process import CountedEnvFactory, TrialCounter
 from phyplan_agents.eval.provenance import is_installed
 from phyplan_envs.env import PhyPlanEnv
@@ -109,3 +110,24 @@ def test_cpu_time_is_recorded_per_context_and_files_without_it_still_read(tmp_pa
 def test_an_agent_runs_single_threaded_in_its_process(tmp_path):
     (context,) = results.read_json(run_unit(unit(tmp_path, BusyAgent)))["contexts"]
     assert context["diagnostics"] == {"torch_threads": 1, "most_native_threads": 1}
+
+
+def test_an_untracked_file_makes_the_commit_dirty(tmp_path):
+    def git(*args):
+        subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", *args], cwd=tmp_path, check=True,
+                       capture_output=True)
+
+    git("init", "-q")
+    (tmp_path / ".gitignore").write_text("ignored/\n")
+    git("add", ".gitignore")
+    git("commit", "-q", "-m", "first")
+    clean = provenance.git_commit(tmp_path)
+    assert clean and not clean.endswith("+dirty")
+    (tmp_path / "ignored").mkdir()
+    (tmp_path / "ignored" / "cache.json").write_text("{}")
+    provenance.git_commit.cache_clear()
+    assert provenance.git_commit(tmp_path) == clean  # what git ignores does not run
+    (tmp_path / "new_module.py").write_text("x = 1\n")
+    provenance.git_commit.cache_clear()
+    assert provenance.git_commit(tmp_path) == clean + "+dirty"
+    provenance.git_commit.cache_clear()

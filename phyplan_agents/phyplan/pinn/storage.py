@@ -14,6 +14,13 @@ from phyplan_agents.phyplan.pinn.collision import CollisionModel
 from phyplan_agents.phyplan.pinn.skill_models import SPEC_FACTORIES, SkillPINN
 
 WEIGHTS_DIR = Path(__file__).resolve().parent / "weights"
+#: The files a skill set loads from its weights folder (:meth:`~phyplan_agents.phyplan.proxy.SkillSet.load`).
+SKILL_FILES = ("swing.pt", "slide.pt", "throw.pt", "collision.json")
+
+
+def skill_files(weights_dir: Path = WEIGHTS_DIR) -> tuple[Path, ...]:
+    """The paths of the files a skill set loads from ``weights_dir`` (an agent's ``weights()``)."""
+    return tuple(Path(weights_dir) / name for name in SKILL_FILES)
 
 
 def save_skill(model: SkillPINN, path: Path, metrics: dict | None = None) -> None:
