@@ -339,6 +339,24 @@ def _check_one_context_stream(rows: Sequence[AgentRow]) -> None:
                          f"({first_file}) and {second} ({second_file}); give each test seed its own --results folder")
 
 
+#: The family-wise error rate the leaderboard's significance marks hold (after Holm's adjustment).
+SIGNIFICANCE = 0.05
+
+
+def holm_adjusted(p_values: Sequence[float | None]) -> list[float | None]:
+    """Holm's step-down adjustment of a family of p-values (None, an untestable comparison, stays None
+    and is not counted in the family): the adjusted p of the i-th smallest of m is
+    max over j <= i of min(1, (m - j + 1) p_(j)), so "adjusted p < alpha" holds the chance of any false
+    positive in the family below alpha, whatever the dependence between the tests."""
+    tested = sorted((p, index) for index, p in enumerate(p_values) if p is not None)
+    adjusted: list[float | None] = [None] * len(p_values)
+    running = 0.0
+    for rank, (p, index) in enumerate(tested):
+        running = max(running, min(1.0, (len(tested) - rank) * p))
+        adjusted[index] = running
+    return adjusted
+
+
 def paired_wilcoxon(better: dict[int, float], worse: dict[int, float]) -> tuple[float | None, int]:
     """One-sided paired Wilcoxon signed-rank test of "``better``'s regret is lower than ``worse``'s"
     over the contexts both have; returns (p-value, number of pairs). The p-value is None when

@@ -11,7 +11,8 @@ import numpy as np
 
 from phyplan_agents.eval.harness import format_duration
 from phyplan_agents.eval.provenance import is_installed
-from phyplan_agents.leaderboard.aggregate import AgentRow, CellResult, ComputeTime, paired_wilcoxon
+from phyplan_agents.leaderboard.aggregate import AgentRow, CellResult, ComputeTime, SIGNIFICANCE, holm_adjusted, \
+    paired_wilcoxon
 from phyplan_agents.leaderboard.claims import headline_claims
 from phyplan_agents.leaderboard.paper import PAPER_REGRET
 from phyplan_envs._version import MUJOCO_VERSION
@@ -179,8 +180,11 @@ def render_markdown(rows: Sequence[AgentRow], tasks: Sequence[str], split: str, 
     lines += ["", "## Paired one-sided Wilcoxon signed-rank tests", "",
               f"p-value of \"the row agent's regret after {budget} trials is lower than the column agent's\", "
               "paired over the contexts both completed (every agent plays the same contexts; seeds are "
-              f"averaged per context). With n pairs the smallest possible p is 2^-n (n = {contexts}: "
-              f"{2.0 ** -contexts:.3g}). – : no pair differs.", ""]
+              f"averaged per context), **Holm-adjusted** over its family: every test in one task's table "
+              f"(each ordered pair of agents, {len(ran)} x {len(ran) - 1} = {len(ran) * (len(ran) - 1)} here), so "
+              "a bold p (adjusted p < 0.05) holds the chance of any false positive in that table below 5 %. "
+              f"With n pairs the smallest possible raw p is 2^-n (n = {contexts}: {2.0 ** -contexts:.3g}). "
+              "– : no pair differs.", ""]
     can_test = is_installed("scipy")
     if len(ran) < 2:
         lines.append("(fewer than two agents with results: nothing to compare)")
@@ -188,15 +192,17 @@ def render_markdown(rows: Sequence[AgentRow], tasks: Sequence[str], split: str, 
         lines.append("(scipy is not installed, so no tests: pip install 'phyplan[agents]' adds it)")
     for task in tasks if len(ran) >= 2 and can_test else ():
         lines += [f"**{task}**", ""]
+        pairs = [(row, column) for row in ran for column in ran if column is not row]
+        adjusted = dict(zip(((row.name, column.name) for row, column in pairs), holm_adjusted(
+            [paired_wilcoxon(row.cells[task].regret_by_context, column.cells[task].regret_by_context)[0]
+             for row, column in pairs])))
         matrix = []
         for row in ran:
             entries = []
             for column in ran:
-                if column is row:
-                    entries.append("")
-                    continue
-                p, _ = paired_wilcoxon(row.cells[task].regret_by_context, column.cells[task].regret_by_context)
-                entries.append("–" if p is None else (f"**{p:.3f}**" if p < 0.05 else f"{p:.3f}"))
+                p = None if column is row else adjusted[row.name, column.name]
+                entries.append("" if column is row else "–" if p is None else
+                               f"**{p:.3f}**" if p < SIGNIFICANCE else f"{p:.3f}")
             matrix.append([row.name, *entries])
         lines += _table(["row < column", *(row.name for row in ran)], matrix) + [""]
     lines += ["## Configurations", "",

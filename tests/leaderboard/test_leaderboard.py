@@ -78,6 +78,21 @@ def test_paired_wilcoxon_is_one_sided_and_paired_over_shared_contexts():
     assert aggregate.paired_wilcoxon(worse, worse) == (None, 5)  # all ties: no evidence either way
 
 
+def test_holm_adjusts_a_family_of_p_values_step_down():
+    adjusted = aggregate.holm_adjusted([0.01, None, 0.04, 0.03, 0.5])
+    # m = 4 tested: 4 x 0.01, then max(0.04, 3 x 0.03), max(0.09, 2 x 0.04), then 1 x 0.5.
+    assert adjusted[1] is None and adjusted[0] == pytest.approx(0.04) and adjusted[4] == pytest.approx(0.5)
+    assert adjusted[3] == pytest.approx(0.09) and adjusted[2] == pytest.approx(0.09)
+    assert aggregate.holm_adjusted([0.5, 0.6]) == [1.0, 1.0]  # capped at 1
+    assert aggregate.holm_adjusted([]) == [] and aggregate.holm_adjusted([None]) == [None]
+
+
+def test_the_significance_tables_state_their_correction_and_family(tiny_run):
+    text = tiny_run[2]["leaderboard.md"].read_text()
+    section = text[text.index("## Paired one-sided Wilcoxon"):]
+    assert "Holm-adjusted" in section and "each ordered pair of agents, 2 x 1 = 2 here" in section
+
+
 def test_collect_only_cli_reads_what_exists(tiny_run, tmp_path):
     root = tiny_run[0]
     code = cli.main(["--collect", "--agents", "random", "--tasks", "Launch", "--contexts", str(CONTEXTS),
