@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import abc
 import dataclasses
+import time
 from pathlib import Path
 from typing import Any, ClassVar
 
@@ -24,7 +25,8 @@ import numpy as np
 from phyplan_agents import Action, Agent, AgentCapabilities, ConstructionControls, EnvFactory, Observation, \
     TaskDescription
 from phyplan_agents.common.checks import check_numbers
-from phyplan_agents.common.model_cache import ModelCache, default_cache_dir, fingerprint_of, task_fingerprint_of
+from phyplan_agents.common.model_cache import ModelCache, default_cache_dir, fingerprint_of, fit_record, \
+    task_fingerprint_of
 
 
 class UnitControls:
@@ -152,8 +154,9 @@ class LearnedControlSelector(Agent):
         self.config = config
         self.task_id: str | None = None
 
-    def fit(self, task_id: str, budget: int, seed: int, make_env: EnvFactory) -> None:
-        """Train on ``min(config.real_samples, budget)`` real trials, or load that model from the cache."""
+    def fit(self, task_id: str, budget: int, seed: int, make_env: EnvFactory) -> dict[str, Any]:
+        """Train on ``min(config.real_samples, budget)`` real trials, or load that model from the cache;
+        returns the model's record (:mod:`phyplan_agents.common.model_cache`), ``cached`` added."""
         if not isinstance(budget, int) or budget < 1:
             raise ValueError(f"{type(self).__name__} trains on real samples: the fit budget must be a positive "
                              f"integer, got {budget!r}")
@@ -164,12 +167,17 @@ class LearnedControlSelector(Agent):
         if setting != "ideal":  # a model trained in one setting is not another's
             fingerprint["setting"] = setting
         path = cache.path(task_id, seed, fingerprint, self.cache_suffix)
-        if path is not None and path.exists():
+        record = cache.reusable(path, fingerprint)
+        cached = record is not None
+        if cached:
             self.load(path)
         else:
+            start, cpu_start = time.perf_counter(), time.process_time()
             self.train(make_env, samples, seed)
-            cache.write(path, self.save)
+            record = fit_record(fingerprint, samples, time.perf_counter() - start, time.process_time() - cpu_start)
+            cache.write(path, self.save, record)
         self.task_id = task_id
+        return {**record, "cached": cached}
 
     @abc.abstractmethod
     def train(self, make_env: EnvFactory, samples: int, seed: int) -> None:

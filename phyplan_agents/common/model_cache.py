@@ -4,10 +4,18 @@ atomically, so a rerun (more contexts, ``--force``, a refit after a crash) loads
 * :func:`default_cache_dir`: where the models go (``$PHYPLAN_MODEL_CACHE``; ``off`` disables it);
 * :class:`ModelCache`: the file of one fit, and writing it atomically;
 * :func:`fingerprint_of`, :func:`task_fingerprint_of`: what identifies a trained model.
+
+Each model file has a record beside it (``seed<s>-<digest>.record.json``): the code that trained it
+(:func:`~phyplan_agents.eval.provenance.code_identity`: the commit, with a digest of the local
+changes in a dirty checkout), its fingerprint, the real trials it spent and its training time. A
+cached model counts, and is loaded, only when its record shows the same code and the same
+fingerprint; other models are trained again. The agent returns the record from ``fit``, and the harness writes it
+into the unit's result file (``fits[i].model``), so every learning unit says how its model was trained.
 """
 from __future__ import annotations
 
 import dataclasses
+import datetime
 import hashlib
 import json
 import os
@@ -18,6 +26,7 @@ from typing import Any
 
 import gymnasium as gym
 
+from phyplan_agents.eval.provenance import code_identity
 from phyplan_envs import TASKS
 from phyplan_envs.files import atomic_path, cache_dir
 
@@ -51,18 +60,45 @@ class ModelCache:
         return self.directory / self.agent / task_id.replace("/", "_") / f"seed{seed}-{digest}{suffix}"
 
     @staticmethod
-    def write(path: Path | None, write_to: Callable[[Path], None]) -> None:
-        """Write a model with ``write_to(temporary_path)``, then move it into place atomically, so
-        a reader never sees half a file (two processes fitting the same model just race to it).
-        The cache only saves time: a model that cannot be written (a folder that cannot be created,
-        a full disk) is a warning, not a failed fit."""
+    def write(path: Path | None, write_to: Callable[[Path], None], record: dict[str, Any]) -> None:
+        """Write a model with ``write_to(temporary_path)`` and then its ``record``, each moved into place
+        atomically, so a reader never sees half a file and a record always has its model (two
+        processes fitting the same model just race to it). The cache only saves time: a model that
+        cannot be written (a folder that cannot be created, a full disk) is a warning, not a failed fit."""
         if path is None:
             return
         try:
             with atomic_path(path) as temporary:
                 write_to(temporary)
+            with atomic_path(record_path(path)) as temporary:
+                temporary.write_text(json.dumps(record, indent=1, sort_keys=True, default=str))
         except OSError as error:
             warnings.warn(f"not caching the trained model: {error}", stacklevel=2)
+
+    @staticmethod
+    def reusable(path: Path | None, fingerprint: dict[str, Any]) -> dict[str, Any] | None:
+        """The record of the cached model at ``path`` if it counts here (same code, same fingerprint), else
+        None: then the model is trained again."""
+        if path is None or not path.exists() or not record_path(path).exists():
+            return None
+        try:
+            record = json.loads(record_path(path).read_text())
+        except (OSError, ValueError):
+            return None
+        same_fingerprint = record.get("fingerprint") == json.loads(json.dumps(fingerprint, default=str))
+        return record if record.get("code") == code_identity() and same_fingerprint else None
+
+
+def record_path(model: Path) -> Path:
+    """Where the record of the model file ``model`` is."""
+    return model.with_suffix(".record.json")
+
+
+def fit_record(fingerprint: dict[str, Any], real_trials: int, wall_s: float, cpu_s: float) -> dict[str, Any]:
+    """The record of a model trained now by this code on ``real_trials`` real trials."""
+    return {"code": code_identity(), "fingerprint": json.loads(json.dumps(fingerprint, default=str)),
+            "real_trials": int(real_trials), "wall_s": float(wall_s), "cpu_s": float(cpu_s),
+            "trained_at": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")}
 
 
 def fingerprint_of(config: Any, samples: int, version: int = 1, task: dict[str, Any] | None = None) -> dict[str, Any]:

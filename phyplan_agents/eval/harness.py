@@ -39,7 +39,7 @@ from phyplan_agents.eval.agent_process import AgentFailure, AgentProcess, CallRe
 from phyplan_agents.eval.contexts import CONTEXT_SEED, agent_seed, check_split, context_env_seed, context_goal
 from phyplan_agents.eval.executors import InProcessExecutor
 from phyplan_agents.eval.protocol import (AgentCapabilities, AgentProtocolError, Diagnostic, check_action,
-                                          check_diagnostics)
+                                          check_diagnostics, check_fit_record)
 
 if TYPE_CHECKING:
     from phyplan_agents.eval.registry import AgentSpec
@@ -203,7 +203,7 @@ class _AgentSession:
     def _fit(self) -> None:
         unit = self._unit
         fit = {"wall_s": None, "real_trials": None, "budget": unit.fit_budget, "proxy_calls": None, "error": None,
-               "cpu_s": None}
+               "cpu_s": None, "model": None}
         self.fits.append(fit)
         try:
             reply = self._call("fit", unit.env_id, unit.fit_budget, unit.seed,
@@ -214,6 +214,7 @@ class _AgentSession:
             if reply.real_trials > unit.fit_budget:
                 raise AgentProtocolError(f"fit() ran {reply.real_trials} real trials, over its budget of "
                                          f"{unit.fit_budget}")
+            fit["model"] = check_fit_record(reply.value, reply.real_trials)
         except (AgentFailure, AgentProtocolError) as error:
             fit["error"] = str(error)
             raise

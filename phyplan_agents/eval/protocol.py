@@ -72,8 +72,12 @@ class Agent(abc.ABC):
     capabilities: ClassVar[AgentCapabilities]
     proxy_calls: int = 0
 
-    def fit(self, task_id: str, budget: int, seed: int, make_env: EnvFactory) -> None:
+    def fit(self, task_id: str, budget: int, seed: int, make_env: EnvFactory) -> dict[str, Any] | None:
         """Train before the evaluation, spending at most ``budget`` real trials.
+
+        May return a record of the model it trained or loaded (:func:`check_fit_record`), which the
+        unit's result file keeps: an agent that loads a model trained earlier says so there, with
+        the code and the real trials that trained it.
 
         :param task_id: the env id, e.g. ``"phyplan/Launch-v0"``.
         :param budget: real trials (``env.step`` calls) the training may spend in total.
@@ -115,6 +119,22 @@ class Agent(abc.ABC):
         path) and ``None``. The default reports nothing.
         """
         return {}
+
+
+def check_fit_record(value: Any, counted_trials: int) -> dict[str, Any] | None:
+    """Check what ``fit()`` returned: None, or a JSON-ready dict with ``cached`` (bool: loaded, not
+    trained now) and ``real_trials`` (the trials its training spent); a model trained now must have
+    spent exactly the ``counted_trials`` the harness counted."""
+    if value is None:
+        return None
+    if not isinstance(value, dict) or not isinstance(value.get("cached"), bool) or \
+            isinstance(value.get("real_trials"), bool) or not isinstance(value.get("real_trials"), int):
+        raise AgentProtocolError(f"fit() must return None or a dict with 'cached' (bool) and 'real_trials' (int), "
+                         f"got {value!r}"[:300])
+    if not value["cached"] and value["real_trials"] != counted_trials:
+        raise AgentProtocolError(f"fit() says its model was trained now on {value['real_trials']} real trials, but it ran "
+                         f"{counted_trials}")
+    return value
 
 
 def check_diagnostics(value: Any) -> dict[str, Diagnostic]:

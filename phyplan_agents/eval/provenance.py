@@ -6,8 +6,10 @@ Every result file records :func:`software_versions`; the leaderboard prints them
 from __future__ import annotations
 
 import functools
+import hashlib
 import importlib.metadata
 import importlib.util
+import os
 import platform
 import subprocess
 from collections.abc import Collection
@@ -33,6 +35,30 @@ def git_commit(source: Path = Path(__file__).resolve().parents[2]) -> str | None
     except (OSError, subprocess.SubprocessError):  # no git, or not a checkout (an installed wheel)
         return None
     return commit + ("+dirty" if dirty else "")
+
+
+@functools.cache
+def code_identity(source: Path = Path(__file__).resolve().parents[2]) -> str:
+    """What identifies the code that runs: the checkout's commit; in a dirty checkout the commit and a
+    digest of its changes (``<commit>+dirty:<digest>``: the diff against the commit and every untracked
+    file git does not ignore, names and contents), so two different edits never share an identity;
+    for an installed package (no checkout), its version, e.g. ``phyplan 0.1.0``."""
+    commit = git_commit(source)
+    if commit is None:
+        return f"phyplan {__version__}"
+    if not commit.endswith("+dirty"):
+        return commit
+    digest = hashlib.sha256()
+    try:
+        digest.update(subprocess.run(["git", "diff", "HEAD", "--binary"], cwd=source, capture_output=True,
+                                     timeout=60, check=True).stdout)
+        untracked = subprocess.run(["git", "ls-files", "--others", "--exclude-standard", "-z"], cwd=source,
+                                   capture_output=True, timeout=60, check=True).stdout.split(b"\0")
+        for name in sorted(filter(None, untracked)):
+            digest.update(name + b"\0" + (source / name.decode()).read_bytes())
+    except (OSError, subprocess.SubprocessError):
+        return f"{commit}:unknown-changes-{os.getpid()}"  # changes that cannot be read match nothing
+    return f"{commit}:{digest.hexdigest()[:16]}"
 
 
 def is_installed(module: str) -> bool:

@@ -32,6 +32,13 @@ class UnitTraining:
         return None if self.wall_s is None else self.wall_s / max(self.contexts, 1)
 
 
+def fit_is_recorded(fit: dict) -> bool:
+    """Whether a fit records the model it used, trained on its whole budget (by this run or, if it
+    loaded a cached model, by the run its record names)."""
+    model = fit.get("model")
+    return fit["error"] is None and isinstance(model, dict) and model.get("real_trials") == fit["budget"]
+
+
 def unit_training(unit: dict) -> UnitTraining:
     """The training cost of the result file ``unit``: its fits that trained, summed (a unit whose agent
     process was restarted refits; from the model cache it reloads the model its own first fit trained).
@@ -117,6 +124,9 @@ class CellResult:
     fit_real_trials: float = math.nan
     fits_trained: int = 0
     fits_from_cache: int = 0  # fits that loaded a cached model: no real trials, and no training time
+    #: Seeds of learning units whose fit records no model trained on its whole fit budget
+    #: (``fits[i].model``, :func:`fit_is_recorded`): where their model came from is not in the files.
+    unrecorded_fit_seeds: list[int] = dataclasses.field(default_factory=list)
     tools: str = "?"  # "chooses" or "reference", from the declared capabilities
     fallbacks: int | None = None  # replies the agent had to replace (its diagnostics' "fallbacks"), if it reports them
     software: set[str] = dataclasses.field(default_factory=set)  # provenance.describe_versions of each file
@@ -171,6 +181,8 @@ def summarize_units(agent: str, task: str, units: Sequence[dict], contexts: int)
         capabilities = unit.get("capabilities")
         if capabilities is not None:
             cell.tools = "chooses" if capabilities["chooses_tools"] else "reference"
+            if capabilities.get("trains") and not any(fit_is_recorded(fit) for fit in unit["fits"]):
+                cell.unrecorded_fit_seeds.append(unit["header"]["seed"])
         for context in unit["contexts"]:
             if context["index"] >= contexts:
                 continue

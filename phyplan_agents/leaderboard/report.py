@@ -212,6 +212,14 @@ def render_markdown(rows: Sequence[AgentRow], tasks: Sequence[str], split: str, 
                     [[row.name, ", ".join(sorted({h for c in row.cells.values() for h in c.configuration_hashes}))
                       or "–", _fit_budget_text(row)] for row in ran])
     lines.append("")
+    unrecorded = [(row.name, cell) for row in ran for cell in row.cells.values() if cell.unrecorded_fit_seeds]
+    if unrecorded:
+        lines += ["## Fits without a record", "",
+                  "These learning units record no model trained on their whole fit budget (a result file keeps "
+                  "the record of the model it used under `fits[i].model`: the code that trained it and its real "
+                  "trials); older files, or a model cache filled by a run that recorded nothing:", ""]
+        lines += [f"- {name} / {cell.task}: seed(s) {', '.join(map(str, sorted(cell.unrecorded_fit_seeds)))}"
+                  for name, cell in unrecorded] + [""]
     failures = [(row.name, cell) for row in rows for cell in row.cells.values() if cell.failed]
     if failures:
         lines += ["## Failed contexts", "", "Each counts in the tables above at the regret it had reached.", ""]

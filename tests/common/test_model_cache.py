@@ -45,3 +45,22 @@ def test_cache_location_follows_the_environment(monkeypatch, tmp_path):
     monkeypatch.setenv("PHYPLAN_MODEL_CACHE", "off")
     assert default_cache_dir() is None
     assert ModelCache(None, "dqn").path(LAUNCH, 0, {}, ".pt") is None
+
+
+def test_a_cached_model_counts_only_with_a_record_of_the_same_code_and_fingerprint(tmp_path, monkeypatch):
+    from phyplan_agents.common import model_cache
+
+    cache, fingerprint = ModelCache(tmp_path, "dqn"), fingerprint_of(TinyConfig(), 200)
+    path = cache.path(LAUNCH, 0, fingerprint, ".pt")
+    assert cache.reusable(path, fingerprint) is None  # nothing there
+    path.parent.mkdir(parents=True)
+    path.write_bytes(b"a model without a record")
+    assert cache.reusable(path, fingerprint) is None  # trained by a run that recorded nothing
+    monkeypatch.setattr(model_cache, "code_identity", lambda: "abc123")
+    record = model_cache.fit_record(fingerprint, 200, 1.5, 1.2)
+    cache.write(path, lambda temporary: temporary.write_bytes(b"model"), record)
+    assert path.read_bytes() == b"model" and model_cache.record_path(path).exists()
+    assert cache.reusable(path, fingerprint) == record and record["real_trials"] == 200 and record["code"] == "abc123"
+    assert cache.reusable(path, fingerprint_of(TinyConfig(), 199)) is None  # another fingerprint
+    monkeypatch.setattr(model_cache, "code_identity", lambda: "def456")
+    assert cache.reusable(path, fingerprint) is None  # trained by other code

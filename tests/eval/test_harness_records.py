@@ -131,3 +131,22 @@ def test_an_untracked_file_makes_the_commit_dirty(tmp_path):
     provenance.git_commit.cache_clear()
     assert provenance.git_commit(tmp_path) == clean + "+dirty"
     provenance.git_commit.cache_clear()
+
+
+def test_the_code_identity_tells_apart_two_edits_of_one_commit(tmp_path):
+    subprocess.run(["git", "init", "-q"], cwd=tmp_path, check=True)
+    (tmp_path / "module.py").write_text("x = 1\n")
+    subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-q", "--allow-empty", "-m", "0"],
+                   cwd=tmp_path, check=True)
+
+    def identity():
+        provenance.git_commit.cache_clear()
+        provenance.code_identity.cache_clear()
+        return provenance.code_identity(tmp_path)
+
+    first = identity()
+    assert "+dirty:" in first and first == identity()  # the same edit: the same identity
+    (tmp_path / "module.py").write_text("x = 2\n")
+    assert identity() != first
+    provenance.git_commit.cache_clear()
+    provenance.code_identity.cache_clear()

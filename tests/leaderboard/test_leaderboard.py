@@ -135,3 +135,11 @@ def test_the_leaderboard_counts_fallbacks_and_names_the_software(tmp_path):
     row = next(line for line in text.splitlines() if line.startswith("| llm |"))
     assert "fallbacks" in header.split("|")[-3] and row.split("|")[-3].strip() == "2"
     assert f"Results from phyplan {data['run']['software']['phyplan']}" in text
+
+
+def test_a_fit_counts_as_recorded_only_with_its_model_trained_on_the_whole_budget():
+    fit = {"error": None, "budget": 200, "real_trials": 0, "wall_s": 0.1}
+    assert not aggregate.fit_is_recorded(fit)  # an older file: where the model came from is unknown
+    assert aggregate.fit_is_recorded({**fit, "model": {"cached": True, "real_trials": 200, "code": "abc"}})
+    assert not aggregate.fit_is_recorded({**fit, "model": {"cached": True, "real_trials": 20, "code": "abc"}})
+    assert not aggregate.fit_is_recorded({**fit, "error": "boom", "model": {"cached": False, "real_trials": 200}})

@@ -2,7 +2,7 @@
 import gymnasium as gym
 
 from phyplan_agents import UnitSpec, get_agent, run_unit
-from phyplan_agents.eval import results
+from phyplan_agents.eval import provenance, results
 
 LAUNCH = "phyplan/Launch-v0"
 
@@ -52,5 +52,8 @@ def assert_registered_and_runs_in_the_harness(name: str, paper_name: str, entry_
     data = results.read_json(run_unit(unit))
     (fit,) = data["fits"]
     assert fit["error"] is None and fit["real_trials"] == fit_budget
+    # The unit records how its model was trained: by this code, now, on the whole budget.
+    assert fit["model"]["cached"] is False and fit["model"]["real_trials"] == fit_budget
+    assert fit["model"]["code"] == provenance.code_identity()
     (context,) = data["contexts"]
     assert context["status"] == "ok", context["error"]
