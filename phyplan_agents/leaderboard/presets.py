@@ -14,12 +14,14 @@ import phyplan_envs
 from phyplan_agents.eval import results
 from phyplan_agents.eval.cli import DEFAULT_SETTING
 from phyplan_agents.eval.contexts import CONTEXT_SEED
+from phyplan_agents.leaderboard.freeze import frozen_test_seed
 
 #: Where the paper preset's results are committed (``results/`` is not in git).
 COMMITTED_ROOT = Path("leaderboard_results")
-#: The paper preset's test stream: drawn with ``secrets.randbelow(2**31)`` on 2026-12-16, after the
-#: configurations were frozen on the dev split, and looked at by no one before the run
-#: (``docs/leaderboard.md``, "Dev and test"). A change of any configuration means a new draw.
+#: The test stream of the committed paper-preset run: drawn with ``secrets.randbelow(2**31)`` on
+#: 2026-12-16 and committed 18 minutes before the commit its configurations are recorded at
+#: (``docs/leaderboard.md``, "The committed run"). Once ``python -m phyplan_agents.leaderboard.freeze
+#: draw-test-seed`` has recorded a seed in the freeze record, the paper preset uses that one.
 PAPER_TEST_SEED = 213380355
 
 
@@ -37,6 +39,8 @@ class Preset:
     :param results_root: the results folder.
     :param summary: one line for ``--help``.
     :param ablations: run the agents registered as ablation rows (``AgentSpec.ablation``) too.
+    :param seed_from_freeze: once the freeze record holds a test seed drawn after the freeze
+        (:mod:`phyplan_agents.leaderboard.freeze`), :func:`get_preset` gives that one as ``test_seed``.
     :param overridden: the fields the command line changed (set by the leaderboard, recorded with it).
     """
 
@@ -49,6 +53,7 @@ class Preset:
     results_root: str
     summary: str
     ablations: bool = True
+    seed_from_freeze: bool = False
     overridden: tuple[str, ...] = ()
 
     def __post_init__(self):
@@ -72,7 +77,7 @@ PRESETS: dict[str, Preset] = {preset.name: preset for preset in (
     # The paper's protocol (section 7): 1000 real samples for the learning baselines (their 1000
     # candidate actions per trial are their configs' default), 5 trials per context, both settings.
     Preset("paper", contexts=30, seeds=(0,), settings=tuple(phyplan_envs.SETTING_NAMES), fit_budget=1000,
-           test_seed=PAPER_TEST_SEED, results_root=str(COMMITTED_ROOT),
+           test_seed=PAPER_TEST_SEED, results_root=str(COMMITTED_ROOT), seed_from_freeze=True,
            summary="the paper's protocol: 30 test contexts per task, 1000 real samples per fit, both settings, "
                    "results committed in leaderboard_results/"),
 )}
@@ -102,4 +107,6 @@ def get_preset(name: str) -> Preset:
     """The preset ``name``; raises ``ValueError`` naming the presets for an unknown one."""
     if name not in PRESETS:
         raise ValueError(f"unknown preset {name!r}; presets are {list(PRESETS)}")
-    return PRESETS[name]
+    preset = PRESETS[name]
+    drawn = frozen_test_seed() if preset.seed_from_freeze else None
+    return preset if drawn is None else dataclasses.replace(preset, test_seed=drawn)

@@ -1,0 +1,205 @@
+"""The freeze record: what every agent was when its configuration was frozen, and the test seed drawn after.
+
+The protocol (``docs/leaderboard.md``, "Dev and test") tunes on the dev split, freezes every agent,
+draws a test seed no one has seen and only then runs the test split. This module makes those steps
+commands that check what they claim::
+
+    python -m phyplan_agents.leaderboard.freeze record          # at a clean commit: every agent's hash
+    git add leaderboard_results/freeze.json && git commit -m "Freeze"
+    python -m phyplan_agents.leaderboard.freeze check           # do the agents still build as frozen?
+    python -m phyplan_agents.leaderboard.freeze draw-test-seed  # once: refuses unless nothing ran has changed
+    git add leaderboard_results/freeze.json && git commit -m "Test seed"
+
+``record`` writes, for every registered agent of this project, its entry point, the fit budget of
+the paper preset, the digest of the weights it loads and its configuration hash (the one its result
+files will record), with the commit, into ``leaderboard_results/freeze.json``. ``draw-test-seed``
+refuses unless the tree is clean, the record is committed, no file of the code that runs
+(:data:`RUNNING_CODE`) changed since the recorded commit and every agent still builds with its
+recorded hash; it then draws the seed with :func:`secrets.randbelow` and records it with the commit
+and the time. The paper preset takes its test seed from there (:func:`frozen_test_seed`).
+"""
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import secrets
+import subprocess
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from phyplan_agents.eval import configuration, provenance
+from phyplan_agents.eval.agent_process import load_entry_point
+from phyplan_agents.eval.registry import OWN_AGENT_PACKAGES, AgentSpec, registered_agents
+from phyplan_envs.files import atomic_path
+
+#: Where the record is committed, beside the results it freezes (relative to the checkout's root).
+FREEZE_FILE = Path("leaderboard_results") / "freeze.json"
+#: The files whose change changes what a run does: no file under them may change between the freeze
+#: and the test seed's draw (documentation, benchmarks and tests may).
+RUNNING_CODE = ("phyplan_envs", "phyplan_agents", "baselines", "setup.cfg", "pyproject.toml")
+#: The seed's range: that of ``--test-seed`` (a non-negative 31-bit integer).
+SEED_RANGE = 2 ** 31
+
+
+class FreezeError(RuntimeError):
+    """A freeze step refused: the tree, the record or an agent is not what the step needs."""
+
+
+def own_agents() -> list[AgentSpec]:
+    """This project's registered agents (third-party ones installed beside it are not frozen here)."""
+    return [spec for spec in registered_agents()
+            if str(spec.entry_point).split(".", 1)[0].split(":", 1)[0] in OWN_AGENT_PACKAGES]
+
+
+def frozen_fit_budget(spec: AgentSpec, trainer_budget: int) -> int:
+    """The fit budget ``spec`` runs with under a preset whose trainers get ``trainer_budget``."""
+    return spec.fit_budget if spec.fit_budget == 0 else trainer_budget
+
+
+def agent_record(spec: AgentSpec, fit_budget: int) -> dict[str, Any]:
+    """What the result files of ``spec`` at ``fit_budget`` will record of its configuration (built here)."""
+    try:
+        agent = load_entry_point(spec.entry_point)()
+        weights = configuration.weights_record(agent.weights())
+    except Exception as error:  # an agent that cannot be built here (a missing extra): recorded as such
+        return {"entry_point": str(spec.entry_point), "fit_budget": fit_budget, "hash": None,
+                "error": f"{type(error).__name__}: {error}"[:300]}
+    built = configuration.configuration_record(configuration.spec_record(spec), str(spec.entry_point),
+                                               configuration.agent_config(agent), fit_budget, weights)
+    return {"entry_point": str(spec.entry_point), "fit_budget": fit_budget, "hash": built["hash"],
+            "weights": None if weights is None else weights["digest"]}
+
+
+def _git(source: Path, *args: str) -> str:
+    return subprocess.run(["git", *args], cwd=source, capture_output=True, text=True, timeout=60,
+                          check=True).stdout
+
+
+def _clean_commit(source: Path) -> str:
+    commit = provenance.git_commit.__wrapped__(source)  # the tree now, not when this process first asked
+    if commit is None:
+        raise FreezeError(f"{source} is not a git checkout: a freeze records a commit")
+    if commit.endswith("+dirty"):
+        changed = _git(source, "status", "--porcelain", "--untracked-files=normal").splitlines()
+        raise FreezeError(f"the tree has changes ({len(changed)} file(s), e.g. {changed[0].strip()!r}): commit or "
+                          "remove them first, so the record names the code that runs")
+    return commit
+
+
+def _read(path: Path) -> dict[str, Any]:
+    if not path.exists():
+        raise FreezeError(f"no freeze record at {path}: run 'python -m phyplan_agents.leaderboard.freeze record' "
+                          "at the commit whose agents are final")
+    try:
+        return json.loads(path.read_text())
+    except ValueError as error:
+        raise FreezeError(f"{path} is not a freeze record ({error}); restore it from git") from None
+
+
+def _write(path: Path, record: dict[str, Any]) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_path(path) as temporary:
+        temporary.write_text(json.dumps(record, indent=1, sort_keys=True) + "\n")
+
+
+def record_freeze(path: Path, source: Path, agents: Sequence[AgentSpec], trainer_budget: int) -> dict[str, Any]:
+    """Write the freeze record of ``agents`` at the clean commit of ``source`` to ``path``."""
+    commit = _clean_commit(source)
+    record = {"commit": commit, "recorded_at": _now(), "trainer_fit_budget": trainer_budget,
+              "running_code": list(RUNNING_CODE), "test_seed": None,
+              "agents": {spec.name: agent_record(spec, frozen_fit_budget(spec, trainer_budget)) for spec in agents}}
+    _write(path, record)
+    return record
+
+
+def mismatches(record: dict[str, Any], agents: Sequence[AgentSpec]) -> list[str]:
+    """One line per agent that does not build as the record froze it (or that the record does not know)."""
+    frozen = record["agents"]
+    lines = [f"{spec.name}: registered after the freeze" for spec in agents if spec.name not in frozen]
+    for spec in agents:
+        if spec.name in frozen:
+            now = agent_record(spec, frozen[spec.name]["fit_budget"])
+            if now["hash"] != frozen[spec.name]["hash"]:
+                lines.append(f"{spec.name}: configuration hash {now['hash']} (weights {now.get('weights')}), frozen "
+                             f"as {frozen[spec.name]['hash']} (weights {frozen[spec.name].get('weights')})"
+                             + (f"; {now['error']}" if now.get("error") else ""))
+    names = {spec.name for spec in agents}
+    lines += [f"{name}: frozen, but no longer registered" for name in frozen if name not in names]
+    return lines
+
+
+def draw_test_seed(path: Path, source: Path, agents: Sequence[AgentSpec]) -> int:
+    """Draw the test seed into the committed freeze record at ``path``; refuses (:class:`FreezeError`)
+    unless nothing that runs changed since the freeze and every agent builds as frozen."""
+    head = _clean_commit(source)
+    record = _read(path)
+    if record.get("test_seed") is not None:
+        drawn = record["test_seed"]
+        raise FreezeError(f"a test seed was already drawn for this freeze ({drawn['seed']}, at {drawn['drawn_at']}); "
+                          "a new draw needs a new freeze record")
+    relative = path.resolve().relative_to(source.resolve()).as_posix()
+    if not _git(source, "ls-files", relative).strip():
+        raise FreezeError(f"{relative} is not committed: commit the freeze record before drawing the seed")
+    changed = _git(source, "diff", "--name-only", record["commit"], head, "--", *record["running_code"]).split()
+    if changed:
+        raise FreezeError(f"{len(changed)} file(s) of the code that runs changed since the freeze at "
+                          f"{record['commit'][:12]} (e.g. {changed[0]}): record a new freeze")
+    different = mismatches(record, agents)
+    if different:
+        raise FreezeError("agents do not build as frozen: " + "; ".join(different))
+    seed = secrets.randbelow(SEED_RANGE)
+    record["test_seed"] = {"seed": seed, "drawn_at": _now(), "commit": head}
+    _write(path, record)
+    return seed
+
+
+def frozen_test_seed(path: Path = FREEZE_FILE) -> int | None:
+    """The test seed the freeze record at ``path`` holds, or None (no record, or no seed drawn yet)."""
+    if not path.exists():
+        return None
+    drawn = _read(path).get("test_seed")
+    return None if drawn is None else int(drawn["seed"])
+
+
+def _now() -> str:
+    return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    from phyplan_agents.leaderboard.presets import PRESETS
+
+    parser = argparse.ArgumentParser(prog="python -m phyplan_agents.leaderboard.freeze", description=__doc__.split(
+        "\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("step", choices=("record", "check", "draw-test-seed"))
+    parser.add_argument("--file", type=Path, default=FREEZE_FILE, help=f"the freeze record (default: {FREEZE_FILE})")
+    args = parser.parse_args(argv)
+    source = Path.cwd()
+    agents = own_agents()
+    try:
+        if args.step == "record":
+            record = record_freeze(args.file, source, agents, PRESETS["paper"].fit_budget)
+            failed = [name for name, entry in record["agents"].items() if entry["hash"] is None]
+            print(f"froze {len(record['agents'])} agents at {record['commit'][:12]} into {args.file}"
+                  + (f"; could not build {', '.join(failed)} here" if failed else "")
+                  + f"; commit it: git add {args.file} && git commit")
+        elif args.step == "check":
+            different = mismatches(_read(args.file), agents)
+            for line in different:
+                print(line, file=sys.stderr)
+            if different:
+                return 1
+            print(f"every agent builds as frozen in {args.file}")
+        else:
+            seed = draw_test_seed(args.file, source, agents)
+            print(f"test seed {seed} drawn into {args.file}; commit it: git add {args.file} && git commit")
+    except FreezeError as error:
+        print(f"{parser.prog} {args.step}: {error}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
