@@ -110,3 +110,12 @@ def test_the_command_says_in_one_line_what_is_missing(tmp_path, capsys):
     assert freeze.main(["check", "--file", str(tmp_path / "freeze.json")]) == 2
     error = capsys.readouterr().err.strip()
     assert len(error.splitlines()) == 1 and "no freeze record at" in error and "freeze record" in error
+
+
+def test_every_agent_builds_as_the_committed_freeze_record_says():
+    from pathlib import Path
+
+    committed_record = Path(__file__).resolve().parents[2] / freeze.FREEZE_FILE
+    if not committed_record.exists():
+        pytest.skip("no freeze record committed yet (python -m phyplan_agents.leaderboard.freeze record)")
+    assert freeze.mismatches(json.loads(committed_record.read_text()), freeze.own_agents()) == []
