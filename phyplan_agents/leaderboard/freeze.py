@@ -16,7 +16,8 @@ files will record), with the commit, into ``leaderboard_results/freeze.json``. `
 refuses unless the tree is clean, the record is committed, no file of the code that runs
 (:data:`RUNNING_CODE`) changed since the recorded commit and every agent still builds with its
 recorded hash; it then draws the seed with :func:`secrets.randbelow` and records it with the commit
-and the time. The paper preset takes its test seed from there (:func:`frozen_test_seed`).
+and the time. The paper preset takes its test seed from there
+(:func:`~phyplan_agents.leaderboard.presets.frozen_test_seed`).
 """
 from __future__ import annotations
 
@@ -33,10 +34,9 @@ from typing import Any
 from phyplan_agents.eval import configuration, provenance
 from phyplan_agents.eval.agent_process import load_entry_point
 from phyplan_agents.eval.registry import OWN_AGENT_PACKAGES, AgentSpec, registered_agents
+from phyplan_agents.leaderboard.presets import FREEZE_FILE, PRESETS
 from phyplan_envs.files import atomic_path
 
-#: Where the record is committed, beside the results it freezes (relative to the checkout's root).
-FREEZE_FILE = Path("leaderboard_results") / "freeze.json"
 #: The files whose change changes what a run does: no file under them may change between the freeze
 #: and the test seed's draw (documentation, benchmarks and tests may).
 RUNNING_CODE = ("phyplan_envs", "phyplan_agents", "baselines", "setup.cfg", "pyproject.toml")
@@ -156,21 +156,11 @@ def draw_test_seed(path: Path, source: Path, agents: Sequence[AgentSpec]) -> int
     return seed
 
 
-def frozen_test_seed(path: Path = FREEZE_FILE) -> int | None:
-    """The test seed the freeze record at ``path`` holds, or None (no record, or no seed drawn yet)."""
-    if not path.exists():
-        return None
-    drawn = _read(path).get("test_seed")
-    return None if drawn is None else int(drawn["seed"])
-
-
 def _now() -> str:
     return datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    from phyplan_agents.leaderboard.presets import PRESETS
-
     parser = argparse.ArgumentParser(prog="python -m phyplan_agents.leaderboard.freeze", description=__doc__.split(
         "\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("step", choices=("record", "check", "draw-test-seed"))

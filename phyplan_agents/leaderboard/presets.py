@@ -7,6 +7,7 @@ result file records the preset it was run under (:meth:`Preset.record`).
 from __future__ import annotations
 
 import dataclasses
+import json
 from pathlib import Path
 from typing import Any
 
@@ -14,10 +15,11 @@ import phyplan_envs
 from phyplan_agents.eval import results
 from phyplan_agents.eval.cli import DEFAULT_SETTING
 from phyplan_agents.eval.contexts import CONTEXT_SEED
-from phyplan_agents.leaderboard.freeze import frozen_test_seed
 
 #: Where the paper preset's results are committed (``results/`` is not in git).
 COMMITTED_ROOT = Path("leaderboard_results")
+#: The freeze record (:mod:`phyplan_agents.leaderboard.freeze`), beside the results it freezes.
+FREEZE_FILE = COMMITTED_ROOT / "freeze.json"
 #: The test stream of the committed paper-preset run: drawn with ``secrets.randbelow(2**31)`` on
 #: 2026-12-16 and committed 18 minutes before the commit its configurations are recorded at
 #: (``docs/leaderboard.md``, "The committed run"). Once ``python -m phyplan_agents.leaderboard.freeze
@@ -101,6 +103,18 @@ def _describe_field(preset: Preset, field: str) -> str:
 def describe_defaults(field: str) -> str:
     """The default ``--help`` shows for an option a preset fills: each preset's value of ``field``."""
     return "the preset's: " + ", ".join(f"{name} {_describe_field(preset, field)}" for name, preset in PRESETS.items())
+
+
+def frozen_test_seed(path: Path = FREEZE_FILE) -> int | None:
+    """The test seed drawn into the freeze record at ``path`` after the freeze, or None (no record, or
+    no seed drawn yet)."""
+    if not path.exists():
+        return None
+    try:
+        drawn = json.loads(path.read_text()).get("test_seed")
+    except ValueError as error:
+        raise ValueError(f"{path} is not a freeze record ({error}); restore it from git") from None
+    return None if drawn is None else int(drawn["seed"])
 
 
 def get_preset(name: str) -> Preset:

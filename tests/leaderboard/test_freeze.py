@@ -66,7 +66,7 @@ def test_the_seed_is_drawn_once_after_the_committed_freeze_and_only_if_nothing_t
     assert 0 <= seed < freeze.SEED_RANGE
     drawn = json.loads(path.read_text())["test_seed"]
     assert drawn["seed"] == seed and drawn["commit"] == provenance.git_commit.__wrapped__(checkout).removesuffix("+dirty")
-    assert freeze.frozen_test_seed(path) == seed
+    assert presets.frozen_test_seed(path) == seed
     committed(checkout, "Test seed")
     with pytest.raises(freeze.FreezeError, match="already drawn"):
         freeze.draw_test_seed(path, checkout, [RANDOM])
@@ -80,7 +80,7 @@ def test_no_seed_is_drawn_after_a_change_of_the_code_that_runs(checkout):
     committed(checkout, "tune after the freeze")
     with pytest.raises(freeze.FreezeError, match="phyplan_agents/agent.py"):
         freeze.draw_test_seed(path, checkout, [RANDOM])
-    assert freeze.frozen_test_seed(path) is None
+    assert presets.frozen_test_seed(path) is None
 
 
 def test_an_agent_that_builds_differently_or_is_new_is_named(checkout):
@@ -115,7 +115,7 @@ def test_the_command_says_in_one_line_what_is_missing(tmp_path, capsys):
 def test_every_agent_builds_as_the_committed_freeze_record_says():
     from pathlib import Path
 
-    committed_record = Path(__file__).resolve().parents[2] / freeze.FREEZE_FILE
+    committed_record = Path(__file__).resolve().parents[2] / presets.FREEZE_FILE
     if not committed_record.exists():
         pytest.skip("no freeze record committed yet (python -m phyplan_agents.leaderboard.freeze record)")
     assert freeze.mismatches(json.loads(committed_record.read_text()), freeze.own_agents()) == []
