@@ -34,12 +34,14 @@ from phyplan_envs import catalog, tools
 from phyplan_envs.builder import Fixture
 from phyplan_envs.catalog import Material, ToolKind, ToolVariant, options_of_kind
 from phyplan_envs.control_layout import Control, ControlLayout
-from phyplan_envs.task import Goal, MaterialChoice, MovingObject, Slot, Task
+from phyplan_envs.task import (FixedPlace, Goal, MaterialChoice, MovingObject, PolarPlace, Release, Slot, SlotPlacement,
+                               Task)
 
 # The types a TaskDescription is made of are part of the agents' API: import them from here.
-__all__ = ["ConstructionSpace", "Control", "ControlLayout", "ExecutionTolerance", "Fixture", "Goal", "Material",
-           "MaterialChoice", "MovingObject", "ParsedAction", "Slot", "TOOL_GEOMETRY", "TaskDescription", "Tolerances",
-           "ToolKind", "ToolVariant", "TrialStatus", "options_of_kind", "parse_action", "reward"]
+__all__ = ["ConstructionSpace", "Control", "ControlLayout", "ExecutionTolerance", "FixedPlace", "Fixture", "Goal",
+           "Material", "MaterialChoice", "MovingObject", "ParsedAction", "PolarPlace", "Release", "Slot",
+           "SlotPlacement", "TOOL_GEOMETRY", "TaskDescription", "Tolerances", "ToolKind", "ToolVariant", "TrialStatus",
+           "options_of_kind", "parse_action", "reward"]
 
 #: Tool geometry constants every agent may use (docs/tasks.md section 1.5).
 TOOL_GEOMETRY: dict[str, dict[str, float]] = {
@@ -264,6 +266,7 @@ class TaskDescription:
     airborne: bool
     reference_construction: tuple[int, ...]
     tool_geometry: dict[str, dict[str, float]]
+    release: Release = Release("strike")  # how a trial sets the object moving
     tolerances: Tolerances = Tolerances()
 
     @property
@@ -293,7 +296,7 @@ def describe(task: Task, fixtures: tuple[Fixture, ...]) -> TaskDescription:
         name=task.name, env_id=task.env_id, summary=task.summary, object=task.object, fixtures=fixtures,
         slots=task.slots, tool_catalog=catalog.TOOL_CATALOG, material_choices=task.material_choices,
         controls=task.controls, goal=task.goal, airborne=task.airborne,
-        reference_construction=task.reference_construction, tool_geometry=TOOL_GEOMETRY,
+        reference_construction=task.reference_construction, tool_geometry=TOOL_GEOMETRY, release=task.release,
     )
 
 

@@ -1,22 +1,85 @@
 """What a task is: data (object, fixtures, slots, controls, goal distribution) plus a little code.
 
-A task subclasses :class:`Task`, fills in its class attributes and implements three small methods
-(``build_fixtures``, ``sample_goal``, ``slot_anchor``). The generic :class:`~phyplan_envs.env.PhyPlanEnv`
-does everything else, so adding a sixth task is one new module in ``phyplan_envs/tasks`` plus its
-class in ``TASKS`` (``phyplan_envs/tasks/__init__.py``), which registers its env id and renders its
-documentation page.
+A task subclasses :class:`Task`, fills in its class attributes (among them how the object is set
+moving, :class:`Release`, and where each surface slot lies, :class:`FixedPlace` or :class:`PolarPlace`)
+and implements two small methods (``build_fixtures``, ``sample_goal``). The generic
+:class:`~phyplan_envs.env.PhyPlanEnv` does everything else, so adding a sixth task is one new module
+in ``phyplan_envs/tasks`` plus its class in ``TASKS`` (``phyplan_envs/tasks/__init__.py``), which
+registers its env id and renders its documentation page.
 """
 from __future__ import annotations
 
 import dataclasses
 import math
-from typing import ClassVar, Literal
+from collections.abc import Mapping
+from typing import ClassVar, Literal, Union
 
 import numpy as np
 
+from phyplan_envs import catalog
 from phyplan_envs.builder import SceneBuilder
 from phyplan_envs.catalog import Material
 from phyplan_envs.control_layout import Control, compose_controls
+
+
+@dataclasses.dataclass(frozen=True)
+class FixedPlace:
+    """A surface slot whose base point is fixed: ``point`` (x, y, surface z)."""
+
+    point: tuple[float, float, float]
+
+    def anchor(self, extras: Mapping[str, float]) -> np.ndarray:
+        return np.array(self.point, dtype=float)
+
+    def controls_at(self, xy: np.ndarray, extras: Mapping[str, Control]) -> dict[str, float]:
+        return {}
+
+
+@dataclasses.dataclass(frozen=True)
+class PolarPlace:
+    """A surface slot at polar (radius, angle) about the origin, on the surface at ``height``.
+
+    ``radius`` and ``angle`` are each a constant (m, rad) or the name of the extra control that sets
+    it; ``opposite`` puts the point on the far side of the origin, at angle + pi (Bridge's gap slot:
+    (-r cos alpha, -r sin alpha)).
+    """
+
+    radius: float | str
+    angle: float | str
+    height: float = 0.0
+    opposite: bool = False
+
+    def controls(self) -> tuple[str, ...]:
+        """The names of the extra controls that place the slot."""
+        return tuple(v for v in (self.radius, self.angle) if isinstance(v, str))
+
+    def anchor(self, extras: Mapping[str, float]) -> np.ndarray:
+        radius, angle = (extras[v] if isinstance(v, str) else v for v in (self.radius, self.angle))
+        sign = -1.0 if self.opposite else 1.0
+        return np.array([sign * radius * math.cos(angle), sign * radius * math.sin(angle), self.height])
+
+    def controls_at(self, xy: np.ndarray, extras: Mapping[str, Control]) -> dict[str, float]:
+        """The extra controls that put the anchor at (or nearest to) floor point ``xy``: each within its bounds,
+        the angle taken nearest its range (mod 2 pi)."""
+        sign = -1.0 if self.opposite else 1.0
+        x, y = sign * float(xy[0]), sign * float(xy[1])
+        placed = {}
+        if isinstance(self.radius, str):
+            bounds = extras[self.radius]
+            placed[self.radius] = float(np.clip(math.hypot(x, y), bounds.low, bounds.high))
+        if isinstance(self.angle, str):
+            bounds = extras[self.angle]
+            # The turn of the angle nearest the range: within pi of its centre.
+            centre, angle = 0.5 * (bounds.low + bounds.high), math.atan2(y, x)
+            if angle < centre - math.pi:
+                angle += 2 * math.pi
+            elif angle >= centre + math.pi:
+                angle -= 2 * math.pi
+            placed[self.angle] = float(np.clip(angle, bounds.low, bounds.high))
+        return placed
+
+
+SlotPlacement = Union[FixedPlace, PolarPlace]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -24,12 +87,32 @@ class Slot:
     """A place a tool can go.
 
     ``striker`` slots are above the object at rest (a pendulum there strikes it; a wedge or bridge
-    is held above it, out of reach); ``surface`` slots stand on a surface at ``slot_anchor``.
+    is held above it, out of reach); ``surface`` slots stand on a surface, where ``placement`` says.
     """
 
     name: str
     kind: Literal["striker", "surface"]
     description: str
+    placement: SlotPlacement | None = None  # surface slots only
+
+    def __post_init__(self):
+        if (self.kind == "surface") != (self.placement is not None):
+            raise ValueError(f"slot {self.name!r}: a {self.kind} slot {'needs' if self.kind == 'surface' else 'has no'}"
+                             f" placement, got {self.placement!r}")
+
+
+@dataclasses.dataclass(frozen=True)
+class Release:
+    """How a trial sets the object moving: ``strike`` (the pendulum of the striker slot hits it where
+    it rests) or ``drop`` (it falls from rest at ``object.start``'s xy, its centre at the height the
+    extra control ``height_control`` sets)."""
+
+    kind: Literal["strike", "drop"]
+    height_control: str = ""
+
+    def __post_init__(self):
+        if self.kind not in ("strike", "drop") or (self.kind == "drop") != bool(self.height_control):
+            raise ValueError(f"a release is 'strike', or 'drop' with its height control, got {self!r}")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -42,6 +125,15 @@ class MovingObject:
     mass: float
     material: Material
     start: tuple[float, float, float]  # centre at rest before a trial
+
+    def at(self, start: tuple[float, float, float]) -> "MovingObject":
+        """The same object resting at ``start``."""
+        return dataclasses.replace(self, start=start)
+
+
+#: The benchmark's two objects (docs/tasks.md section 1.6), at the origin; a task puts one at its start.
+STANDARD_BALL = MovingObject("ball", 0.02, 0.02, 1.0, catalog.BALL, (0.0, 0.0, 0.0))
+STANDARD_PUCK = MovingObject("puck", 0.02, 0.01, 1.0, catalog.PUCK, (0.0, 0.0, 0.0))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -120,6 +212,8 @@ class Task(metaclass=TaskType):
     object: ClassVar[MovingObject]
     airborne: ClassVar[bool]  # terminal event: first floor/goal contact (else: rest or floor)
     slots: ClassVar[tuple[Slot, ...]]
+    #: How a trial sets the object moving.
+    release: ClassVar[Release] = Release("strike")
     material_choices: ClassVar[tuple[MaterialChoice, ...]] = ()
     extra_controls: ClassVar[tuple[Control, ...]] = ()
     goal: ClassVar[Goal]
@@ -148,9 +242,13 @@ class Task(metaclass=TaskType):
         """Sample a goal centre (x, y) from the task's context distribution."""
         raise NotImplementedError
 
-    def slot_anchor(self, slot_index: int, extras: dict[str, float]) -> np.ndarray:
-        """Base point (x, y, surface z) of a ``surface`` slot, given the extra controls."""
-        raise NotImplementedError(f"{self.name} has no surface slot {slot_index}")
+    def slot_anchor(self, slot_index: int, extras: Mapping[str, float]) -> np.ndarray:
+        """Base point (x, y, surface z) of a ``surface`` slot, given the extra controls (its ``placement``)."""
+        slot = self.slots[slot_index]
+        if slot.placement is None:
+            raise ValueError(f"{self.name}: slot {slot.name} is a {slot.kind} slot, placed by the object, "
+                             "not at an anchor")
+        return slot.placement.anchor(extras)
 
     def placement_at(self, slot_index: int, xy: np.ndarray) -> dict[str, float]:
         """The extra controls that put ``slot_index``'s anchor at (or nearest to) floor point ``xy``.
@@ -158,11 +256,15 @@ class Task(metaclass=TaskType):
         The inverse of :meth:`slot_anchor` for slots placed by extra controls; ``{}`` for slots with a
         fixed place. The oracle search uses it to put a tool where the object would otherwise land.
         """
-        return {}
+        placement = self.slots[slot_index].placement
+        return {} if placement is None else placement.controls_at(xy, {c.name: c for c in self.extra_controls})
 
-    def object_start(self, extras: dict[str, float]) -> np.ndarray:
-        """The object's centre when it is released (Bounce: set by the drop height)."""
-        return np.array(self.object.start, dtype=float)
+    def object_start(self, extras: Mapping[str, float]) -> np.ndarray:
+        """The object's centre when it is released (a drop: at the height its control sets)."""
+        start = np.array(self.object.start, dtype=float)
+        if self.release.kind == "drop":
+            start[2] = extras[self.release.height_control]
+        return start
 
 
 def polar_goal(rng: np.random.Generator, angle_range: tuple[float, float],

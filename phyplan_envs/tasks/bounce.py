@@ -1,11 +1,12 @@
 """Bounce: drop the ball onto a wedge so that it bounces into the box."""
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
-from phyplan_envs import catalog
 from phyplan_envs.control_layout import Control
-from phyplan_envs.task import CameraPlacement, Goal, MovingObject, Slot, Task
+from phyplan_envs.task import STANDARD_BALL, CameraPlacement, FixedPlace, Goal, Release, Slot, Task
 
 DROP_HEIGHT = Control("drop_height", "m", 0.4, 3.4, "height of the ball centre above the floor when dropped")
 GOAL_HALF_RANGE = 0.45
@@ -69,10 +70,10 @@ class Bounce(Task):
 
     name = "Bounce"
     summary = "Drop the ball from a chosen height onto a wedge so that it bounces into the open box."
-    object = MovingObject("ball", 0.02, 0.02, 0.0335, catalog.BALL,
-                          (0.0, 0.0, 0.5 * (DROP_HEIGHT.low + DROP_HEIGHT.high)))
+    object = dataclasses.replace(STANDARD_BALL, mass=0.0335).at((0.0, 0.0, 0.5 * (DROP_HEIGHT.low + DROP_HEIGHT.high)))
+    release = Release("drop", DROP_HEIGHT.name)
     airborne = True
-    slots = (Slot("slot1", "surface", "the floor at the origin, under the dropped ball"),)
+    slots = (Slot("slot1", "surface", "the floor at the origin, under the dropped ball", FixedPlace((0.0, 0.0, 0.0))),)
     extra_controls = (DROP_HEIGHT,)
     goal = Goal.open_box(0.0, sampler="gx ~ U(-0.45, 0.45), gy ~ U(-0.45, 0), resampled until |gx|, |gy| > 0.15")
     reference_construction = (6,)
@@ -87,9 +88,3 @@ class Bounce(Task):
             goal = np.array([rng.uniform(-GOAL_HALF_RANGE, GOAL_HALF_RANGE), rng.uniform(-GOAL_HALF_RANGE, 0.0)])
             if np.all(np.abs(goal) > GOAL_MIN_OFFSET):
                 return goal
-
-    def slot_anchor(self, slot_index: int, extras: dict[str, float]) -> np.ndarray:
-        return np.zeros(3)
-
-    def object_start(self, extras: dict[str, float]) -> np.ndarray:
-        return np.array([0.0, 0.0, extras["drop_height"]])

@@ -8,7 +8,7 @@ import numpy as np
 from phyplan_envs import catalog
 from phyplan_envs.builder import annulus_sector_pieces
 from phyplan_envs.control_layout import Control
-from phyplan_envs.task import CameraPlacement, Goal, MovingObject, Slot, Task, polar_goal
+from phyplan_envs.task import STANDARD_PUCK, CameraPlacement, Goal, PolarPlace, Slot, Task, polar_goal
 
 LAUNCH_TABLE_RADIUS = 0.25
 # The bridge deck top is 0.31 (tool geometry). With 0.01 steps, the launch table above it and the
@@ -21,7 +21,6 @@ PLATFORM_OUTER_RADIUS = 1.50
 PLATFORM_TOP = 0.305
 PLATFORM_PIECES = 12
 BRIDGE_SLOT_RADIUS = 0.5 * (LAUNCH_TABLE_RADIUS + GAP_OUTER_RADIUS)
-PUCK_HALF_HEIGHT = 0.01
 
 SLOT2_ANGLE = Control("slot2_angle", "rad", 0.0, math.pi / 2,
                       "polar angle alpha of slot 2 in the gap, at (-0.375 cos alpha, -0.375 sin alpha)")
@@ -89,11 +88,11 @@ class Bridge(Task):
     name = "Bridge"
     summary = ("Strike the puck off the round table so that it crosses the gap on a bridge and stops in the "
                "goal on the landing platform.")
-    object = MovingObject("puck", 0.02, PUCK_HALF_HEIGHT, 1.0, catalog.PUCK,
-                          (0.0, 0.0, LAUNCH_TABLE_TOP + PUCK_HALF_HEIGHT))
+    object = STANDARD_PUCK.at((0.0, 0.0, LAUNCH_TABLE_TOP + STANDARD_PUCK.half_height))
     airborne = False
     slots = (Slot("slot1", "striker", "above the puck: a pendulum mounted there strikes it"),
-             Slot("slot2", "surface", "the gap floor at polar angle slot2_angle, radius 0.375"))
+             Slot("slot2", "surface", "the gap floor at polar angle slot2_angle, radius 0.375",
+                  PolarPlace(BRIDGE_SLOT_RADIUS, SLOT2_ANGLE.name, opposite=True)))
     extra_controls = (SLOT2_ANGLE,)
     goal = Goal("marker", PLATFORM_TOP, sampler="g = (-d sin a, -d cos a), a ~ U(0, pi/2), d ~ U(0.65, 1.35)")
     reference_construction = (12, 13)
@@ -110,13 +109,3 @@ class Bridge(Task):
 
     def sample_goal(self, rng: np.random.Generator) -> np.ndarray:
         return polar_goal(rng, (0.0, math.pi / 2), (0.65, 1.35))
-
-    def slot_anchor(self, slot_index: int, extras: dict[str, float]) -> np.ndarray:
-        alpha = extras["slot2_angle"]
-        return np.array([-BRIDGE_SLOT_RADIUS * math.cos(alpha), -BRIDGE_SLOT_RADIUS * math.sin(alpha), 0.0])
-
-    def placement_at(self, slot_index: int, xy: np.ndarray) -> dict[str, float]:
-        if slot_index != 1:  # slot 1 (above the puck) has a fixed place
-            return {}
-        alpha = math.atan2(-xy[1], -xy[0])  # the anchor is at -0.375 (cos alpha, sin alpha)
-        return {SLOT2_ANGLE.name: float(np.clip(alpha, SLOT2_ANGLE.low, SLOT2_ANGLE.high))}

@@ -6,7 +6,7 @@ import math
 import numpy as np
 
 from phyplan_envs import catalog
-from phyplan_envs.task import CameraPlacement, Goal, MovingObject, Slot, Task, polar_goal
+from phyplan_envs.task import STANDARD_BALL, CameraPlacement, Goal, Slot, Task, polar_goal
 
 PILLAR_HALF_SIZE = (0.025, 0.025, 0.155)  # 0.05 x 0.05 x 0.31, top at z = 0.31
 BALL_ON_PILLAR = (0.0, 0.0, 0.33)
@@ -75,7 +75,7 @@ class Launch(Task):
 
     name = "Launch"
     summary = "Hit the ball off a pillar with a pendulum so that it lands in an open box on the floor."
-    object = MovingObject("ball", 0.02, 0.02, 1.0, catalog.BALL, BALL_ON_PILLAR)
+    object = STANDARD_BALL.at(BALL_ON_PILLAR)
     airborne = True
     slots = (STRIKER_SLOT,)
     goal = Goal.open_box(0.0, sampler="g = (-d sin a, -d cos a), a ~ U(0, pi/2), d ~ U(0.3, 0.6)")

@@ -1,13 +1,14 @@
 """Ricochet: rebound the ball off a wedge to the far side of the pillar."""
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 
 from phyplan_envs import catalog
 from phyplan_envs.control_layout import Control
-from phyplan_envs.task import CameraPlacement, Goal, MovingObject, Slot, Task, polar_goal
+from phyplan_envs.task import STANDARD_BALL, CameraPlacement, Goal, PolarPlace, Slot, Task, polar_goal
 from phyplan_envs.tasks.launch import BALL_ON_PILLAR, STRIKER_SLOT, add_pillar
 
 # Goal polar angles a (g = (-d sin a, -d cos a)): the whole x > 0 half-plane except the strip within
@@ -91,9 +92,10 @@ class Ricochet(Task):
     version = 1
     summary = ("Hit the ball off the pillar with a pendulum and rebound it off a tool on the floor so that it "
                "lands in the goal on the other side of the pillar.")
-    object = MovingObject("ball", 0.02, 0.02, 1.0, catalog.RICOCHET_BALL, BALL_ON_PILLAR)
+    object = dataclasses.replace(STANDARD_BALL, material=catalog.RICOCHET_BALL).at(BALL_ON_PILLAR)
     airborne = True
-    slots = (STRIKER_SLOT, Slot("slot2", "surface", "the floor at polar (slot2_radius, slot2_angle), x <= 0"))
+    slots = (STRIKER_SLOT, Slot("slot2", "surface", "the floor at polar (slot2_radius, slot2_angle), x <= 0",
+                                PolarPlace(SLOT2_RADIUS.name, SLOT2_ANGLE.name)))
     extra_controls = (SLOT2_RADIUS, SLOT2_ANGLE)
     goal = Goal("marker", 0.0, sampler="g = (-d sin a, -d cos a), a ~ U(-pi, -pi/20), d ~ U(0.3, 0.6)")
     reference_construction = (12, 6)
@@ -105,15 +107,3 @@ class Ricochet(Task):
 
     def sample_goal(self, rng: np.random.Generator) -> np.ndarray:
         return polar_goal(rng, GOAL_ANGLES, (0.3, 0.6))
-
-    def slot_anchor(self, slot_index: int, extras: dict[str, float]) -> np.ndarray:
-        r, alpha = extras["slot2_radius"], extras["slot2_angle"]
-        return np.array([r * math.cos(alpha), r * math.sin(alpha), 0.0])
-
-    def placement_at(self, slot_index: int, xy: np.ndarray) -> dict[str, float]:
-        if slot_index != 1:  # slot 1 (the pillar top) has a fixed place
-            return {}
-        x, y = xy
-        alpha = math.atan2(y, x) % (2 * math.pi)
-        return {SLOT2_RADIUS.name: float(np.clip(math.hypot(x, y), SLOT2_RADIUS.low, SLOT2_RADIUS.high)),
-                SLOT2_ANGLE.name: float(np.clip(alpha, SLOT2_ANGLE.low, SLOT2_ANGLE.high))}

@@ -7,12 +7,11 @@ import numpy as np
 
 from phyplan_envs import catalog
 from phyplan_envs.catalog import Material
-from phyplan_envs.task import CameraPlacement, Goal, MaterialChoice, MovingObject, Slot, Task, polar_goal
+from phyplan_envs.task import STANDARD_PUCK, CameraPlacement, Goal, MaterialChoice, Slot, Task, polar_goal
 
 TABLE_TOP = 0.31
 TABLE_HALF_SIZE = (1.0, 1.0, TABLE_TOP / 2)
 TABLE_CENTRE = (-0.75, -0.75, TABLE_TOP / 2)  # spans x, y in [-1.75, 0.25]
-PUCK_HALF_HEIGHT = 0.01
 
 
 class Slide(Task):
@@ -72,7 +71,7 @@ class Slide(Task):
 
     name = "Slide"
     summary = "Strike the puck with a pendulum so that it slides across the table and stops in the goal."
-    object = MovingObject("puck", 0.02, PUCK_HALF_HEIGHT, 1.0, catalog.PUCK, (0.0, 0.0, TABLE_TOP + PUCK_HALF_HEIGHT))
+    object = STANDARD_PUCK.at((0.0, 0.0, TABLE_TOP + STANDARD_PUCK.half_height))
     airborne = False
     slots = (Slot("slot1", "striker", "above the puck: a pendulum mounted there strikes it"),)
     material_choices = (MaterialChoice("table_friction", "table", catalog.SLIDE_TABLE_FRICTIONS,

@@ -1,4 +1,6 @@
-"""The batched proxy simulator: interface, invalid constructions, geometry, agreement with MuJoCo."""
+"""The batched proxy simulator: interface, invalid constructions, geometry, the scene it composes,
+the scenes it refuses, agreement with MuJoCo."""
+import dataclasses
 import math
 
 import gymnasium as gym
@@ -9,6 +11,8 @@ import torch
 import phyplan_envs
 from phyplan_agents.phyplan.proxy import make_proxy
 from phyplan_agents.phyplan.proxy.geometry import DTYPE, ConvexShape, PlacedShape, first_touch
+from phyplan_agents.phyplan.proxy.surfaces import CircleTop, PolygonTop, support_tops
+from phyplan_envs.description import FixedPlace, Release
 
 TASKS = ("Launch", "Slide", "Bounce", "Bridge", "Ricochet")
 
@@ -116,3 +120,54 @@ def test_proxy_agrees_with_mujoco_on_a_sensible_action(task, envs, proxies):
     _, _, _, _, info = env.step({"tools": np.array(tools), "controls": np.array(controls)})
     predicted = proxies[task].outcomes(np.array([tools]), np.array([controls]), (0.3, -0.3))[0]
     assert np.linalg.norm(predicted - info["outcome"]) < tolerance, (predicted, info["outcome"], info["event"])
+
+
+def test_the_scene_s_supports_come_from_the_fixtures_geometry(envs):
+    """Bridge: the round table is one disc; the platform's convex pieces, one material at one height and
+    side by side, are one support, whose top a puck crosses from the inner edge to the outer in one stage."""
+    tops = support_tops(envs["Bridge"].unwrapped.description.fixtures)
+    assert sorted(type(top).__name__ for top in tops) == ["CircleTop", "PolygonTop"]
+    platform = next(top for top in tops if isinstance(top, PolygonTop))
+    assert platform.normals.shape[0] == 12 and platform.height == pytest.approx(0.305)
+    # From just inside the inner edge, across several pieces: the exit where a fine march first leaves the top.
+    start = torch.tensor([[-0.52, -0.05], [-0.3, -0.45], [-0.45, -0.3]], dtype=DTYPE)
+    heading = torch.tensor([[-0.2, -1.0], [-1.0, -0.15], [-0.6, -0.8]], dtype=DTYPE)
+    heading = heading / heading.norm(dim=1, keepdim=True)
+    steps = torch.arange(0.0, 2.0, 1e-4, dtype=DTYPE)
+    for point, direction, exit in zip(start, heading, platform.exit(start, heading)):
+        inside = platform.contains(point + steps[:, None] * direction, 0.0)
+        assert float(exit) == pytest.approx(float(steps[int(torch.argmin(inside.int()))]), abs=2e-4)
+    table = next(top for top in tops if isinstance(top, CircleTop))
+    assert float(table.exit(torch.zeros(1, 2, dtype=DTYPE), heading[:1])[0]) == pytest.approx(0.25)
+
+
+@pytest.mark.parametrize("task", ["Bounce", "Bridge", "Ricochet"])
+def test_the_proxy_places_surface_slots_where_the_env_does(task, envs, proxies):
+    env_task = envs[task].unwrapped.task
+    description = envs[task].unwrapped.description
+    controls = _random_controls(description, 20, np.random.default_rng(3))
+    for index in proxies[task].surface_slots:
+        expected = [env_task.slot_anchor(index, description.layout.extras(row)) for row in controls]
+        np.testing.assert_allclose(proxies[task].anchor(index, torch.as_tensor(controls)).numpy(), expected, atol=1e-12)
+
+
+def test_a_scene_the_chain_cannot_model_is_refused_in_one_line(envs):
+    bridge, slide, launch = (envs[name].unwrapped.description for name in ("Bridge", "Slide", "Launch"))
+    striker, gap = bridge.slots
+    on_the_table = dataclasses.replace(bridge, slots=(striker, dataclasses.replace(
+        gap, placement=FixedPlace((-0.1, -0.1, 0.315)))))
+    cases = [
+        (on_the_table, "a puck sliding on a wedge incline (slot slot2)"),
+        (dataclasses.replace(launch, airborne=False), "a ball rolling to rest"),
+        (dataclasses.replace(slide, slots=(), controls=slide.controls[4:], reference_construction=(0,)),
+         "a strike with 0 striker slots"),
+        (dataclasses.replace(slide, object=dataclasses.replace(slide.object, start=(0.0, 0.0, 0.6))),
+         "a puck struck off no support"),
+        (dataclasses.replace(launch, release=Release("drop", "slot1_pendulum_release")),
+         "a pendulum striking a dropped ball (slot slot1)"),
+    ]
+    for description, interaction in cases:
+        with pytest.raises(ValueError) as refused:
+            make_proxy(description)
+        message = str(refused.value)
+        assert message.startswith(f"proxy: cannot model {interaction}") and "\n" not in message, message

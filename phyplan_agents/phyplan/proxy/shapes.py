@@ -28,12 +28,14 @@ def fixture_shape(fixture: Fixture) -> ConvexShape:
         equations = np.unique(np.round(hull.equations, 9), axis=0)
         return ConvexShape.from_planes(torch.tensor(equations[:, :3], dtype=DTYPE),
                                        torch.tensor(-equations[:, 3], dtype=DTYPE))
-    raise ValueError(f"fixture {fixture.name!r}: no proxy shape for a {fixture.shape}")
+    raise ValueError(f"proxy: cannot model a {fixture.shape} fixture ({fixture.name})")
 
 
-def fixture_shapes(fixtures: tuple[Fixture, ...], name: str, n: int, restitution: float) -> list[PlacedShape]:
-    """Every piece of fixture ``name`` as a fixed, non-terminal shape."""
-    return [PlacedShape.fixed(fixture_shape(f), n, restitution) for f in fixtures if f.name == name]
+def fixture_obstacles(fixtures: tuple[Fixture, ...], n: int, object_restitution: float) -> list[PlacedShape]:
+    """Every fixture as a fixed shape, with its nominal pair restitution (the mean rule); a terminal
+    fixture ends the flight."""
+    return [PlacedShape.fixed(fixture_shape(f), n, 0.5 * (f.material.restitution + object_restitution),
+                              terminal=f.terminal) for f in fixtures]
 
 
 def wedge_shapes(geometry: dict[str, float], position: torch.Tensor, yaw: torch.Tensor, present: torch.Tensor,

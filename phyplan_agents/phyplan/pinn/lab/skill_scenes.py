@@ -35,12 +35,10 @@ from dm_control import mjcf
 from phyplan_agents.phyplan.pinn.skill_models import slide_spec, swing_spec, throw_spec
 from phyplan_envs import catalog, contacts, files
 from phyplan_envs.catalog import Material
-from phyplan_envs.tasks import TASKS
+from phyplan_envs.task import STANDARD_BALL, STANDARD_PUCK
 from phyplan_envs.tools import (BOB_HALF_SIZE, PENDULUM_LENGTH, ToolControls, add_geom, build_tool, place_as_striker,
                                 yaw_quaternion)
 
-BALL = TASKS["Launch"].object
-PUCK = TASKS["Slide"].object
 SAMPLE_PERIOD = 0.005  # s between recorded samples of a trajectory
 
 
@@ -61,7 +59,7 @@ class Lab:
                           ) -> tuple[mjcf.Element, mjcf.Element]:
         """The object and the geom a bob strikes: the ball itself, or the puck's inscribed sphere
         (massless, at mid-height), as in the tasks' scenes."""
-        spec = BALL if kind == "ball" else PUCK
+        spec = STANDARD_BALL if kind == "ball" else STANDARD_PUCK
         body = self.arena.worldbody.add("body", name=name, pos=list(position))
         body.add("freejoint", name=f"{name}_free")
         if kind == "ball":
@@ -150,7 +148,7 @@ def record_slide(n_trajectories: int = 40, seed: int = 0, mus: np.ndarray | None
     for index, (mu, v0) in enumerate(zip(mus, v0s)):
         lab = Lab("slide")
         plane = lab.add_plane("surface")
-        puck = lab.add_free_object("puck", (0.0, 0.0, PUCK.half_height))
+        puck = lab.add_free_object("puck", (0.0, 0.0, STANDARD_PUCK.half_height))
         lab.add_pair(puck, plane, pair_material(mu, 0.5), pair_material(mu, 0.5))
         model, data = lab.compile()
         data.qvel[0] = v0
@@ -228,15 +226,15 @@ def record_impacts(restitutions: tuple[float, ...] = tuple(np.round(np.arange(0.
     for e in restitutions:
         lab = Lab("impact")
         plane = lab.add_plane("surface")
-        ball = lab.add_free_object("ball", (0.0, 0.0, BALL.radius))
+        ball = lab.add_free_object("ball", (0.0, 0.0, STANDARD_BALL.radius))
         lab.add_pair(ball, plane, pair_material(0.0, e), pair_material(0.0, e))
         model, data = lab.compile()
         for v in speeds:
             for _ in range(repeats):
                 mujoco.mj_resetData(model, data)
-                data.qpos[2] = BALL.radius + rng.uniform(0.0, v * model.opt.timestep)
+                data.qpos[2] = STANDARD_BALL.radius + rng.uniform(0.0, v * model.opt.timestep)
                 data.qvel[2] = -v
-                before, after, _, duration = _track_contact(model, data, lambda: data.qpos[2] - BALL.radius)
+                before, after, _, duration = _track_contact(model, data, lambda: data.qpos[2] - STANDARD_BALL.radius)
                 rows.append((e, v, -before[2], after[2] / -before[2], duration))
     table = np.array(rows)
     return {"restitution_nominal": table[:, 0], "speed_set": table[:, 1], "speed": table[:, 2],
@@ -255,7 +253,7 @@ def record_incline(restitutions: tuple[float, ...] = (0.3, 0.45, 0.55, 0.7),
     for e in restitutions:
         lab = Lab("incline")
         plane = lab.add_plane("incline", euler=(math.pi / 4, 0.0, 0.0))  # normal (0, -1, 1)/sqrt(2)
-        ball = lab.add_free_object("ball", (0.0, 0.0, BALL.radius * math.sqrt(2)))
+        ball = lab.add_free_object("ball", (0.0, 0.0, STANDARD_BALL.radius * math.sqrt(2)))
         lab.add_pair(ball, plane, pair_material(0.0, e), pair_material(0.0, e))
         model, data = lab.compile()
         for v in drop_speeds:
@@ -263,7 +261,7 @@ def record_incline(restitutions: tuple[float, ...] = (0.3, 0.45, 0.55, 0.7),
             data.qvel[2] = -v
             start = data.qpos[:3].copy()
             before, after, exit_point, _ = _track_contact(
-                model, data, lambda: float(normal @ data.qpos[:3]) - BALL.radius)
+                model, data, lambda: float(normal @ data.qpos[:3]) - STANDARD_BALL.radius)
             rows.append((e, v, -before[2], after[1], after[2], *(exit_point - start)[1:]))
     table = np.array(rows)
     return {"restitution_nominal": table[:, 0], "drop_speed": table[:, 1], "speed": table[:, 2],
@@ -277,14 +275,14 @@ def record_wall(restitutions: tuple[float, ...] = (0.3, 0.45, 0.55, 0.7),
     for e in restitutions:
         lab = Lab("wall")
         wall = lab.add_plane("wall", euler=(0.0, -math.pi / 2, 0.0))  # normal -x, at x = 0
-        ball = lab.add_free_object("ball", (-BALL.radius, 0.0, 1.0))
+        ball = lab.add_free_object("ball", (-STANDARD_BALL.radius, 0.0, 1.0))
         lab.add_pair(ball, wall, pair_material(0.0, e), pair_material(0.0, e))
         model, data = lab.compile()
         for v in speeds:
             mujoco.mj_resetData(model, data)
             data.qvel[0] = v
             start = data.qpos[:3].copy()
-            before, after, exit_point, _ = _track_contact(model, data, lambda: -data.qpos[0] - BALL.radius)
+            before, after, exit_point, _ = _track_contact(model, data, lambda: -data.qpos[0] - STANDARD_BALL.radius)
             rows.append((e, before[0], after[0], after[2] - before[2], exit_point[2] - start[2]))
     table = np.array(rows)
     return {"restitution_nominal": table[:, 0], "speed": table[:, 1], "vx": table[:, 2], "dvz": table[:, 3],
@@ -301,7 +299,8 @@ def record_strikes(release_angles: tuple[float, ...] = (0.3, 0.6, 0.9, 1.2, 1.5)
     puck, how far it slides before it stops.
     """
     rows = []
-    cases = [("ball", BALL, catalog.PILLAR)] + [("puck", PUCK, Material(f, 0.5)) for f in table_frictions]
+    cases = [("ball", STANDARD_BALL, catalog.PILLAR)] + [("puck", STANDARD_PUCK, Material(f, 0.5))
+                                                         for f in table_frictions]
     for kind, spec, support_material in cases:
         for option in catalog.options_of_kind(catalog.ToolKind.PENDULUM):
             variant = catalog.tool_variant(option)
