@@ -15,7 +15,7 @@ KIND_CODES = {ToolKind.EMPTY: 0, ToolKind.WEDGE: 1, ToolKind.PENDULUM: 2, ToolKi
 
 
 class Proxy(abc.ABC):
-    """Batched proxy simulator of one task (paper eq. 3), built from its public description only.
+    """Batched proxy simulator of one scene (paper eq. 3), built from its public description only.
 
     ``outcomes(tools, controls)`` predicts, for N candidate actions at once, the object's xy at the
     task's terminal event; ``rewards`` turns them into the task reward. ``tools`` is (N, n_tools)
@@ -52,7 +52,7 @@ class Proxy(abc.ABC):
     def outcomes(self, tools, controls, goal=None) -> np.ndarray:
         """Predicted outcome xy (N, 2) of each candidate action.
 
-        :param goal: the goal centre, (2,) or (N, 2); only tasks with a goal box need it (a ball
+        :param goal: the goal centre, (2,) or (N, 2); only scenes with a goal box need it (a ball
             can end on its wall), the others ignore it.
         """
         tools_t, controls_t = self._validate(tools, controls)

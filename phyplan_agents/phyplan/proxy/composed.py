@@ -154,27 +154,23 @@ class ComposedProxy(Proxy):
                 if len(rows) == 0:
                     continue
                 p, u, v = point[rows], heading[rows], speed[rows]
+                rail = None
                 if isinstance(surface, RailedDeck):
                     length = surface.path_length(p, u, rows)
+                    # Each rail hit keeps the lateral speed times the puck/rail restitution (collision skill).
                     rail = self.skills.collision.restitution(
                         self.pair_restitution(tools[rows, self.deck_slots[k - len(tops)]]),
                         v * surface.lateral_heading(u, rows))
-
-                    def along(distance, p=p, u=u, rows=rows, rail=rail, surface=surface):
-                        return surface.advance(p, u, rows, distance, rail)
                 else:
                     length = surface.exit(p, u, 0.0 if stage == 0 else ENTRY_TOLERANCE)
-
-                    def along(distance, p=p, u=u):
-                        return p + distance[:, None] * u, u
                 glide = torch.minimum(self.glide(v), length) if stage == 0 else torch.zeros_like(v)
                 stop = self.skills.sliding.stop_distance(frictions[k][rows], v)
                 stops = stop < length - glide
-                outcome[rows[stops]] = along(glide + stop)[0][stops]
+                outcome[rows[stops]] = _along(surface, p, u, rows, glide + stop, rail)[0][stops]
                 active[rows[stops]] = False
                 on = ~stops
                 if bool(on.any()):
-                    end, turned = along(length)
+                    end, turned = _along(surface, p, u, rows, length, rail)
                     ahead = rows[on]
                     point[ahead], heading[ahead] = end[on], turned[on]
                     speed[ahead] = self.skills.sliding.speed_after(frictions[k][ahead], v[on], (length - glide)[on])
@@ -270,6 +266,14 @@ class ComposedProxy(Proxy):
 
     def _fly(self, position: torch.Tensor, velocity: torch.Tensor, shapes: list[PlacedShape]) -> torch.Tensor:
         return fly(self.skills, position, velocity, shapes, self.description.object.radius, GRAVITY)[0]
+
+
+def _along(surface: SupportTop | RailedDeck, points: torch.Tensor, headings: torch.Tensor, rows: torch.Tensor,
+           distance: torch.Tensor, rail_restitution: torch.Tensor | None) -> tuple[torch.Tensor, torch.Tensor]:
+    """Point and heading after ``distance`` on ``surface``: a straight line on a top, folded between a deck's rails."""
+    if isinstance(surface, RailedDeck):
+        return surface.advance(points, headings, rows, distance, rail_restitution)
+    return points + distance[:, None] * headings, headings
 
 
 def _base_height(placement) -> float:
