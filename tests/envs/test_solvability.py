@@ -3,11 +3,13 @@
 The full study (20 goals per task, docs/tasks.md section 4) is marked slow: ``python -m pytest -m slow``.
 The default suite checks a few goals of the quick tasks.
 """
+import math
+
 import numpy as np
 import pytest
 
 import phyplan_envs
-from phyplan_envs.description import reward
+from phyplan_envs.description import Control, FixedPlace, PolarPlace, Release, Slot, reward
 from phyplan_envs.analysis.oracle import ControlSearch, nearest_reward
 
 SOLVED = 0.9
@@ -43,6 +45,25 @@ def test_placement_at_puts_the_slot_anchor_on_the_point(name, point):
     else:  # only alpha is free: the anchor is on the slot circle, in the point's direction
         np.testing.assert_allclose(anchor / np.linalg.norm(anchor), np.array(point) / np.linalg.norm(point), atol=1e-12)
     assert task.placement_at(0, np.array(point)) == {}  # slot 1 has a fixed place
+
+
+def test_slot_placements_and_releases_are_checked_data():
+    """Where a surface slot stands and how the object is released are data (docs/tasks.md section 1.8)."""
+    angle = Control("a", "rad", 0.0, math.pi / 2, "an angle")
+    gap = PolarPlace(0.375, "a", opposite=True)
+    np.testing.assert_allclose(gap.anchor({"a": 0.3}), [-0.375 * math.cos(0.3), -0.375 * math.sin(0.3), 0.0])
+    # The angle is taken at its turn nearest the range, then clipped: just past either end gives that end.
+    assert gap.controls_at(gap.anchor({"a": 0.3})[:2], {"a": angle}) == {"a": pytest.approx(0.3)}
+    assert gap.controls_at(np.array([-1.0, 0.05]), {"a": angle}) == {"a": 0.0}
+    assert gap.controls_at(np.array([0.05, -1.0]), {"a": angle}) == {"a": math.pi / 2}
+    assert FixedPlace((0.1, 0.2, 0.3)).controls_at(np.zeros(2), {}) == {}
+    with pytest.raises(ValueError, match="slot 's'"):
+        Slot("s", "surface", "no placement")
+    with pytest.raises(ValueError, match="slot 's'"):
+        Slot("s", "striker", "a placement", FixedPlace((0.0, 0.0, 0.0)))
+    for kind, height_control in (("drop", ""), ("strike", "height"), ("throw", "")):
+        with pytest.raises(ValueError, match="a release is"):
+            Release(kind, height_control)
 
 
 def test_an_anchored_search_places_the_wedge_on_the_balls_path():
