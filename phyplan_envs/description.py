@@ -1,8 +1,9 @@
 """The agents' API: what a perception system and a tool catalog give an agent, and how to read it.
 
-:class:`TaskDescription` holds the scene's geometry, the slots, the tool catalog with nominal variant
-parameters, the controls (names, units, bounds), the goal's shape and distribution and the object's
-nominal model. It holds nothing an agent could not know: the contact model (how pair parameters are
+:class:`TaskDescription` holds the scene's geometry, the slots (with where each surface slot stands:
+:class:`FixedPlace` or :class:`PolarPlace`), the tool catalog with nominal variant parameters, the
+controls (names, units, bounds), the goal's shape and distribution, the object's nominal model and
+how a trial releases it (:class:`Release`); docs/tasks.md section 1.8 lists it all. It holds nothing an agent could not know: the contact model (how pair parameters are
 formed and calibrated), the true parameters of a trial and the MuJoCo model are not in it.
 
 Everything an agent or the env derives from it is reached from here, once:

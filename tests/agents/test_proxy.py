@@ -122,7 +122,7 @@ def test_proxy_agrees_with_mujoco_on_a_sensible_action(task, envs, proxies):
     assert np.linalg.norm(predicted - info["outcome"]) < tolerance, (predicted, info["outcome"], info["event"])
 
 
-def test_the_scene_s_supports_come_from_the_fixtures_geometry(envs):
+def test_supports_come_from_the_fixtures_geometry(envs):
     """Bridge: the round table is one disc; the platform's convex pieces, one material at one height and
     side by side, are one support, whose top a puck crosses from the inner edge to the outer in one stage."""
     tops = support_tops(envs["Bridge"].unwrapped.description.fixtures)
