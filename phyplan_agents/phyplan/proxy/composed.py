@@ -239,7 +239,7 @@ class ComposedProxy(Proxy):
         """The deck of a bridge in surface slot ``slot_index``, per candidate."""
         bridge, name = self.description.tool_geometry["bridge"], self.description.slots[slot_index].name
         anchor = self.anchor(slot_index, controls)
-        return RailedDeck(name, anchor[:, :2], self.control(controls, f"{name}_bridge_yaw"),
+        return RailedDeck(anchor[:, :2], self.control(controls, f"{name}_bridge_yaw"),
                           self.is_kind(tools, slot_index, ToolKind.BRIDGE), bridge["deck_length"] / 2,
                           bridge["deck_width"] / 2 - self.description.object.radius,
                           _base_height(self.description.slots[slot_index].placement) + bridge["deck_top"])

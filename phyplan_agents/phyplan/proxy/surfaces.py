@@ -12,6 +12,7 @@ before its centre leaves the face, and where it is (and which way it heads) afte
 """
 from __future__ import annotations
 
+import abc
 import dataclasses
 import math
 
@@ -35,27 +36,27 @@ def _ray_exit_circle(origin: torch.Tensor, direction: torch.Tensor, centre: torc
     return -along + (along ** 2 - (relative ** 2).sum(dim=1) + radius ** 2).clamp(min=0.0).sqrt()
 
 
-class SupportTop:
+class SupportTop(abc.ABC):
     """A flat top face (union of pieces) at ``height``, of ``material``, made by the fixtures ``names``."""
 
     def __init__(self, names: tuple[str, ...], height: float, material: Material):
         self.names, self.height, self.material = names, height, material
 
+    @abc.abstractmethod
     def contains(self, points: torch.Tensor, tolerance: float) -> torch.Tensor:
         """(N,) whether each point (N, 2) lies over the face or within ``tolerance`` of it."""
-        raise NotImplementedError
 
+    @abc.abstractmethod
     def exit(self, points: torch.Tensor, directions: torch.Tensor, tolerance: float = 0.0) -> torch.Tensor:
         """(N,) distance along each unit direction from each point (on the face, or within ``tolerance``
         of it) to where it leaves the face."""
-        raise NotImplementedError
 
 
 class CircleTop(SupportTop):
     """A cylinder's top: a disc."""
 
     def __init__(self, fixture: Fixture):
-        super().__init__((fixture.name,), fixture.position[2] + fixture.size[1], fixture.material)
+        super().__init__((fixture.name,), fixture_top_height(fixture), fixture.material)
         self.centre = torch.tensor(fixture.position[:2], dtype=DTYPE)
         self.radius = float(fixture.size[0])
 
@@ -181,7 +182,6 @@ class RailedDeck:
         the candidate's slot holds a bridge.
     """
 
-    slot: str
     centre: torch.Tensor
     yaw: torch.Tensor
     present: torch.Tensor
