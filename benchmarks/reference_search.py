@@ -10,75 +10,42 @@ best mean is the reference construction, except that the task's current referenc
 unless it is beaten by more than ``TIE`` (several constructions saturate near ``GOOD_ENOUGH``, and
 a difference that small is the search's noise, not a better construction). Each finished task is kept as JSON in ``--cache`` (a rerun
 skips it) and the Markdown report is rewritten (atomically) after every task.
+
+The search itself is :func:`phyplan_envs.analysis.reference.search_reference`, the one a task that
+declares no reference construction is searched with on first use; this script runs it with the
+benchmark's settings (its options' defaults, ``BENCHMARK_SETTINGS``) and writes the report.
 """
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import subprocess
-import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 
-import numpy as np
-
 import phyplan_envs
-from phyplan_envs.analysis.oracle import ControlSearch
+from phyplan_envs.analysis.reference import (BENCHMARK_SETTINGS, GOOD_ENOUGH, TIE, SearchSettings, choose_reference,
+                                             decode_result, encode_result, search_reference)
 from phyplan_envs.files import atomic_write
 
 
-GOOD_ENOUGH = 0.98  # a goal's search stops once it reaches this reward: it cannot rank constructions further
-TIE = 0.005  # mean best R differences below this do not replace the current reference
-
-
-def choose_reference(final: dict[tuple[int, ...], float], current: tuple[int, ...]) -> tuple[int, ...]:
-    """The finalist with the best mean, unless the current reference is within ``TIE`` of it."""
-    best = max(final, key=final.get)
-    return current if current in final and final[current] >= final[best] - TIE else best
-
-
-def score(name: str, construction: tuple[int, ...], goals: int, pool: int, budget: int, seed: int) -> float:
-    """Mean over sampled goals of the best reward found for ``construction`` (0 if impossible)."""
-    task = phyplan_envs.TASKS[name]()
-    env = phyplan_envs.PhyPlanEnv(task)
-    if env.description.constructions.duplicate(construction) is not None:
-        return 0.0
-    rng = np.random.default_rng(seed)
-    search = ControlSearch(env, construction, pool_size=pool, seed=seed)
-    return float(np.mean([search.best_for_goal(task.sample_goal(rng), budget=budget, target=GOOD_ENOUGH)[0] for _ in range(goals)]))
-
-
 def search_task(name: str, args) -> dict:
-    started = time.time()
-    task = phyplan_envs.TASKS[name]()
-    nvec = phyplan_envs.PhyPlanEnv(task).description.constructions.option_counts
-    best = list(task.reference_construction)
-    scores: dict[tuple[int, ...], float] = {}
-    # Coordinate-wise screening: slot 1, each further entry, slot 1 again.
-    for entry in list(range(len(nvec))) + ([0] if len(nvec) > 1 else []):
-        for option in range(nvec[entry]):
-            candidate = list(best)
-            candidate[entry] = option
-            key = tuple(candidate)
-            if key not in scores:
-                scores[key] = score(name, key, args.screen_goals, args.pool, args.screen_budget, args.seed)
-        best = list(max((k for k in scores if all(k[i] == best[i] for i in range(len(nvec)) if i != entry)),
-                        key=scores.get))
-        print(f"  {name}: entry {entry} -> {tuple(best)} (screen {scores[tuple(best)]:.3f})", flush=True)
-    finalists = sorted(scores, key=scores.get, reverse=True)[:args.finalists]
-    finalists += [task.reference_construction] if task.reference_construction not in finalists else []
-    final = {c: score(name, c, args.goals, args.pool, args.final_budget, args.seed + 1) for c in finalists}
-    return {"task": name, "reference": choose_reference(final, task.reference_construction), "final": final,
-            "screen": scores, "seconds": time.time() - started, "settings": settings_of(args)}
+    """One task's search, with the settings of the command line, the commit recorded with them."""
+    result = search_reference(phyplan_envs.get_task(name)(), settings_from(args),
+                              progress=lambda line: print(f"  {line}", flush=True))
+    return {**result, "settings": {**result["settings"], "commit": current_commit()}}
 
 
-def settings_of(args) -> dict:
-    """The search settings a task's result was found with (kept with it: a rerun may change them)."""
-    settings = {name: getattr(args, name) for name in ("screen_goals", "pool", "screen_budget", "finalists", "goals",
-                                                       "final_budget", "seed")}
+def settings_from(args) -> SearchSettings:
+    return SearchSettings(**{field.name: getattr(args, field.name) for field in dataclasses.fields(SearchSettings)})
+
+
+def current_commit() -> str:
+    """The commit of the code that ran a search (kept with its settings: a rerun may change the code)."""
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
                             cwd=os.path.dirname(os.path.abspath(__file__)))
-    return {**settings, "commit": commit.stdout.strip() or "unknown"}
+    return commit.stdout.strip() or "unknown"
 
 
 def describe_construction(task, construction) -> str:
@@ -97,13 +64,13 @@ def write_report(results: list[dict], path: str) -> None:
              "| task | reference construction | tools | mean best R (final goals) | search time |",
              "|---|---|---|---|---|"]
     for result in results:
-        task = phyplan_envs.TASKS[result["task"]]()
+        task = phyplan_envs.get_task(result["task"])()
         ref = result["reference"]
         minutes = "not recorded" if result["seconds"] is None else f"{result['seconds'] / 60:.0f} min"
         lines.append(f"| {task.name} | `{ref}` | {describe_construction(task, ref)} | {result['final'][ref]:.3f} | "
                      f"{minutes} |")
     for result in results:
-        task = phyplan_envs.TASKS[result["task"]]()
+        task = phyplan_envs.get_task(result["task"])()
         settings = result["settings"] or {}
         lines += ["", f"## {task.name}", "",
                   "Settings: " + ", ".join(f"{k.replace('_', ' ')} {v}" for k, v in settings.items() if k != "commit")
@@ -118,11 +85,7 @@ def write_report(results: list[dict], path: str) -> None:
 
 def save_result(result: dict, directory: str) -> None:
     """One task's search result as JSON, written atomically, so an interrupted search keeps it."""
-    encoded = {"task": result["task"], "reference": list(result["reference"]),
-               "final": [[list(k), v] for k, v in result["final"].items()],
-               "screen": [[list(k), v] for k, v in result["screen"].items()], "seconds": result["seconds"],
-               "settings": result["settings"]}
-    atomic_write(os.path.join(directory, f"{result['task']}.json"), json.dumps(encoded))
+    atomic_write(os.path.join(directory, f"{result['task']}.json"), json.dumps(encode_result(result)))
 
 
 def load_results(directory: str) -> list[dict]:
@@ -131,25 +94,19 @@ def load_results(directory: str) -> list[dict]:
         path = os.path.join(directory, f"{name}.json")
         if os.path.exists(path):
             with open(path) as handle:
-                raw = json.load(handle)
-            final = {tuple(k): v for k, v in raw["final"]}
-            current = tuple(phyplan_envs.TASKS[name].reference_construction)
-            results.append({"task": raw["task"], "reference": choose_reference(final, current), "final": final,
-                            "screen": {tuple(k): v for k, v in raw["screen"]}, "seconds": raw.get("seconds"),
-                            "settings": raw.get("settings")})
+                raw = decode_result(json.load(handle))
+            current = phyplan_envs.get_task(name).reference_construction
+            results.append({**raw, "reference": choose_reference(raw["final"], current),
+                            "seconds": raw.get("seconds"), "settings": raw.get("settings")})
     return results
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--tasks", nargs="*", default=list(phyplan_envs.TASK_NAMES))
-    parser.add_argument("--screen-goals", type=int, default=6)
-    parser.add_argument("--pool", type=int, default=128)
-    parser.add_argument("--screen-budget", type=int, default=16)
-    parser.add_argument("--finalists", type=int, default=3)
-    parser.add_argument("--goals", type=int, default=50)
-    parser.add_argument("--final-budget", type=int, default=40)
-    parser.add_argument("--seed", type=int, default=0)
+    for field in dataclasses.fields(SearchSettings):  # the benchmark's settings, each an option
+        parser.add_argument(f"--{field.name.replace('_', '-')}", type=int,
+                            default=getattr(BENCHMARK_SETTINGS, field.name))
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--cache", default="results/reference_search",
                         help="finished tasks are kept here (one JSON each) and skipped on a rerun")

@@ -1,8 +1,9 @@
 """phyplan_envs: the five PhyPlan physical-reasoning tasks as MuJoCo Gymnasium environments.
 
-``import phyplan_envs`` registers ``phyplan/<Task>-v<version>`` for Launch, Slide, Bounce and Bridge
-(``-v0``) and Ricochet (``-v1``), as ``ENV_ID_OF`` lists them; ``gymnasium.make("phyplan/Launch-v0")``
-then builds one.
+``import phyplan_envs`` registers ``phyplan/<Task>-v<version>`` for every registered task
+(:mod:`phyplan_envs.tasks`: ours, Launch, Slide, Bounce and Bridge (``-v0``) and Ricochet (``-v1``),
+and those of other installed packages), as ``ENV_ID_OF`` lists them;
+``gymnasium.make("phyplan/Launch-v0")`` then builds one.
 """
 from __future__ import annotations
 
@@ -21,7 +22,8 @@ with warnings.catch_warnings():
     from phyplan_envs.description import TaskDescription, reward
     from phyplan_envs.env import PhyPlanEnv
     from phyplan_envs.realism import SETTINGS, RealismConfig
-    from phyplan_envs.tasks import TASKS
+    from phyplan_envs.registration import make_task
+    from phyplan_envs.tasks import BROKEN_TASKS, TASKS, get_task
 
 TASK_NAMES = tuple(TASKS)
 SETTING_NAMES = tuple(SETTINGS)  # the env's ``setting`` argument: "ideal", "realistic"
@@ -31,7 +33,10 @@ ENV_IDS = tuple(ENV_ID_OF.values())
 
 for _name, _env_id in ENV_ID_OF.items():
     if _env_id not in gym.registry:
-        gym.register(id=_env_id, entry_point="phyplan_envs.env:PhyPlanEnv", kwargs={"task": _name})
+        gym.register(id=_env_id, entry_point="phyplan_envs.registration:make_env", kwargs={"task": _name})
 
-__all__ = ["ENV_IDS", "ENV_ID_OF", "SETTING_NAMES", "__version__", "TASKS", "TASK_NAMES", "TOOL_CATALOG", "PhyPlanEnv", "RealismConfig",
-           "TaskDescription", "ToolKind", "reward", "tool_variant"]
+
+
+__all__ = ["ENV_IDS", "ENV_ID_OF", "SETTING_NAMES", "__version__", "TASKS", "TASK_NAMES", "TOOL_CATALOG", "PhyPlanEnv",
+           "RealismConfig", "TaskDescription", "ToolKind", "BROKEN_TASKS", "get_task", "make_task", "reward",
+           "tool_variant"]

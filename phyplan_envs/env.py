@@ -24,7 +24,7 @@ from phyplan_envs.rendering import make_renderer
 from phyplan_envs.scene import build_scene
 from phyplan_envs.seeding import env_context_root
 from phyplan_envs.task import Task
-from phyplan_envs.tasks import TASKS
+from phyplan_envs.tasks import get_task
 
 # No object can travel farther than this in a trial (speeds stay below 5 m/s for 4 s), so the
 # observation bounds below are never reached; they are finite to please RL libraries.
@@ -54,7 +54,10 @@ class PhyPlanEnv(gym.Env):
     The documentation of each task (spaces, goal, reward, episode end) is its task class's
     docstring, e.g. :class:`phyplan_envs.tasks.Launch`; ``env.unwrapped.task.__doc__`` shows it.
 
-    :param task: task name ("Launch", "Slide", "Bounce", "Bridge", "Ricochet") or a :class:`Task`.
+    :param task: a registered task's name ("Launch", "Slide", "Bounce", "Bridge", "Ricochet", or another
+        package's, :mod:`phyplan_envs.tasks`) or a :class:`Task`, described with the reference construction
+        it declares (its registered id, ``gym.make``, also resolves one it leaves to the oracle search:
+        :mod:`phyplan_envs.registration`).
     :param max_trials: trials per context before the episode truncates (the paper's budget: 5).
     :param render_mode: ``None``, ``"rgb_array"`` (``render()`` returns an image) or ``"human"`` (a MuJoCo
         viewer window shows the scene after ``reset`` and every trial in real time; needs a display).
@@ -85,9 +88,7 @@ class PhyPlanEnv(gym.Env):
                  physics_variation: float | None = None, terminate_on_success: bool = True,
                  image_observations: bool = False):
         if isinstance(task, str):
-            if task not in TASKS:
-                raise ValueError(f"unknown task {task!r}; tasks are {sorted(TASKS)}")
-            task = TASKS[task]()
+            task = get_task(task)()
         if not isinstance(max_trials, (int, np.integer)) or max_trials < 1:
             raise ValueError(f"max_trials must be a positive integer, got {max_trials!r}")
         if render_mode not in (None, *self.metadata["render_modes"]):

@@ -2,9 +2,9 @@
 
 A task subclasses :class:`Task`, fills in its class attributes and implements three small methods
 (``build_fixtures``, ``sample_goal``, ``slot_anchor``). The generic :class:`~phyplan_envs.env.PhyPlanEnv`
-does everything else, so adding a sixth task is one new module in ``phyplan_envs/tasks`` plus its
-class in ``TASKS`` (``phyplan_envs/tasks/__init__.py``), which registers its env id and renders its
-documentation page.
+does everything else, so adding a sixth task is one module plus its ``phyplan.tasks`` entry point (in
+this package's ``setup.cfg`` or another package's metadata), which registers its env id and renders
+its documentation page (``phyplan_envs/tasks/__init__.py``).
 """
 from __future__ import annotations
 
@@ -123,8 +123,9 @@ class Task(metaclass=TaskType):
     material_choices: ClassVar[tuple[MaterialChoice, ...]] = ()
     extra_controls: ClassVar[tuple[Control, ...]] = ()
     goal: ClassVar[Goal]
-    #: The construction (tool options, then material choices) the control-only baselines get.
-    reference_construction: ClassVar[tuple[int, ...]]
+    #: The construction (tool options, then material choices) the control-only baselines get; ``None``:
+    #: the oracle search's, found when the task is first made by name (``phyplan_envs.analysis.reference``).
+    reference_construction: ClassVar[tuple[int, ...] | None] = None
     #: Free-camera settings for rendering: lookat, distance, azimuth, elevation.
     camera: ClassVar[dict]
     #: The fixed RGB-D camera that ``perception="camera"`` estimates the goal and object start from.

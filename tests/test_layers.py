@@ -30,11 +30,11 @@ LAYERS = {
 #: instead of its GFlowNet, so it builds on PhyPlan's agent, proxy and searches.
 BASELINES_ON_PHYPLAN = {"baselines.mcts_tool_control"}
 #: What an agent or the harness may import of the envs: the agents' API (the description declares
-#: the setting's tolerances), the wrappers, files, versions and the split ids. Not the realistic
+#: the setting's tolerances), the wrappers, files, versions, the split ids and how entry points are read. Not the realistic
 #: setting's generator (``realism``) nor the camera pipeline (``perception``): what an agent may
 #: know of them is in ``TaskDescription.tolerances``.
 PUBLIC_ENV_MODULES = {"phyplan_envs", "phyplan_envs.description", "phyplan_envs.wrappers", "phyplan_envs.files",
-                      "phyplan_envs._version", "phyplan_envs.seeding"}
+                      "phyplan_envs._version", "phyplan_envs.seeding", "phyplan_envs.plugins"}
 #: The one declared exception: the PINN data lab builds MuJoCo skill scenes from env parts.
 ENV_INTERNALS_ALLOWED = "phyplan_agents.phyplan.pinn.lab"
 

@@ -18,7 +18,7 @@ from typing import Any
 
 import gymnasium as gym
 
-from phyplan_envs import TASKS
+from phyplan_envs import make_task
 from phyplan_envs.files import atomic_path, cache_dir
 
 
@@ -78,6 +78,7 @@ def fingerprint_of(config: Any, samples: int, version: int = 1, task: dict[str, 
 def task_fingerprint_of(task_id: str) -> dict[str, Any]:
     """The parts of a registered task (e.g. ``"phyplan/Launch-v0"``) that have been revised without a
     new env version: the reference construction a control-only agent trains on, and the goal
-    distribution its training contexts are drawn from (Ricochet's changed, ``docs/tasks.md``)."""
-    task = TASKS[gym.spec(task_id).kwargs["task"]]
+    distribution its training contexts are drawn from (Ricochet's changed, ``docs/tasks.md``); for a task
+    that declares no reference construction, the one the oracle search found for it."""
+    task = make_task(gym.spec(task_id).kwargs["task"])
     return {"construction": list(task.reference_construction), "goal": dataclasses.asdict(task.goal)}

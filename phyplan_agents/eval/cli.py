@@ -25,11 +25,15 @@ PresetDefaults = Callable[[str], str]
 
 def parse_tasks(names: Sequence[str]) -> list[str]:
     """Task names from the command line, in any case or as env ids (``phyplan/Launch-v0``);
-    ``all`` means every task, in the paper's order."""
+    ``all`` means every registered task: the paper's in its order, then the others'."""
     if [name.lower() for name in names] == ["all"]:
         return [t for t in TASK_ORDER if t in phyplan_envs.TASKS] + \
                [t for t in phyplan_envs.TASK_NAMES if t not in TASK_ORDER]
     by_key = {key: task for task, env_id in phyplan_envs.ENV_ID_OF.items() for key in (task.lower(), env_id.lower())}
+    broken = {task.lower(): reason for task, reason in phyplan_envs.BROKEN_TASKS.items()}
+    for name in names:
+        if name.lower() in broken:  # a plugin's task that did not load: say why, not "unknown"
+            raise ValueError(broken[name.lower()])
     unknown = [name for name in names if name.lower() not in by_key]
     if unknown:
         raise ValueError(f"unknown task(s) {unknown}; tasks are {list(phyplan_envs.TASK_NAMES)} (any case, or "
@@ -41,7 +45,7 @@ def add_selection_arguments(parser: argparse.ArgumentParser, default_tasks: Sequ
     """``--agent/--agents`` and ``--task/--tasks`` (either spelling in both CLIs)."""
     parser.add_argument("--agent", "--agents", dest="agents", nargs="+", metavar="AGENT",
                         help=f"registered agent(s) ({', '.join(agent_names())}) or module:Class")
-    tasks_help = f"task(s): {', '.join(TASK_ORDER)} (any case), env ids such as phyplan/Launch-v0, or 'all'"
+    tasks_help = f"task(s): {', '.join(parse_tasks(['all']))} (any case), env ids such as phyplan/Launch-v0, or 'all'"
     if default_tasks is None:
         parser.add_argument("--task", "--tasks", dest="tasks", nargs="+", metavar="TASK", required=True,
                             help=tasks_help)

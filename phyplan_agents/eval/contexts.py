@@ -28,10 +28,9 @@ def check_split(split: str) -> None:
 def context_goal(task: str, split: str, index: int, context_seed: int = CONTEXT_SEED) -> np.ndarray:
     """The goal of context ``index`` of ``task`` in ``split`` of the stream ``context_seed``: the same
     for every agent and run."""
-    if task not in phyplan_envs.TASKS:
-        raise ValueError(f"unknown task {task!r}; tasks are {list(phyplan_envs.TASK_NAMES)}")
+    task_class = phyplan_envs.get_task(task)
     rng = np.random.default_rng(benchmark_context_sequence(context_seed, task, split, index))
-    return phyplan_envs.TASKS[task]().sample_goal(rng)
+    return task_class().sample_goal(rng)
 
 
 def context_env_seed(task: str, split: str, index: int, context_seed: int = CONTEXT_SEED) -> int:

@@ -89,8 +89,7 @@ class UnitSpec:
     preset_record: dict[str, Any] | None = dataclasses.field(default=None, hash=False)
 
     def __post_init__(self):
-        if self.task not in phyplan_envs.TASKS:
-            raise ValueError(f"unknown task {self.task!r}; tasks are {list(phyplan_envs.TASK_NAMES)}")
+        phyplan_envs.get_task(self.task)  # raises naming the registered tasks, or why this one did not load
         check_split(self.split)
         if self.setting not in phyplan_envs.SETTING_NAMES:
             raise ValueError(f"setting must be one of {phyplan_envs.SETTING_NAMES}, got {self.setting!r}")

@@ -21,6 +21,7 @@ from typing import Any
 from phyplan_agents.eval.agent_process import EntryPoint, load_entry_point
 from phyplan_agents.eval.protocol import Agent
 from phyplan_agents.eval.provenance import is_installed
+from phyplan_envs.plugins import entry_points_by_name
 
 #: The entry-point group agents register in.
 ENTRY_POINT_GROUP = "phyplan.agents"
@@ -97,13 +98,7 @@ def register(name: str, entry_point: EntryPoint, summary: str, **options) -> Age
 
 
 def _entry_points() -> dict[str, importlib.metadata.EntryPoint]:
-    found: dict[str, importlib.metadata.EntryPoint] = {}
-    for entry_point in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP):
-        other = found.setdefault(entry_point.name, entry_point)
-        if other.value != entry_point.value:
-            raise ValueError(f"two packages register an agent named {entry_point.name!r}: {other.value!r} and "
-                             f"{entry_point.value!r}")
-    return found
+    return entry_points_by_name(ENTRY_POINT_GROUP, "an agent")
 
 
 def agent_names() -> list[str]:
