@@ -60,7 +60,9 @@ def write_report(results: list[dict], path: str) -> None:
              "the best scored on 50 goals, each by the mean over goals of the best R that "
              f"`phyplan_envs.analysis.oracle.ControlSearch` finds (a goal's search stops at R >= {GOOD_ENOUGH}); the current "
              f"reference stays unless beaten by more than {TIE}. Each task's settings and the commit of the code that "
-             "ran it are in its section.", "",
+             "ran it are in its section. The search is `phyplan_envs.analysis.reference.search_reference`, which also "
+             "gives a task that declares no reference construction one on first use, with a smaller budget "
+             "(`docs/tasks.md` section 10).", "",
              "| task | reference construction | tools | mean best R (final goals) | search time |",
              "|---|---|---|---|---|"]
     for result in results:
@@ -105,8 +107,11 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--tasks", nargs="*", default=list(phyplan_envs.TASK_NAMES))
     for field in dataclasses.fields(SearchSettings):  # the benchmark's settings, each an option
-        parser.add_argument(f"--{field.name.replace('_', '-')}", type=int,
-                            default=getattr(BENCHMARK_SETTINGS, field.name))
+        flag, default = f"--{field.name.replace('_', '-')}", getattr(BENCHMARK_SETTINGS, field.name)
+        if isinstance(default, bool):
+            parser.add_argument(flag, action="store_true", help="see phyplan_envs.analysis.reference.SearchSettings")
+        else:
+            parser.add_argument(flag, type=int, default=default)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--cache", default="results/reference_search",
                         help="finished tasks are kept here (one JSON each) and skipped on a rerun")

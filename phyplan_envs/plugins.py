@@ -34,6 +34,8 @@ def entry_points_by_name(group: str, kind: str,
     for entry_point in importlib.metadata.entry_points(group=group):
         other = found.setdefault(key(entry_point.name), entry_point)
         if other.value != entry_point.value:
-            raise ValueError(f"two packages register {kind} named {entry_point.name!r}: "
+            names = repr(other.name) if other.name == entry_point.name else \
+                f"{other.name!r} and {entry_point.name!r} (one name to the registry)"
+            raise ValueError(f"two packages register {kind} named {names}: "
                              f"{describe_entry_point(other)} and {describe_entry_point(entry_point)}")
     return {entry_point.name: entry_point for entry_point in found.values()}

@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from phyplan_envs.analysis.oracle import ControlSearch
+from phyplan_envs.catalog import TOOL_CATALOG, ToolKind
 from phyplan_envs.description import describe
 from phyplan_envs.env import PhyPlanEnv
 from phyplan_envs.files import atomic_write, cache_dir
@@ -54,6 +55,10 @@ class SearchSettings:
     :param goals: goals each finalist is scored on.
     :param final_budget: trials per goal for the finalists.
     :param seed: seed of the goals, the pools and the local searches.
+    :param striker_pendulums_only: screen only the empty option and the pendulums in a striker slot: a
+        wedge or bridge there is held above the object, out of its reach, so it plays as the empty slot
+        (and a trial where nothing moves runs the whole simulated time: most of an unpruned search's
+        cost). The benchmark's search screened every option.
     """
 
     screen_goals: int = 6
@@ -63,10 +68,15 @@ class SearchSettings:
     goals: int = 50
     final_budget: int = 40
     seed: int = 0
+    striker_pendulums_only: bool = False
 
     def __post_init__(self):
         for field in dataclasses.fields(self):
             value = getattr(self, field.name)
+            if field.name == "striker_pendulums_only":
+                if not isinstance(value, bool):
+                    raise ValueError(f"striker_pendulums_only must be True or False, got {value!r}")
+                continue
             minimum = 0 if field.name == "seed" else 1
             if not isinstance(value, int) or isinstance(value, bool) or value < minimum:
                 raise ValueError(f"{field.name} must be an integer >= {minimum}, got {value!r}")
@@ -75,7 +85,8 @@ class SearchSettings:
 #: What chose our five tasks' references (docs/reference_constructions.md): about an hour a task.
 BENCHMARK_SETTINGS = SearchSettings()
 #: What a task declaring no reference is searched with when first made: minutes, once per machine.
-ON_DEMAND_SETTINGS = SearchSettings(screen_goals=3, pool=32, screen_budget=8, finalists=2, goals=8, final_budget=16)
+ON_DEMAND_SETTINGS = SearchSettings(screen_goals=3, pool=32, screen_budget=8, finalists=2, goals=8, final_budget=16,
+                                    striker_pendulums_only=True)
 
 
 def choose_reference(final: dict[Construction, float], current: Construction | None) -> Construction:
@@ -96,6 +107,17 @@ def score(task: Task, construction: Construction, goals: int, pool: int, budget:
                           for _ in range(goals)]))
 
 
+def screened_options(task: Task, option_counts: tuple[int, ...], settings: SearchSettings) -> list[range | list[int]]:
+    """The options screened for each entry of a construction (tool slots, then material choices)."""
+    options: list[range | list[int]] = [range(count) for count in option_counts]
+    if settings.striker_pendulums_only:
+        for index, slot in enumerate(task.slots):
+            if slot.kind == "striker":
+                options[index] = [variant.option for variant in TOOL_CATALOG
+                                  if variant.kind in (ToolKind.EMPTY, ToolKind.PENDULUM)]
+    return options
+
+
 def search_reference(task: Task, settings: SearchSettings = BENCHMARK_SETTINGS,
                      progress: Progress | None = None) -> dict[str, Any]:
     """Search ``task``'s reference construction; the record of the search (``reference``, the
@@ -107,12 +129,13 @@ def search_reference(task: Task, settings: SearchSettings = BENCHMARK_SETTINGS,
     started = time.time()
     report = progress or (lambda line: None)
     option_counts = PhyPlanEnv(task).description.constructions.option_counts
+    options = screened_options(task, option_counts, settings)
     current = None if task.reference_construction is None else tuple(task.reference_construction)
     best = list(current or (0,) * len(option_counts))
     scores: dict[Construction, float] = {}
     # Coordinate-wise screening: slot 1, each further entry, slot 1 again.
     for entry in list(range(len(option_counts))) + ([0] if len(option_counts) > 1 else []):
-        for option in range(option_counts[entry]):
+        for option in options[entry]:
             candidate = tuple(best[:entry] + [option] + best[entry + 1:])
             if candidate not in scores:
                 scores[candidate] = score(task, candidate, settings.screen_goals, settings.pool,

@@ -33,7 +33,7 @@ from phyplan_envs.task import Task
 
 #: The entry-point group tasks register in.
 ENTRY_POINT_GROUP = "phyplan.tasks"
-#: The distribution whose tasks are listed first, in its declared order (the paper's tasks).
+#: The distribution whose tasks (the paper's) are listed first.
 OWN_DISTRIBUTION = "phyplan"
 #: A task name: it is part of an env id, a results folder and a CLI word.
 _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
@@ -45,7 +45,7 @@ def _load(entry_point: importlib.metadata.EntryPoint) -> type[Task]:
     try:
         task_class = entry_point.load()
     except Exception as error:  # a plugin's import may fail in any way; it is reported, not raised
-        raise ValueError(f"{where} cannot be loaded: {type(error).__name__}: {error}") from None
+        raise ValueError(f"{where} cannot be loaded: {_one_line(error)}") from None
     if not (isinstance(task_class, type) and issubclass(task_class, Task)):
         raise ValueError(f"{where} is not a phyplan_envs.task.Task subclass: {task_class!r}")
     name = getattr(task_class, "name", None)
@@ -59,8 +59,12 @@ def _load(entry_point: importlib.metadata.EntryPoint) -> type[Task]:
     try:
         docs_tables.render_pages([task_class])  # builds its description: a task that cannot be described fails here
     except Exception as error:
-        raise ValueError(f"{where} cannot be described: {type(error).__name__}: {error}") from None
+        raise ValueError(f"{where} cannot be described: {_one_line(error)}") from None
     return task_class
+
+
+def _one_line(error: Exception) -> str:
+    return " ".join(f"{type(error).__name__}: {error}".split())
 
 
 def _is_foreign(entry_point: importlib.metadata.EntryPoint) -> bool:
@@ -68,21 +72,22 @@ def _is_foreign(entry_point: importlib.metadata.EntryPoint) -> bool:
     return distribution is None or distribution.metadata["Name"] != OWN_DISTRIBUTION
 
 
-def _read_registry() -> tuple[dict[str, type[Task]], dict[str, str]]:
-    """(task classes by name, one-line reasons by name of those that failed to load)."""
+def read_registry() -> tuple[dict[str, type[Task]], dict[str, str]]:
+    """Read the ``phyplan.tasks`` entry points of the installed packages now: (the task classes by name,
+    the one-line reason by name of each that failed to load). :data:`TASKS` and :data:`BROKEN_TASKS` are
+    what it returned at import."""
     found = entry_points_by_name(ENTRY_POINT_GROUP, "a task", key=str.lower)
-    # Ours first, in their declared order; the others by name (sorted is stable).
-    ordered = sorted(found.values(), key=lambda entry_point: (_is_foreign(entry_point),
-                                                                _is_foreign(entry_point) and entry_point.name))
+    ordered = sorted(found.values(), key=lambda entry_point: (_is_foreign(entry_point), entry_point.name))
     tasks: dict[str, type[Task]] = {}
     broken: dict[str, str] = {}
     streams: dict[int, importlib.metadata.EntryPoint] = {}
     for entry_point in ordered:
         other = streams.setdefault(env_stream_key(entry_point.name), entry_point)
         if other is not entry_point:
-            raise ValueError(f"tasks {entry_point.name!r} and {other.name!r} would draw the same realistic-setting "
+            raise ValueError(f"tasks {other.name!r} and {entry_point.name!r} would draw the same realistic-setting "
                              f"streams (their names share the CRC-32 that keys them): rename one of "
                              f"{describe_entry_point(other)} and {describe_entry_point(entry_point)}")
+    for entry_point in ordered:
         try:
             tasks[entry_point.name] = _load(entry_point)
         except ValueError as error:
@@ -91,11 +96,11 @@ def _read_registry() -> tuple[dict[str, type[Task]], dict[str, str]]:
     return tasks, broken
 
 
-#: Every task that loaded, by name: this package's first (in ``setup.cfg``'s order), then the others by name.
+#: Every task that loaded, by name: this package's first, then the others; each group in name order.
 TASKS: dict[str, type[Task]]
 #: Why each task whose entry point is broken was left out, by name (one line each).
 BROKEN_TASKS: dict[str, str]
-TASKS, BROKEN_TASKS = _read_registry()
+TASKS, BROKEN_TASKS = read_registry()
 
 
 def get_task(name: str) -> type[Task]:
@@ -117,4 +122,4 @@ def __getattr__(name: str) -> type[Task]:
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-__all__ = ["BROKEN_TASKS", "ENTRY_POINT_GROUP", "TASKS", "get_task", *TASKS]
+__all__ = ["BROKEN_TASKS", "ENTRY_POINT_GROUP", "TASKS", "get_task", "read_registry", *TASKS]
