@@ -33,6 +33,7 @@ from phyplan_envs.catalog import TOOL_CATALOG, ToolKind
 from phyplan_envs.description import describe
 from phyplan_envs.env import PhyPlanEnv
 from phyplan_envs.files import atomic_write, cache_dir
+from phyplan_envs.scene import build_scene
 from phyplan_envs.task import Task
 
 GOOD_ENOUGH = 0.98  # a goal's search stops once it reaches this reward: it cannot rank constructions further
@@ -169,9 +170,9 @@ def decode_result(raw: dict[str, Any]) -> dict[str, Any]:
 
 
 def task_fingerprint(task: Task) -> str:
-    """A digest of what the search's answer depends on in ``task`` (its description but the reference):
-    a revised task is searched again, not served a stale construction."""
-    description = dataclasses.asdict(describe(task, fixtures=()))
+    """A digest of what the search's answer depends on in ``task`` (its description, fixtures included,
+    but the reference): a revised task is searched again, not served a stale construction."""
+    description = dataclasses.asdict(describe(task, build_scene(task).fixtures))
     description.pop("reference_construction")
     return hashlib.sha256(json.dumps(description, sort_keys=True, default=str).encode()).hexdigest()[:16]
 

@@ -11,7 +11,7 @@ The registry is read once, at import, so that the env ids exist after ``import p
 * an entry point that cannot be loaded (its module does not import, it is not a :class:`Task`
   subclass, its name is not the class's) is left out with a one-line warning naming it and its
   package, and asking for that task by name raises the same line (:func:`get_task`), so one broken
-  plugin does not take the benchmark down;
+  plugin does not take the benchmark down (one of ours raises: it is a bug of this package);
 * two packages registering one name (in any case: names are also folders and CLI words), or two
   tasks whose realistic-setting streams would coincide (:func:`phyplan_envs.seeding.env_stream_key`),
   is a ``ValueError`` naming both.
@@ -45,7 +45,7 @@ def _load(entry_point: importlib.metadata.EntryPoint) -> type[Task]:
     try:
         task_class = entry_point.load()
     except Exception as error:  # a plugin's import may fail in any way; it is reported, not raised
-        raise ValueError(f"{where} cannot be loaded: {_one_line(error)}") from None
+        raise ValueError(f"{where} cannot be loaded: {_one_line(error)}") from error
     if not (isinstance(task_class, type) and issubclass(task_class, Task)):
         raise ValueError(f"{where} is not a phyplan_envs.task.Task subclass: {task_class!r}")
     name = getattr(task_class, "name", None)
@@ -59,7 +59,7 @@ def _load(entry_point: importlib.metadata.EntryPoint) -> type[Task]:
     try:
         docs_tables.render_pages([task_class])  # builds its description: a task that cannot be described fails here
     except Exception as error:
-        raise ValueError(f"{where} cannot be described: {_one_line(error)}") from None
+        raise ValueError(f"{where} cannot be described: {_one_line(error)}") from error
     return task_class
 
 
@@ -91,6 +91,8 @@ def read_registry() -> tuple[dict[str, type[Task]], dict[str, str]]:
         try:
             tasks[entry_point.name] = _load(entry_point)
         except ValueError as error:
+            if not _is_foreign(entry_point):
+                raise  # a bug of this package, with its traceback, rather than a plugin's misfortune
             broken[entry_point.name] = str(error)
             warnings.warn(str(error), stacklevel=2)
     return tasks, broken

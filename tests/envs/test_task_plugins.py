@@ -1,5 +1,7 @@
 """The task registry: ``phyplan.tasks`` entry points, ours and other packages', and its one-line errors."""
+import dataclasses
 import importlib.metadata
+import json
 import shutil
 import sys
 import warnings
@@ -11,7 +13,9 @@ import pytest
 
 import phyplan_envs
 from phyplan_agents.eval.cli import TASK_ORDER, parse_tasks
+from phyplan_envs import catalog
 from phyplan_envs import tasks as registry
+from phyplan_envs.analysis import reference
 from phyplan_envs.seeding import SPLIT_IDS, benchmark_context_sequence, env_context_root
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "support" / "third_party_task"
@@ -150,3 +154,38 @@ def test_an_unknown_task_names_the_registered_ones():
         warnings.simplefilter("error")
         with pytest.raises(ValueError, match="unknown task 'Nope'"):
             phyplan_envs.PhyPlanEnv("Nope")
+
+
+def test_the_searched_reference_is_cached_per_revision_of_the_task(site, monkeypatch, tmp_path):
+    install_example(site)
+    from phyplan_ledge import TABLE_TOP, Ledge
+
+    class LongerTable(Ledge):  # a revision of the task: its scene changed
+        def build_fixtures(self, scene) -> None:
+            scene.add_box("table", (-0.1, -0.3, TABLE_TOP / 2), (0.2, 0.45, TABLE_TOP / 2), catalog.PUCK)
+
+    searched = []
+
+    def search(task, settings, progress):  # the search's result, without its minute of trials
+        searched.append(type(task).__name__)
+        return {"task": task.name, "reference": (11,), "final": {(11,): 0.9}, "screen": {(11,): 0.9, (0,): 0.0},
+                "seconds": 0.0, "settings": dataclasses.asdict(settings)}
+
+    monkeypatch.setattr(reference, "search_reference", search)
+    monkeypatch.setenv("PHYPLAN_CACHE_DIR", str(tmp_path))
+    assert reference.searched_reference(Ledge(), progress=None) == (11,)
+    assert reference.searched_reference(Ledge(), progress=None) == (11,)
+    assert searched == ["Ledge"]  # the second came from the cache
+    cached = json.loads(reference.cache_path(Ledge()).read_text())
+    assert cached["reference"] == [11] and cached["settings"] == dataclasses.asdict(reference.ON_DEMAND_SETTINGS)
+    reference.searched_reference(LongerTable(), progress=None)
+    reference.cache_path(Ledge()).write_text("{not json")
+    reference.searched_reference(Ledge(), progress=None)
+    assert searched == ["Ledge", "LongerTable", "Ledge"]  # a revised task, an unreadable file: searched again
+
+
+def test_search_settings_name_a_bad_value():
+    with pytest.raises(ValueError, match="pool must be an integer >= 1, got 0"):
+        reference.SearchSettings(pool=0)
+    with pytest.raises(ValueError, match="striker_pendulums_only must be True or False, got 1"):
+        reference.SearchSettings(striker_pendulums_only=1)
