@@ -3,9 +3,9 @@
 A task subclasses :class:`Task`, fills in its class attributes (among them how the object is set
 moving, :class:`Release`, and where each surface slot lies, :class:`FixedPlace` or :class:`PolarPlace`)
 and implements two small methods (``build_fixtures``, ``sample_goal``). The generic
-:class:`~phyplan_envs.env.PhyPlanEnv` does everything else, so adding a sixth task is one new module
-in ``phyplan_envs/tasks`` plus its class in ``TASKS`` (``phyplan_envs/tasks/__init__.py``), which
-registers its env id and renders its documentation page.
+:class:`~phyplan_envs.env.PhyPlanEnv` does everything else, so adding a sixth task is one module plus
+its ``phyplan.tasks`` entry point (in this package's ``setup.cfg`` or another package's metadata),
+which registers its env id and renders its documentation page (``phyplan_envs/tasks/__init__.py``).
 """
 from __future__ import annotations
 
@@ -217,8 +217,9 @@ class Task(metaclass=TaskType):
     material_choices: ClassVar[tuple[MaterialChoice, ...]] = ()
     extra_controls: ClassVar[tuple[Control, ...]] = ()
     goal: ClassVar[Goal]
-    #: The construction (tool options, then material choices) the control-only baselines get.
-    reference_construction: ClassVar[tuple[int, ...]]
+    #: The construction (tool options, then material choices) the control-only baselines get; ``None``:
+    #: the oracle search's, found when the task is first made by name (``phyplan_envs.analysis.reference``).
+    reference_construction: ClassVar[tuple[int, ...] | None] = None
     #: Free-camera settings for rendering: lookat, distance, azimuth, elevation.
     camera: ClassVar[dict]
     #: The fixed RGB-D camera that ``perception="camera"`` estimates the goal and object start from.

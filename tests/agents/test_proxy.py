@@ -171,3 +171,19 @@ def test_a_scene_the_chain_cannot_model_is_refused_in_one_line(envs):
             make_proxy(description)
         message = str(refused.value)
         assert message.startswith(f"proxy: cannot model {interaction}") and "\n" not in message, message
+
+
+@pytest.mark.parametrize("task", TASKS)
+def test_a_start_perceived_millimetres_off_keeps_its_support(task, envs, proxies):
+    """In the realistic setting the start is the camera's estimate: a few mm off in height, the object
+    still starts on the support under it, and the outcomes move by no more than the start did."""
+    description = envs[task].unwrapped.description
+    x, y, z = description.object.start
+    perceived = dataclasses.replace(description, object=dataclasses.replace(description.object,
+                                                                            start=(x + 0.001, y, z + 0.004)))
+    rng = np.random.default_rng(3)
+    tools = np.tile(np.array(description.reference_construction), (64, 1))
+    controls = _random_controls(description, 64, rng)
+    exact = proxies[task].outcomes(tools, controls, (5.0, 5.0))
+    moved = make_proxy(perceived).outcomes(tools, controls, (5.0, 5.0))
+    assert np.median(np.linalg.norm(moved - exact, axis=1)) < 0.02

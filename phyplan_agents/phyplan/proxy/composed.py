@@ -36,7 +36,7 @@ from phyplan_envs.description import FixedPlace, TaskDescription, ToolKind
 #: m: a puck crosses a step down this high from one support to the next as if it slid on (while it
 #: hops it gets, on average, the friction impulse per unit time it gets while sliding).
 MAX_STEP = 0.012
-_LEVEL_TOLERANCE = 1e-3  # m: the object's start rests on a support whose top is this close under it
+_LEVEL_TOLERANCE = 1e-3  # m: a surface this little above the sliding level counts as on it
 
 
 class ComposedProxy(Proxy):
@@ -60,9 +60,12 @@ class ComposedProxy(Proxy):
                 _refuse(f"a drop from the height of {release.height_control!r}, which is no control")
             if strikers:
                 _refuse(f"a pendulum striking a dropped {obj.kind} (slot {description.slots[strikers[0]].name})")
+        # The support the object starts on: the top under its start nearest its underside. The start
+        # may be a camera's estimate (mm off in height), so "nearest, within a step" rather than "at".
         start_level = obj.start[2] - obj.half_height
-        self.start_top = next((top for top in self.tops if abs(top.height - start_level) <= _LEVEL_TOLERANCE
-                               and bool(top.contains(self.start[None, :2], 1e-6)[0])), None)
+        under = [top for top in self.tops if abs(top.height - start_level) <= MAX_STEP
+                 and bool(top.contains(self.start[None, :2], 1e-6)[0])]
+        self.start_top = min(under, key=lambda top: abs(top.height - start_level), default=None)
         if obj.kind == "puck":
             self._check_sliding_scene()
         elif not description.airborne:
