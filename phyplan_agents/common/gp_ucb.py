@@ -5,12 +5,26 @@ The discrepancy ``Delta r = R_real - R_model`` of one construction in one contex
 refitted after every real trial. :class:`RewardCorrection` keeps one per construction of the context
 being played (PhyPlan, whose model is its proxy); :class:`GPUCB` is the same correction for one
 construction with controls in [-1, 1] (DQN, whose model is its Q network, and PPO, which has none).
+
+:class:`ScatterAwareCorrection` is the same GP-UCB rule on a residual model that knows how much a
+trial's reward scatters: where the execution error alone may turn a predicted success into a miss
+(a knife-edge plan), one miss is mostly noise and moves the correction little; where the model
+predicts the reward firmly, a miss is evidence against it (``docs/phyplan.md``, "Adaptation and
+robustness").
 """
 from __future__ import annotations
 
+import dataclasses
+from collections.abc import Callable
+from typing import ClassVar
+
 import numpy as np
 
+from phyplan_agents.common.checks import check_numbers
 from phyplan_agents.common.gp import ResidualGP
+
+#: ``predict(unit_controls (m, d)) -> (mean (m,), standard deviation (m,))`` of a construction's residual.
+ResidualPredictor = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 
 
 class RewardCorrection:
@@ -22,41 +36,122 @@ class RewardCorrection:
     :param iterations: Adam steps of each refit.
     """
 
+    #: Whether :meth:`add` reads a trial's predicted reward scatter (the paper's GP fits its own noise).
+    needs_scatter: ClassVar[bool] = False
+
     def __init__(self, beta_sqrt: float = 0.5, iterations: int = 40):
         if not beta_sqrt >= 0:
             raise ValueError(f"beta_sqrt must be >= 0, got {beta_sqrt!r}")
         self.beta_sqrt = beta_sqrt
         self.iterations = iterations
-        self._trials: dict[tuple[int, ...], tuple[list[np.ndarray], list[float]]] = {}
-        self._gps: dict[tuple[int, ...], ResidualGP] = {}
+        self._trials: dict[tuple[int, ...], tuple[list[np.ndarray], list[float], list[float]]] = {}
+        self._models: dict[tuple[int, ...], ResidualPredictor] = {}
 
     def reset(self) -> None:
         """Forget the previous context's trials."""
         self._trials.clear()
-        self._gps.clear()
+        self._models.clear()
 
     def trials(self, construction: tuple[int, ...]) -> int:
         """How many real trials of ``construction`` the correction has seen in this context."""
-        return len(self._trials.get(construction, ([], []))[1])
+        return len(self._trials.get(construction, ([], [], []))[1])
 
     def add(self, construction: tuple[int, ...], unit_controls: np.ndarray, real_reward: float,
-            proxy_reward: float) -> None:
-        """Record a real trial of ``construction`` and refit its GP on all of its trials so far."""
-        points, residuals = self._trials.setdefault(construction, ([], []))
+            proxy_reward: float, scatter: float = 0.0) -> None:
+        """Record a real trial of ``construction`` and refit its residual model on all of its trials so far.
+
+        :param scatter: the standard deviation of the trial's reward that the model predicts under
+            the execution error (read where :attr:`needs_scatter`; the paper's GP fits its own noise).
+        """
+        if not (np.isfinite(scatter) and scatter >= 0):
+            raise ValueError(f"a reward scatter is a finite number >= 0, got {scatter!r}")
+        points, residuals, scatters = self._trials.setdefault(construction, ([], [], []))
         points.append(np.asarray(unit_controls, dtype=float))
         residuals.append(float(real_reward) - float(proxy_reward))
-        if points[0].size:  # a construction without controls has one residual, no function of them
-            self._gps[construction] = ResidualGP(np.stack(points), np.array(residuals), self.iterations)
+        scatters.append(float(scatter))
+        self._models[construction] = self._fit(np.stack(points), np.array(residuals), np.array(scatters))
+
+    def _fit(self, points: np.ndarray, residuals: np.ndarray, scatters: np.ndarray) -> ResidualPredictor:
+        """The paper's GP of the residuals (``scatters`` unused); a construction without controls has
+        residuals, no function of them: their mean, without a spread."""
+        if not points[0].size:
+            return lambda unit_controls: (np.full(len(unit_controls), np.mean(residuals)), np.zeros(len(unit_controls)))
+        return ResidualGP(points, residuals, self.iterations).predict
 
     def ucb_terms(self, construction: tuple[int, ...], unit_controls: np.ndarray) -> np.ndarray:
         """``mu + beta^(1/2) sigma`` at ``unit_controls`` (m, d); zeros for a construction not tried yet."""
-        if construction not in self._trials:
+        if construction not in self._models:
             return np.zeros(len(unit_controls))
-        gp = self._gps.get(construction)
-        if gp is None:
-            return np.full(len(unit_controls), np.mean(self._trials[construction][1]))
-        mean, std = gp.predict(unit_controls)
+        mean, std = self._models[construction](unit_controls)
         return mean + self.beta_sqrt * std
+
+
+@dataclasses.dataclass(frozen=True)
+class ResidualPrior:
+    """The prior of a construction's reward residuals ``b + f(u) + e`` in :class:`ScatterAwareCorrection`.
+
+    ``b`` is a shift shared by the construction's actions (a model error that holds over its
+    range), ``f`` a smooth Matern-5/2 function of the unit controls ``u`` (what the model gets wrong
+    near one action), ``e`` the trial's own scatter: its standard deviation is the scatter the model
+    predicts for that action under the execution error, with ``noise`` added in quadrature (what the
+    model does not predict of it: the physics' variation, the perception). Fixed, not fitted: a
+    marginal likelihood of one to five trials explains a noisy miss as signal.
+
+    :param shift: standard deviation of ``b`` (reward units).
+    :param local: standard deviation of ``f``.
+    :param lengthscale: ``f``'s lengthscale, as a fraction of each control's range.
+    :param noise: the floor of every trial's scatter.
+    """
+
+    shift: float = 0.15
+    local: float = 0.2
+    lengthscale: float = 0.15
+    noise: float = 0.05
+
+    def __post_init__(self):
+        fields = ("shift", "local", "lengthscale", "noise")
+        check_numbers(self, positive=fields, finite=fields)
+
+    def covariance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Prior covariance (n, m) of ``b + f`` between unit controls ``a`` (n, d) and ``b`` (m, d)."""
+        r = np.sqrt(5.0) * np.linalg.norm(a[:, None, :] - b[None, :, :], axis=-1) / self.lengthscale
+        return self.shift ** 2 + self.local ** 2 * (1.0 + r + r ** 2 / 3.0) * np.exp(-r)
+
+
+class ScatterAwareCorrection(RewardCorrection):
+    """GP-UCB on residuals whose per-trial noise is the reward scatter the model predicts (:class:`ResidualPrior`).
+
+    The posterior of ``b + f`` at a trial's controls moves toward that trial's residual by
+    ``prior / (prior + scatter^2 + noise^2)``: a knife-edge action, whose predicted reward may be
+    anything between a miss and a hit under the declared execution error, teaches little from one
+    miss; an action the model predicts firmly teaches almost its whole residual. Without a declared
+    execution error every scatter is 0 and the noise floor alone weighs the trials.
+
+    :param beta_sqrt: the exploration weight beta^(1/2) on the posterior's standard deviation.
+    :param prior: the residuals' prior.
+    """
+
+    needs_scatter = True
+
+    def __init__(self, beta_sqrt: float = 0.5, prior: ResidualPrior = ResidualPrior()):
+        super().__init__(beta_sqrt)
+        self.prior = prior
+
+    def _fit(self, points: np.ndarray, residuals: np.ndarray, scatters: np.ndarray) -> ResidualPredictor:
+        prior = self.prior
+        points = points.reshape(len(residuals), -1)
+        covariance = prior.covariance(points, points) + np.diag(scatters ** 2 + prior.noise ** 2)
+        factor = np.linalg.cholesky(covariance)
+        weights = np.linalg.solve(factor.T, np.linalg.solve(factor, residuals))
+        variance_at_zero = prior.shift ** 2 + prior.local ** 2
+
+        def predict(unit_controls: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            cross = prior.covariance(np.asarray(unit_controls, dtype=float).reshape(len(unit_controls), -1), points)
+            whitened = np.linalg.solve(factor, cross.T)
+            variance = np.maximum(variance_at_zero - np.square(whitened).sum(axis=0), 0.0)
+            return cross @ weights, np.sqrt(variance)
+
+        return predict
 
 
 class GPUCB:

@@ -38,10 +38,12 @@ from typing import ClassVar
 
 import numpy as np
 
-from phyplan_agents.common.gp_ucb import RewardCorrection
+from phyplan_agents.common.checks import check_numbers
+from phyplan_agents.common.gp_ucb import ResidualPrior, RewardCorrection, ScatterAwareCorrection
 from phyplan_agents.phyplan.planning import ConstructionGFlowNet, GFlowNetConfig, MCTSConfig, SearchResult, \
     train_gflownet
 from phyplan_agents.phyplan.planning.planner import Construction, ContextPlanner
+from phyplan_agents.phyplan.planning.robust import ControlScorer, RobustScoring
 from phyplan_agents.eval.protocol import Action, Agent, AgentCapabilities, Observation
 from phyplan_agents.phyplan.proxy import Proxy, make_proxy
 from phyplan_envs.description import TaskDescription
@@ -103,6 +105,22 @@ class PhyPlanConfig:
         return dataclasses.replace(self, **{name: dataclasses.replace(getattr(self, name), **changes)
                                             for name in names})
 
+    @property
+    def plan_scoring(self) -> RobustScoring | None:
+        """How the plans to play are scored under the declared execution error; None: as commanded
+        (PhyPlan's; :class:`RobustPlanning` sets it)."""
+        return None
+
+    @property
+    def scatter_scoring(self) -> RobustScoring | None:
+        """The perturbations that give a trial's predicted reward scatter to the reward correction;
+        None: it reads none (the paper's GP; :class:`ScatterAwareGP` sets it)."""
+        return None
+
+    def reward_correction(self) -> RewardCorrection:
+        """The reward correction of a context (the paper's residual GP; :class:`ScatterAwareGP`: its repair)."""
+        return RewardCorrection(self.beta_sqrt, self.gp_iterations)
+
     @classmethod
     def no_adapt(cls) -> PhyPlanConfig:
         """PhyPlan-NoAdapt (Fig. 11): the same searches on the raw proxy, no GP correction."""
@@ -146,6 +164,61 @@ ADDITIONS: dict[str, Callable[[PhyPlanConfig], PhyPlanConfig]] = {
 }
 
 
+@dataclasses.dataclass(frozen=True)
+class RobustPlanning:
+    """Settings mixed into a PhyPlan config (first base): its plans are scored under the declared
+    execution error (:class:`~phyplan_agents.phyplan.planning.robust.ControlScorer`).
+
+    :param robustness: the robust score's settings.
+    """
+
+    robustness: RobustScoring = RobustScoring()
+
+    @property
+    def plan_scoring(self) -> RobustScoring | None:
+        return self.robustness
+
+
+@dataclasses.dataclass(frozen=True)
+class ScatterAwareGP:
+    """Settings mixed into a PhyPlan config (first base): its reward GP is the paper's repaired
+    (:class:`~phyplan_agents.common.gp_ucb.ScatterAwareCorrection`), each trial's noise the reward
+    scatter the proxy predicts at its action under the declared execution error.
+
+    :param residuals: the prior of the reward residuals.
+    :param scatter_perturbations: the perturbed executions that estimate a trial's scatter (those of
+        the robust score where the plans are scored robustly).
+    """
+
+    residuals: ResidualPrior = ResidualPrior()
+    scatter_perturbations: int = 16
+
+    def __post_init__(self):
+        check_numbers(self, positive=("scatter_perturbations",))
+
+    @property
+    def scatter_scoring(self) -> RobustScoring | None:
+        return self.plan_scoring or RobustScoring(perturbations=self.scatter_perturbations)
+
+    def reward_correction(self) -> RewardCorrection:
+        return ScatterAwareCorrection(self.beta_sqrt, self.residuals)
+
+
+@dataclasses.dataclass(frozen=True)
+class RobustPhyPlanConfig(RobustPlanning, PhyPlanConfig):
+    """PhyPlan's settings with its plans scored under the declared execution error."""
+
+
+@dataclasses.dataclass(frozen=True)
+class ScatterAwarePhyPlanConfig(ScatterAwareGP, PhyPlanConfig):
+    """PhyPlan's settings with the repaired reward GP (plans scored as commanded)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class RobustScatterAwarePhyPlanConfig(RobustPlanning, ScatterAwareGP, PhyPlanConfig):
+    """PhyPlan's settings with robust plans and the repaired reward GP."""
+
+
 class PhyPlanAgent(Agent):
     """PhyPlan: chooses the construction (GFlowNet top-k) and its controls (MCTS + GP-UCB).
 
@@ -162,7 +235,7 @@ class PhyPlanAgent(Agent):
     def __init__(self, config: PhyPlanConfig | None = None):
         self.config = self.preset if config is None else config
         self.gflownet_callback: Callable[[int, ConstructionGFlowNet], None] | None = None
-        self.correction = RewardCorrection(self.config.beta_sqrt, self.config.gp_iterations)
+        self.correction = self.config.reward_correction()
         #: The proxy of each task seen, by env id, built at its first context (a caller may place its own).
         self.proxies: dict[str, Proxy] = {}
 
@@ -176,8 +249,11 @@ class PhyPlanAgent(Agent):
             self.proxies[task.env_id] = make_proxy(task)
         self.rng = np.random.default_rng(seed)
         self.correction.reset()
+        config = self.config
+        scorer = ControlScorer(task, config.plan_scoring or (config.scatter_scoring if config.adapt else None), self.rng)
         self.planner = ContextPlanner(task, self.proxies[task.env_id], obs["goal"],
-                                      self.correction if self.config.adapt else None, self.rng)
+                                      self.correction if config.adapt else None, self.rng, scorer,
+                                      robust_plans=config.plan_scoring is not None)
         self.construction_rewards: dict[Construction, float] = {}
         self.candidates = self.propose_constructions(task)
         self.plans: dict[Construction, SearchResult] = dict(
@@ -195,7 +271,9 @@ class PhyPlanAgent(Agent):
         keys = [tuple(int(o) for o in c) for c in constructions]
         new = list(dict.fromkeys(k for k in keys if k not in self.construction_rewards))
         if new:
-            results = self.planner.search(new, self.config.construction_search, corrected=False)
+            scoring = self.config.plan_scoring
+            results = self.planner.search(new, self.config.construction_search, corrected=False,
+                                          robust=scoring is not None and scoring.construction_search)
             self.construction_rewards.update((k, r.best_reward) for k, r in zip(new, results))
         return np.array([self.construction_rewards[k] for k in keys])
 
@@ -269,3 +347,21 @@ class PhyPlanUCBDecisionAgent(PhyPlanAgent):
     """PhyPlan fixing each control dimension by UCB (Algorithm 1's line 19) instead of by value."""
 
     preset = PhyPlanConfig().without("value_decision")
+
+
+class PhyPlanRobustAgent(PhyPlanAgent):
+    """PhyPlan whose plans score the expected proxy reward under the declared execution error."""
+
+    preset = RobustPhyPlanConfig()
+
+
+class PhyPlanRobustGPAgent(PhyPlanAgent):
+    """PhyPlan with the repaired reward GP: each trial's noise is the proxy's predicted reward scatter."""
+
+    preset = ScatterAwarePhyPlanConfig()
+
+
+class PhyPlanRobustFullAgent(PhyPlanAgent):
+    """PhyPlan with robust plans and the repaired reward GP."""
+
+    preset = RobustScatterAwarePhyPlanConfig()

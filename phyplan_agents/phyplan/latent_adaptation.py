@@ -53,6 +53,7 @@ import numpy as np
 
 from phyplan_agents.common.checks import check_numbers
 from phyplan_agents.eval.protocol import Action, Diagnostic, Observation
+from phyplan_agents.phyplan.agent import RobustPlanning
 from phyplan_agents.phyplan.model_adaptation import ModelAdaptConfig, OffsetPrior, OutcomeCorrectedProxy, \
     PhyPlanModelAdaptAgent
 from phyplan_agents.phyplan.proxy import Proxy, make_proxy
@@ -268,3 +269,15 @@ class PhyPlanLatentAdaptAgent(PhyPlanModelAdaptAgent):
         seconds = self.inference.seconds
         return {**super().diagnostics(), "friction_scale": self.physics[0], "restitution_shift": self.physics[1],
                 "inference_s": float(np.mean(seconds)) if seconds else None}
+
+
+@dataclasses.dataclass(frozen=True)
+class RobustLatentAdaptConfig(RobustPlanning, LatentAdaptConfig):
+    """LatentAdapt's settings with its plans scored under the declared execution error."""
+
+
+class PhyPlanLatentAdaptRobustAgent(PhyPlanLatentAdaptAgent):
+    """PhyPlan-LatentAdapt whose plans score the expected proxy reward (of the inferred physics, with
+    the outcome correction) under the declared execution error."""
+
+    preset = RobustLatentAdaptConfig()

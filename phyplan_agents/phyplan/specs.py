@@ -40,3 +40,15 @@ PHYPLAN_LATENTADAPT = AgentSpec("phyplan-latentadapt",
                                 "phyplan_agents.phyplan.latent_adaptation:PhyPlanLatentAdaptAgent", **_NEEDS,
                                 summary="PhyPlan-ModelAdapt planning on the proxy of the context's latent physics "
                                         "(a friction scale and a restitution shift), MAP-inferred after each trial")
+PHYPLAN_ROBUST = AgentSpec("phyplan-robust", "phyplan_agents.phyplan.agent:PhyPlanRobustAgent", **_NEEDS,
+                           summary="PhyPlan whose plans score the expected proxy reward under the declared "
+                                   "execution error (K = 8 common perturbations per context)")
+PHYPLAN_ROBUSTGP = AgentSpec("phyplan-robustgp", "phyplan_agents.phyplan.agent:PhyPlanRobustGPAgent", **_NEEDS,
+                             summary="PhyPlan with the repaired reward GP: each trial's noise is the reward scatter "
+                                     "the proxy predicts under the declared execution error")
+PHYPLAN_ROBUST_ROBUSTGP = AgentSpec("phyplan-robust-robustgp", "phyplan_agents.phyplan.agent:PhyPlanRobustFullAgent",
+                                    **_NEEDS, summary="PhyPlan with robust plans and the repaired reward GP")
+PHYPLAN_LATENTADAPT_ROBUST = AgentSpec("phyplan-latentadapt-robust",
+                                       "phyplan_agents.phyplan.latent_adaptation:PhyPlanLatentAdaptRobustAgent",
+                                       **_NEEDS, summary="PhyPlan-LatentAdapt whose plans score the expected proxy "
+                                                         "reward under the declared execution error")
