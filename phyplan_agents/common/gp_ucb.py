@@ -125,7 +125,8 @@ class ScatterAwareCorrection(RewardCorrection):
     ``prior / (prior + scatter^2 + noise^2)``: a knife-edge action, whose predicted reward may be
     anything between a miss and a hit under the declared execution error, teaches little from one
     miss; an action the model predicts firmly teaches almost its whole residual. Without a declared
-    execution error every scatter is 0 and the noise floor alone weighs the trials.
+    execution error every scatter is 0 and the noise floor alone weighs the trials. A construction
+    not tried yet is predicted the shift all the context's trials suggest (:meth:`context_shift`).
 
     :param beta_sqrt: the exploration weight beta^(1/2) on the posterior's standard deviation.
     :param prior: the residuals' prior.
@@ -136,6 +137,26 @@ class ScatterAwareCorrection(RewardCorrection):
     def __init__(self, beta_sqrt: float = 0.5, prior: ResidualPrior = ResidualPrior()):
         super().__init__(beta_sqrt)
         self.prior = prior
+
+    def ucb_terms(self, construction: tuple[int, ...], unit_controls: np.ndarray) -> np.ndarray:
+        """``mu + beta^(1/2) sigma`` at ``unit_controls`` (m, d); for a construction not tried yet,
+        the context's shift (:meth:`context_shift`), without a bonus (the paper gives none before a trial)."""
+        if construction not in self._models:
+            return np.full(len(unit_controls), self.context_shift())
+        return super().ucb_terms(construction, unit_controls)
+
+    def context_shift(self) -> float:
+        """The posterior mean of a shift ``b`` shared by every trial of the context (each trial's
+        ``f`` and scatter counted as its noise); 0 before the first trial. A construction not tried
+        yet is predicted it, so that a miss the model did not foresee does not by itself hand the
+        next trial to an untried candidate whose proxy reward is as optimistic."""
+        prior = self.prior
+        residuals = np.array([r for _, trial_residuals, _ in self._trials.values() for r in trial_residuals])
+        scatters = np.array([s for _, _, trial_scatters in self._trials.values() for s in trial_scatters])
+        if not len(residuals):
+            return 0.0
+        weights = 1.0 / (prior.local ** 2 + scatters ** 2 + prior.noise ** 2)
+        return float(np.sum(weights * residuals) / (1.0 / prior.shift ** 2 + np.sum(weights)))
 
     def _fit(self, points: np.ndarray, residuals: np.ndarray, scatters: np.ndarray) -> ResidualPredictor:
         prior = self.prior

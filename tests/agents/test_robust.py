@@ -163,7 +163,10 @@ def test_a_single_noisy_failure_no_longer_demotes_a_construction_its_scatter_exp
         assert paper.ucb_terms(construction, at)[0] < -0.6  # the paper's GP: the whole miss, everywhere
         assert knife_edge.ucb_terms(construction, at)[0] > -0.25  # mostly the execution's scatter
     assert firm.ucb_terms(construction, tried)[0] < -0.7  # the proxy was sure: the miss is evidence
-    assert knife_edge.trials(construction) == 1 and knife_edge.ucb_terms((1, 2), tried)[0] == 0.0
+    assert knife_edge.trials(construction) == 1 and paper.ucb_terms((1, 2), tried)[0] == 0.0
+    # An untried construction inherits part of the context's shift: more of a firm miss than of a noisy one.
+    assert firm.ucb_terms((1, 2), tried)[0] < knife_edge.ucb_terms((1, 2), tried)[0] < 0.0
+    assert ScatterAwareCorrection().ucb_terms((1, 2), tried)[0] == 0.0  # nothing before the first trial
     with pytest.raises(ValueError, match="scatter"):
         firm.add(construction, tried[0], 0.0, 0.9, scatter=math.nan)
     with pytest.raises(ConfigValueError, match="lengthscale"):

@@ -1,0 +1,129 @@
+"""The dev table of PhyPlan's adaptation and robustness variants: regret, success, paired differences, time.
+
+    python benchmarks/robust_dev_table.py --results /work/c-results \\
+        --agents phyplan-noadapt phyplan phyplan-latentadapt phyplan-robust ... [--reference phyplan-noadapt]
+
+Reads the realistic dev results under ``--results`` with the leaderboard's :func:`collect` (so one
+agent's files must share one configuration hash and one context stream) and prints, as markdown:
+
+* regret after the budget, mean +- SE over the contexts, per task and averaged, and the share of
+  contexts solved within the budget;
+* the paired difference to ``--reference`` per task (mean +- SE over the contexts both played of
+  ``regret(agent) - regret(reference)``; a star where it is beyond two SEs);
+* each agent's time as a ratio to the reference's: reasoning per context (reset plus every act and
+  observe, wall seconds, median over the contexts, mean over the tasks) and the agent process's
+  CPU seconds (all contexts and tasks); both runs should have shared the machine alike;
+* ``--switches``: per agent and task, in how many contexts a trial that missed by more than
+  ``--miss`` reward (below the plan's own first reward) was followed by a trial of another
+  construction, and what that next trial scored: what an agent does after a failure.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+import phyplan_envs
+from phyplan_agents.eval import results
+from phyplan_agents.eval.registry import get_agent
+from phyplan_agents.leaderboard.aggregate import AgentRow, collect
+
+TASKS = tuple(phyplan_envs.TASK_NAMES)
+
+
+def _cell(mean: float, se: float, digits: int = 3) -> str:
+    return "n/a" if math.isnan(mean) else f"{mean:.{digits}f} ± {se:.{digits}f}"
+
+
+def paired(row: AgentRow, reference: AgentRow, task: str) -> tuple[float, float, int]:
+    """Mean and SE of regret(row) - regret(reference) over the contexts both have, and their number."""
+    mine, theirs = row.cells[task].regret_by_context, reference.cells[task].regret_by_context
+    both = sorted(set(mine) & set(theirs))
+    differences = [mine[i] - theirs[i] for i in both]
+    if not differences:
+        return math.nan, math.nan, 0
+    return float(np.mean(differences)), results.standard_error(differences), len(differences)
+
+
+def agent_cpu_s(root, agent: str, tasks: Sequence[str]) -> float:
+    """The agent process's CPU seconds over every context of ``tasks`` (as the result files record them)."""
+    return sum(context.get("agent_cpu_s") or 0.0 for task in tasks
+               for context in results.read_json(results.unit_path(root, "dev", agent, task, 0))["contexts"])
+
+
+def switches(root: str, agent: str, task: str, miss: float) -> tuple[int, int, list[float]]:
+    """(contexts with a miss, of which the next trial changed construction, the rewards of those next trials)."""
+    data = results.read_json(results.unit_path(root, "dev", agent, task, 0))
+    missed, switched, next_rewards = 0, 0, []
+    for context in data["contexts"]:
+        trials = context["trials"]
+        for before, after in zip(trials, trials[1:]):
+            if before["reward"] < trials[0]["reward"] - miss or before["reward"] < 1.0 - 2 * miss:
+                missed += 1
+                if before["tools"] != after["tools"]:
+                    switched += 1
+                    next_rewards.append(after["reward"])
+                break
+    return missed, switched, next_rewards
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--results", required=True)
+    parser.add_argument("--agents", nargs="+", required=True)
+    parser.add_argument("--reference", default="phyplan-noadapt")
+    parser.add_argument("--contexts", type=int, default=20)
+    parser.add_argument("--switches", action="store_true")
+    parser.add_argument("--miss", type=float, default=0.3)
+    args = parser.parse_args(argv)
+    names = list(dict.fromkeys([args.reference, *args.agents]))
+    root = results.setting_root(args.results, "realistic")
+    rows = {row.name: row for row in collect(root, "dev", [get_agent(n) for n in names], TASKS, [0], args.contexts,
+                                             paper_only_rows=False)}
+    tasks = [t for t in TASKS if all(rows[n].cells[t].has_results for n in names)]
+    reference = rows[args.reference]
+
+    print("| agent | " + " | ".join(tasks) + " | mean | success |")
+    print("|---|" + "---|" * (len(tasks) + 2))
+    for name in names:
+        row = rows[name]
+        mean = float(np.mean([row.cells[t].regret_mean for t in tasks]))
+        se = float(np.sqrt(np.sum(np.square([row.cells[t].regret_se for t in tasks]))) / len(tasks))
+        print(f"| {name} | " + " | ".join(_cell(row.cells[t].regret_mean, row.cells[t].regret_se) for t in tasks)
+              + f" | {_cell(mean, se)} | {100 * row.mean_success(tasks):.0f} % |")
+
+    print(f"\n| A - {args.reference} | " + " | ".join(tasks) + " | reasoning wall ratio | agent CPU ratio |")
+    print("|---|" + "---|" * (len(tasks) + 2))
+    reference_time = np.mean([reference.cells[t].median_context_reasoning_s for t in tasks])
+    reference_cpu = agent_cpu_s(root, args.reference, tasks)
+    for name in names:
+        if name == args.reference:
+            continue
+        cells = []
+        for task in tasks:
+            mean, se, _ = paired(rows[name], reference, task)
+            cells.append(f"{mean:+.3f} ± {se:.3f}" + (" *" if abs(mean) > 2 * se else ""))
+        ratio = np.mean([rows[name].cells[t].median_context_reasoning_s for t in tasks]) / reference_time
+        cpu_ratio = agent_cpu_s(root, name, tasks) / reference_cpu
+        print(f"| {name} | " + " | ".join(cells) + f" | {ratio:.2f}x | {cpu_ratio:.2f}x |")
+
+    print("\nSuccess within the budget (% of contexts):\n")
+    print("| agent | " + " | ".join(tasks) + " |")
+    print("|---|" + "---|" * len(tasks))
+    for name in names:
+        print(f"| {name} | " + " | ".join(f"{100 * rows[name].cells[t].success_rate:.0f}" for t in tasks) + " |")
+
+    if args.switches:
+        print(f"\nAfter a miss (a trial {args.miss} below the first, or below {1 - 2 * args.miss:.1f}): contexts, "
+              "next trial on another construction, that trial's mean reward:\n")
+        for name in names:
+            for task in tasks:
+                missed, switched, rewards = switches(root, name, task, args.miss)
+                mean = f"{np.mean(rewards):.3f}" if rewards else "-"
+                print(f"  {name:28s} {task:9s} missed {missed:2d}, switched {switched:2d}, next reward {mean}")
+
+
+if __name__ == "__main__":
+    main()
