@@ -355,6 +355,12 @@ class PhyPlanRobustAgent(PhyPlanAgent):
     preset = RobustPhyPlanConfig()
 
 
+class PhyPlanNoAdaptRobustAgent(PhyPlanAgent):
+    """PhyPlan-NoAdapt whose plans score the expected proxy reward under the declared execution error."""
+
+    preset = RobustPhyPlanConfig(adapt=False)
+
+
 class PhyPlanRobustGPAgent(PhyPlanAgent):
     """PhyPlan with the repaired reward GP: each trial's noise is the proxy's predicted reward scatter."""
 

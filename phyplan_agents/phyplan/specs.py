@@ -43,6 +43,9 @@ PHYPLAN_LATENTADAPT = AgentSpec("phyplan-latentadapt",
 PHYPLAN_ROBUST = AgentSpec("phyplan-robust", "phyplan_agents.phyplan.agent:PhyPlanRobustAgent", **_NEEDS,
                            summary="PhyPlan whose plans score the expected proxy reward under the declared "
                                    "execution error (K = 8 common perturbations per context)")
+PHYPLAN_NOADAPT_ROBUST = AgentSpec("phyplan-noadapt-robust", "phyplan_agents.phyplan.agent:PhyPlanNoAdaptRobustAgent",
+                                   **_NEEDS, summary="PhyPlan-NoAdapt whose plans score the expected proxy reward "
+                                                     "under the declared execution error")
 PHYPLAN_ROBUSTGP = AgentSpec("phyplan-robustgp", "phyplan_agents.phyplan.agent:PhyPlanRobustGPAgent", **_NEEDS,
                              summary="PhyPlan with the repaired reward GP: each trial's noise is the reward scatter "
                                      "the proxy predicts under the declared execution error")

@@ -24,7 +24,8 @@ from phyplan_agents.phyplan.proxy import make_proxy
 
 torch.set_num_threads(1)
 
-NEW_AGENTS = {"phyplan-robust": RobustPhyPlanConfig, "phyplan-robustgp": None,
+NEW_AGENTS = {"phyplan-robust": RobustPhyPlanConfig, "phyplan-noadapt-robust": RobustPhyPlanConfig,
+              "phyplan-robustgp": None,
               "phyplan-robust-robustgp": RobustScatterAwarePhyPlanConfig,
               "phyplan-latentadapt-robust": RobustLatentAdaptConfig}
 
@@ -184,6 +185,8 @@ def test_the_new_variants_are_registered_with_their_settings_in_the_hash(name):
     if name.endswith("robustgp"):
         assert "residuals" in config and "scatter_perturbations" in config
     base = PhyPlanAgent if "latentadapt" not in name else load_entry_point(get_agent("phyplan-latentadapt").entry_point)
+    if "noadapt" in name:
+        assert not agent_class().config.adapt
     assert configuration_hash(spec.entry_point, config, 0) != configuration_hash(
         spec.entry_point, agent_config(base()), 0)
 
