@@ -13,9 +13,11 @@ agent's files must share one configuration hash and one context stream) and prin
 * each agent's time as a ratio to the reference's: reasoning per context (reset plus every act and
   observe, wall seconds, median over the contexts, mean over the tasks) and the agent process's
   CPU seconds (all contexts and tasks); both runs should have shared the machine alike;
-* ``--switches``: per agent and task, in how many contexts a trial that missed by more than
-  ``--miss`` reward (below the plan's own first reward) was followed by a trial of another
-  construction, and what that next trial scored: what an agent does after a failure.
+* ``--switches``: per agent and task, the contexts whose second trial changed construction, each
+  with that trial's reward less the reference's second trial's: what an agent does after its first.
+
+The time ratios compare like with like only where the units ran side by side (one command, one
+after the other, as ``docs/phyplan.md`` times them); across runs made at different loads they do not.
 """
 from __future__ import annotations
 
@@ -53,20 +55,15 @@ def agent_cpu_s(root, agent: str, tasks: Sequence[str]) -> float:
                for context in results.read_json(results.unit_path(root, "dev", agent, task, 0))["contexts"])
 
 
-def switches(root: str, agent: str, task: str, miss: float) -> tuple[int, int, list[float]]:
-    """(contexts with a miss, of which the next trial changed construction, the rewards of those next trials)."""
-    data = results.read_json(results.unit_path(root, "dev", agent, task, 0))
-    missed, switched, next_rewards = 0, 0, []
-    for context in data["contexts"]:
-        trials = context["trials"]
-        for before, after in zip(trials, trials[1:]):
-            if before["reward"] < trials[0]["reward"] - miss or before["reward"] < 1.0 - 2 * miss:
-                missed += 1
-                if before["tools"] != after["tools"]:
-                    switched += 1
-                    next_rewards.append(after["reward"])
-                break
-    return missed, switched, next_rewards
+def switches(root, agent: str, reference: str, task: str) -> list[tuple[int, float]]:
+    """The contexts whose second trial used another construction than the first, each with that
+    trial's reward less the reference's second trial's in the same context."""
+    mine, theirs = ({context["index"]: context for context in results.read_json(
+        results.unit_path(root, "dev", name, task, 0))["contexts"]} for name in (agent, reference))
+    return [(index, context["trials"][1]["reward"] - theirs[index]["trials"][1]["reward"])
+            for index, context in sorted(mine.items())
+            if len(context["trials"]) > 1 and context["trials"][0]["tools"] != context["trials"][1]["tools"]
+            and index in theirs and len(theirs[index]["trials"]) > 1]
 
 
 def main(argv: Sequence[str] | None = None) -> None:
@@ -76,7 +73,6 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--reference", default="phyplan-noadapt")
     parser.add_argument("--contexts", type=int, default=20)
     parser.add_argument("--switches", action="store_true")
-    parser.add_argument("--miss", type=float, default=0.3)
     args = parser.parse_args(argv)
     names = list(dict.fromkeys([args.reference, *args.agents]))
     root = results.setting_root(args.results, "realistic")
@@ -116,14 +112,12 @@ def main(argv: Sequence[str] | None = None) -> None:
         print(f"| {name} | " + " | ".join(f"{100 * rows[name].cells[t].success_rate:.0f}" for t in tasks) + " |")
 
     if args.switches:
-        print(f"\nAfter a miss (a trial {args.miss} below the first, or below {1 - 2 * args.miss:.1f}): contexts, "
-              "next trial on another construction, that trial's mean reward:\n")
+        print(f"\nContexts whose second trial changed construction (its reward less {args.reference}'s second):\n")
         for name in names:
             for task in tasks:
-                missed, switched, rewards = switches(root, name, task, args.miss)
-                mean = f"{np.mean(rewards):.3f}" if rewards else "-"
-                print(f"  {name:28s} {task:9s} missed {missed:2d}, switched {switched:2d}, next reward {mean}")
-
+                changed = switches(root, name, args.reference, task)
+                listed = ", ".join(f"{index} ({difference:+.2f})" for index, difference in changed)
+                print(f"  {name} {task}: {len(changed)}" + (f": {listed}" if changed else ""))
 
 if __name__ == "__main__":
     main()
