@@ -26,6 +26,12 @@ fresh randomness after each trial), ConvMCTS (mean backup in all three searches)
 written, the authors' released search, and each of our additions (:data:`ADDITIONS`) switched off
 alone. ``docs/phyplan.md`` says how each row differs from the paper.
 
+The robustness variants mix settings into a config: :class:`RobustPlanning` scores the plans by
+their expected proxy reward under the execution error the description declares
+(:mod:`~phyplan_agents.phyplan.planning.robust`), :class:`ScatterAwareGP` repairs the reward GP
+(each trial's noise the reward scatter the proxy predicts there); ``docs/phyplan.md``, "Adaptation
+and robustness", says why and what each is worth.
+
 Run it::
 
     phyplan-eval --agent phyplan --task all --contexts 20
@@ -38,7 +44,6 @@ from typing import ClassVar
 
 import numpy as np
 
-from phyplan_agents.common.checks import check_numbers
 from phyplan_agents.common.gp_ucb import ResidualPrior, RewardCorrection, ScatterAwareCorrection
 from phyplan_agents.phyplan.planning import ConstructionGFlowNet, GFlowNetConfig, MCTSConfig, SearchResult, \
     train_gflownet
@@ -194,7 +199,11 @@ class ScatterAwareGP:
     scatter_perturbations: int = 16
 
     def __post_init__(self):
-        check_numbers(self, positive=("scatter_perturbations",))
+        try:  # the robust score's rule for K
+            RobustScoring(perturbations=self.scatter_perturbations)
+        except ValueError as error:
+            raise ValueError(f"{type(self).__name__}.scatter_perturbations is K of the scatter's perturbations: "
+                             f"{error}") from None
 
     @property
     def scatter_scoring(self) -> RobustScoring | None:

@@ -17,7 +17,7 @@ from phyplan_agents.eval import results
 from phyplan_agents.eval.agent_process import load_entry_point
 from phyplan_agents.eval.configuration import agent_config, configuration_hash
 from phyplan_agents.phyplan.agent import PhyPlanAgent, PhyPlanConfig, PhyPlanRobustAgent, PhyPlanRobustFullAgent, \
-    RobustPhyPlanConfig, RobustScatterAwarePhyPlanConfig
+    RobustPhyPlanConfig, RobustScatterAwarePhyPlanConfig, ScatterAwarePhyPlanConfig
 from phyplan_agents.phyplan.latent_adaptation import LatentAdaptConfig, RobustLatentAdaptConfig
 from phyplan_agents.phyplan.planning.robust import ControlScorer, ExecutionScatter, RobustScoring
 from phyplan_agents.phyplan.proxy import make_proxy
@@ -150,6 +150,11 @@ def test_perturbed_yaws_wrap_and_the_slot_angle_is_exact_without_a_published_dis
 def test_bad_robust_settings_are_refused_by_name(change, message):
     with pytest.raises(ValueError, match=message):
         RobustScoring(**change)
+
+
+def test_a_bad_scatter_k_is_refused_by_name():
+    with pytest.raises(ValueError, match="scatter_perturbations"):
+        ScatterAwarePhyPlanConfig(scatter_perturbations=1)
 
 
 def test_a_single_noisy_failure_no_longer_demotes_a_construction_its_scatter_explains():
