@@ -9,7 +9,9 @@ agent's files must share one configuration hash and one context stream) and prin
 * regret after the budget, mean +- SE over the contexts, per task and averaged, and the share of
   contexts solved within the budget;
 * the paired difference to ``--reference`` per task (mean +- SE over the contexts both played of
-  ``regret(agent) - regret(reference)``; a star where it is beyond two SEs);
+  ``regret(agent) - regret(reference)``; a star where it is beyond two SEs), then the one-sided
+  paired Wilcoxon p-values of "the agent's regret is lower" (the leaderboard's test: a mean
+  difference that one context dominates can be significant by ranks and not by its SE);
 * each agent's time as a ratio to the reference's: reasoning per context (reset plus every act and
   observe, wall seconds, median over the contexts, mean over the tasks) and the agent process's
   CPU seconds (all contexts and tasks); both runs should have shared the machine alike;
@@ -30,7 +32,7 @@ import numpy as np
 import phyplan_envs
 from phyplan_agents.eval import results
 from phyplan_agents.eval.registry import get_agent
-from phyplan_agents.leaderboard.aggregate import AgentRow, collect
+from phyplan_agents.leaderboard.aggregate import AgentRow, collect, paired_wilcoxon
 
 TASKS = tuple(phyplan_envs.TASK_NAMES)
 
@@ -104,6 +106,15 @@ def main(argv: Sequence[str] | None = None) -> None:
         ratio = np.mean([rows[name].cells[t].median_context_reasoning_s for t in tasks]) / reference_time
         cpu_ratio = agent_cpu_s(root, name, tasks) / reference_cpu
         print(f"| {name} | " + " | ".join(cells) + f" | {ratio:.2f}x | {cpu_ratio:.2f}x |")
+
+    print(f"\n| p (Wilcoxon, A < {args.reference}) | " + " | ".join(tasks) + " |")
+    print("|---|" + "---|" * len(tasks))
+    for name in names:
+        if name == args.reference:
+            continue
+        values = [paired_wilcoxon(rows[name].cells[t].regret_by_context, reference.cells[t].regret_by_context)[0]
+                  for t in tasks]
+        print(f"| {name} | " + " | ".join("n/a" if p is None else f"{p:.3f}" for p in values) + " |")
 
     print("\nSuccess within the budget (% of contexts):\n")
     print("| agent | " + " | ".join(tasks) + " |")
