@@ -1,6 +1,6 @@
 """The dev table of PhyPlan's adaptation and robustness variants: regret, success, paired differences, time.
 
-    python benchmarks/robust_dev_table.py --results /work/c-results \\
+    python benchmarks/robust_dev_table.py --results results/dev \\
         --agents phyplan-noadapt phyplan phyplan-latentadapt phyplan-robust ... [--reference phyplan-noadapt]
 
 Reads the realistic dev results under ``--results`` with the leaderboard's :func:`collect` (so one
