@@ -173,6 +173,10 @@ def test_a_single_noisy_failure_no_longer_demotes_a_construction_its_scatter_exp
     # An untried construction inherits part of the context's shift: more of a firm miss than of a noisy one.
     assert firm.ucb_terms((1, 2), tried)[0] < knife_edge.ucb_terms((1, 2), tried)[0] < 0.0
     assert ScatterAwareCorrection().ucb_terms((1, 2), tried)[0] == 0.0  # nothing before the first trial
+    no_controls = ScatterAwareCorrection()  # a construction without controls: one point, its trials averaged
+    for real in (0.2, 0.4):
+        no_controls.add((0,), np.zeros(0), real_reward=real, proxy_reward=0.5, scatter=0.0)
+    assert -0.2 < no_controls.ucb_terms((0,), np.zeros((3, 0)))[0] < 0.0
     with pytest.raises(ValueError, match="scatter"):
         firm.add(construction, tried[0], 0.0, 0.9, scatter=math.nan)
     with pytest.raises(ConfigValueError, match="lengthscale"):
