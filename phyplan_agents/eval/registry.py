@@ -48,8 +48,9 @@ class AgentSpec:
     :param extra: the ``pip install phyplan[<extra>]`` extra that provides ``requires``.
     :param availability: an extra check, ``"module:function"`` or a callable returning
         ``(available, reason)`` (e.g. whether an LLM endpoint is configured).
-    :param ablation: a row of an ablation study (one of an agent's parts switched off): the paper
-        preset runs it, the quick preset leaves it out unless it is named.
+    :param ablation: a row of a study of an agent's parts (one switched off, as the paper's ablations,
+        or one added, as the robust variants): the paper preset runs it, the quick preset leaves it
+        out unless it is named.
     """
 
     name: str

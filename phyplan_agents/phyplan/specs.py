@@ -5,7 +5,9 @@ Light on purpose: listing the agents imports this module, not the planner (nor t
 from phyplan_agents.eval.registry import AgentSpec
 
 _NEEDS = dict(requires=("torch",), extra="agents")
-_ABLATION = dict(_NEEDS, ablation=True)  # rows of the ablation study: the paper preset runs them
+#: Rows of the ablation and robustness studies: the paper preset runs them, the quick one (the README's
+#: main job) only when named (``--agents phyplan-latentadapt-robust``), to keep its run time.
+_ABLATION = dict(_NEEDS, ablation=True)
 
 PHYPLAN = AgentSpec("phyplan", "phyplan_agents.phyplan.agent:PhyPlanAgent", paper_name="PhyPlan", **_NEEDS,
                     summary="GFlowNet top-3 constructions, soft-adaptive MCTS controls on the PINN proxy, GP-UCB "
@@ -40,3 +42,18 @@ PHYPLAN_LATENTADAPT = AgentSpec("phyplan-latentadapt",
                                 "phyplan_agents.phyplan.latent_adaptation:PhyPlanLatentAdaptAgent", **_NEEDS,
                                 summary="PhyPlan-ModelAdapt planning on the proxy of the context's latent physics "
                                         "(a friction scale and a restitution shift), MAP-inferred after each trial")
+PHYPLAN_ROBUST = AgentSpec("phyplan-robust", "phyplan_agents.phyplan.agent:PhyPlanRobustAgent", **_ABLATION,
+                           summary="PhyPlan whose plans score the expected proxy reward under the declared "
+                                   "execution error (K = 8 common perturbations per context)")
+PHYPLAN_NOADAPT_ROBUST = AgentSpec("phyplan-noadapt-robust", "phyplan_agents.phyplan.agent:PhyPlanNoAdaptRobustAgent",
+                                   **_ABLATION, summary="PhyPlan-NoAdapt whose plans score the expected proxy reward "
+                                                     "under the declared execution error")
+PHYPLAN_ROBUSTGP = AgentSpec("phyplan-robustgp", "phyplan_agents.phyplan.agent:PhyPlanRobustGPAgent", **_ABLATION,
+                             summary="PhyPlan with the repaired reward GP: each trial's noise is the reward scatter "
+                                     "the proxy predicts under the declared execution error")
+PHYPLAN_ROBUST_ROBUSTGP = AgentSpec("phyplan-robust-robustgp", "phyplan_agents.phyplan.agent:PhyPlanRobustFullAgent",
+                                    **_ABLATION, summary="PhyPlan with robust plans and the repaired reward GP")
+PHYPLAN_LATENTADAPT_ROBUST = AgentSpec("phyplan-latentadapt-robust",
+                                       "phyplan_agents.phyplan.latent_adaptation:PhyPlanLatentAdaptRobustAgent",
+                                       **_ABLATION, summary="PhyPlan-LatentAdapt whose plans score the expected proxy "
+                                                         "reward under the declared execution error")
