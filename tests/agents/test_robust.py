@@ -186,7 +186,7 @@ def test_a_single_noisy_failure_no_longer_demotes_a_construction_its_scatter_exp
 @pytest.mark.parametrize("name", NEW_AGENTS)
 def test_the_new_variants_are_registered_with_their_settings_in_the_hash(name):
     spec = get_agent(name)
-    assert spec.check_available() == (True, "") and not spec.ablation
+    assert spec.check_available() == (True, "") and spec.ablation  # rows of the robustness study
     agent_class = load_entry_point(spec.entry_point)
     config = agent_config(agent_class())
     assert config is not None
