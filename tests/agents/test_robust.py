@@ -123,7 +123,7 @@ def test_robust_scores_reproduce_from_the_seed_and_leave_the_agent_stream_alone(
     assert scorer.scores(proxy, tools[5:6], controls[5:6], goal)[0] == pytest.approx(first[5], abs=1e-12)
 
 
-def test_perturbed_yaws_wrap_and_the_slot_angle_is_exact_without_a_published_distance(bridge_realistic):
+def test_perturbed_yaws_wrap_and_a_slot_angle_errs_by_a_tangential_distance(bridge_realistic):
     layout = bridge_realistic.layout
     scatter = ExecutionScatter(bridge_realistic)
     yaw = layout.index("slot2_bridge_yaw")
@@ -132,7 +132,10 @@ def test_perturbed_yaws_wrap_and_the_slot_angle_is_exact_without_a_published_dis
     executed = scatter.perturbed(controls, np.random.default_rng(0).standard_normal((64, len(layout.low))))
     assert np.all((executed[0, :, yaw] >= -math.pi) & (executed[0, :, yaw] <= math.pi))
     assert (executed[0, :, yaw] < 0).any()  # some wrapped past pi
-    assert scatter.sd[layout.index("slot2_angle")] == 0.0  # Bridge's gap distance is not in the description
+    # Bridge's gap slot lies at a constant 0.375 m (its placement): the declared m become radians there.
+    declared = bridge_realistic.tolerances.controls[layout.index("slot2_angle")]
+    assert scatter.sd[layout.index("slot2_angle")] == pytest.approx(
+        math.hypot(declared.calibration_sd, declared.repeatability_sd) / 0.375)
     ricochet = _description("Ricochet", "realistic")
     angle, radius = ricochet.layout.index("slot2_angle"), ricochet.layout.index("slot2_radius")
     at = np.tile(ricochet.layout.midpoint, (2, 1))

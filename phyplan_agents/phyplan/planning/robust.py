@@ -24,10 +24,10 @@ both parts count as noise: a control's perturbation sd is ``sqrt(calibration^2 +
 What the perturbations follow is the environment's execution rule as ``docs/realistic.md`` states
 it: full-turn yaws wrap into their range, every other control is clipped (by the proxy); a slot's
 polar angle (an extra in rad) errs by a tangential position error, declared in m, turned into
-radians at the slot's distance, which the scorer reads off the slot's radius control
-(``<slot>_radius``, Ricochet). A slot placed at a distance the description does not publish (Bridge's
-gap) keeps its angle exact here, as does a fixed-place tool's misplacement (no control carries it):
-both are millimetres against the centimetres the yaws and swing planes move a landing.
+radians at the slot's distance, which the slot's placement gives (``PolarPlace.radius``: Bridge's
+gap a constant 0.375 m, Ricochet's the ``slot2_radius`` control of each candidate). A fixed-place
+tool's misplacement stays exact here (no control carries it): millimetres against the centimetres
+the yaws and swing planes move a landing.
 """
 from __future__ import annotations
 
@@ -38,7 +38,7 @@ import numpy as np
 
 from phyplan_agents.common.checks import check_numbers
 from phyplan_agents.phyplan.proxy import Proxy
-from phyplan_envs.description import TaskDescription
+from phyplan_envs.description import PolarPlace, TaskDescription
 
 
 @dataclasses.dataclass(frozen=True)
@@ -79,16 +79,17 @@ class ExecutionScatter:
             else np.zeros(len(layout.controls))
         self._wraps = np.isclose(layout.high - layout.low, 2 * math.pi)
         self._low, self._span = layout.low, layout.high - layout.low
-        # A slot angle's figure is a tangential position (m): radians at the distance its radius control sets.
+        # A slot angle's figure is a tangential position (m): radians at the slot's distance, which its
+        # placement gives as a constant (fixed here) or as the control that sets it (per candidate).
         self._angle_radius: dict[int, int] = {}
-        for index in layout.extra_indices:
-            if layout.controls[index].unit != "rad":
-                continue
-            radius = layout.names[index].rsplit("_", 1)[0] + "_radius"
-            if radius in layout.names:
-                self._angle_radius[index] = layout.index(radius)
-            else:
-                sd[index] = 0.0  # the slot's distance is not published: its angle stays exact
+        for slot in description.slots:
+            place = slot.placement
+            if isinstance(place, PolarPlace) and isinstance(place.angle, str):
+                angle = layout.index(place.angle)
+                if isinstance(place.radius, str):
+                    self._angle_radius[angle] = layout.index(place.radius)
+                else:
+                    sd[angle] /= max(float(place.radius), 1e-6)
         self.sd = sd
 
     @property
