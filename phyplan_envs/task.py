@@ -28,6 +28,11 @@ class FixedPlace:
 
     point: tuple[float, float, float]
 
+    @property
+    def height(self) -> float:
+        """z of the surface the slot's tool stands on."""
+        return self.point[2]
+
     def anchor(self, extras: Mapping[str, float]) -> np.ndarray:
         return np.array(self.point, dtype=float)
 

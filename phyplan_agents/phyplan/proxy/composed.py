@@ -92,7 +92,7 @@ class ComposedProxy(Proxy):
         geometry = description.tool_geometry
         for index in self.surface_slots:
             slot = description.slots[index]
-            base = _base_height(slot.placement)
+            base = slot.placement.height
             if ToolKind.WEDGE in kinds and base + geometry["wedge"]["top_height"] > level - MAX_STEP:
                 _refuse(f"a puck sliding on a wedge incline (slot {slot.name})")
             if ToolKind.BRIDGE in kinds:
@@ -245,7 +245,7 @@ class ComposedProxy(Proxy):
         return RailedDeck(anchor[:, :2], self.control(controls, f"{name}_bridge_yaw"),
                           self.is_kind(tools, slot_index, ToolKind.BRIDGE), bridge["deck_length"] / 2,
                           bridge["deck_width"] / 2 - self.description.object.radius,
-                          _base_height(self.description.slots[slot_index].placement) + bridge["deck_top"])
+                          self.description.slots[slot_index].placement.height + bridge["deck_top"])
 
     def scene_shapes(self, tools: torch.Tensor, controls: torch.Tensor) -> list[PlacedShape]:
         """Every fixture and every wedge or bridge deck standing in a surface slot (non-terminal shapes)."""
@@ -277,11 +277,6 @@ def _along(surface: SupportTop | RailedDeck, points: torch.Tensor, headings: tor
     if isinstance(surface, RailedDeck):
         return surface.advance(points, headings, rows, distance, rail_restitution)
     return points + distance[:, None] * headings, headings
-
-
-def _base_height(placement) -> float:
-    """z of the surface a slot's tool stands on."""
-    return placement.point[2] if isinstance(placement, FixedPlace) else placement.height
 
 
 def _refuse(interaction: str) -> None:
