@@ -101,6 +101,13 @@ def _squared_differences(x1: torch.Tensor, x2: torch.Tensor) -> torch.Tensor:
     return (x1[:, None, :] - x2[None, :, :]).square()
 
 
+def matern52_correlation(x1: torch.Tensor, x2: torch.Tensor, lengthscale: torch.Tensor | float) -> torch.Tensor:
+    """The Matern-5/2 correlations (m, n) between the rows of ``x1`` (m, d) and ``x2`` (n, d), at
+    ``lengthscale`` (one per coordinate, or one for all)."""
+    lengthscale = torch.as_tensor(lengthscale, dtype=x1.dtype).expand(x1.shape[-1])
+    return _matern52(_squared_differences(x1, x2), lengthscale)[0]
+
+
 def _noisy_covariance(values: MaternValues, correlation: torch.Tensor) -> torch.Tensor:
     """``K + noise I`` of the training points, from their Matern correlations (n, n)."""
     covariance = values.outputscale * correlation
@@ -177,13 +184,13 @@ class MaternPosterior:
     def __init__(self, x: torch.Tensor, y: torch.Tensor, hyperparameters: MaternHyperparameters):
         self.x, self.y, self.hyperparameters = x, y, hyperparameters
         self._values = hyperparameters.values()
-        correlation = _matern52(_squared_differences(x, x), self._values.lengthscale)[0]
+        correlation = matern52_correlation(x, x, self._values.lengthscale)
         self._cholesky = torch.linalg.cholesky(_noisy_covariance(self._values, correlation))
         self._weights = torch.cholesky_solve((y - self._values.constant)[:, None], self._cholesky)[:, 0]
 
     def _kernel(self, x1: torch.Tensor, x2: torch.Tensor) -> torch.Tensor:
         """The prior covariances (m, n) of the rows of ``x1`` (m, d) with those of ``x2`` (n, d)."""
-        return self._values.outputscale * _matern52(_squared_differences(x1, x2), self._values.lengthscale)[0]
+        return self._values.outputscale * matern52_correlation(x1, x2, self._values.lengthscale)
 
     def mean(self, x: torch.Tensor) -> torch.Tensor:
         """The posterior mean of ``f`` at ``x`` (m, d), differentiable with respect to ``x``."""

@@ -19,9 +19,10 @@ from collections.abc import Callable
 from typing import ClassVar
 
 import numpy as np
+import torch
 
 from phyplan_agents.common.checks import check_numbers
-from phyplan_agents.common.gp import ResidualGP
+from phyplan_agents.common.gp import ResidualGP, matern52_correlation
 
 #: ``predict(unit_controls (m, d)) -> (mean (m,), standard deviation (m,))`` of a construction's residual.
 ResidualPredictor = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
@@ -114,8 +115,9 @@ class ResidualPrior:
 
     def covariance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """Prior covariance (n, m) of ``b + f`` between unit controls ``a`` (n, d) and ``b`` (m, d)."""
-        r = np.sqrt(5.0) * np.linalg.norm(a[:, None, :] - b[None, :, :], axis=-1) / self.lengthscale
-        return self.shift ** 2 + self.local ** 2 * (1.0 + r + r ** 2 / 3.0) * np.exp(-r)
+        correlation = matern52_correlation(torch.as_tensor(a, dtype=torch.float64),
+                                           torch.as_tensor(b, dtype=torch.float64), self.lengthscale)
+        return self.shift ** 2 + self.local ** 2 * correlation.numpy()
 
 
 class ScatterAwareCorrection(RewardCorrection):
