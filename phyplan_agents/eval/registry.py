@@ -176,6 +176,11 @@ def _registered_spec_with_entry_point(path: str) -> AgentSpec | None:
     return None
 
 
+def is_own_agent(entry_point: EntryPoint) -> bool:
+    """Whether ``entry_point`` (``module:attribute``) is in one of this project's packages of agents."""
+    return str(entry_point).partition(":")[0].split(".")[0] in OWN_AGENT_PACKAGES
+
+
 def _missing_module_message(name: str, path: str, missing: str | None) -> str:
     """Why ``path`` (``module:attribute``) could not be imported: its own module is not there, or a
     package it imports is not installed (for this project's agents, the extra that has it)."""
@@ -183,8 +188,7 @@ def _missing_module_message(name: str, path: str, missing: str | None) -> str:
     if missing is None or module == missing or module.startswith(f"{missing}."):
         return (f"agent {name!r}: cannot import module {module!r} (is its package installed, or its folder on "
                 "PYTHONPATH?)")
-    hint = " (this project's agents' packages: pip install 'phyplan[agents]')" \
-        if module.split(".")[0] in OWN_AGENT_PACKAGES else ""
+    hint = " (this project's agents' packages: pip install 'phyplan[agents]')" if is_own_agent(path) else ""
     return f"agent {name!r} ({path}) needs the Python package {missing!r}, which is not installed{hint}"
 
 

@@ -33,7 +33,7 @@ from typing import Any
 
 from phyplan_agents.eval import configuration, provenance
 from phyplan_agents.eval.agent_process import load_entry_point
-from phyplan_agents.eval.registry import OWN_AGENT_PACKAGES, AgentSpec, registered_agents
+from phyplan_agents.eval.registry import AgentSpec, is_own_agent, registered_agents
 from phyplan_agents.leaderboard.presets import FREEZE_FILE, PRESETS
 from phyplan_envs.files import atomic_path
 
@@ -50,8 +50,7 @@ class FreezeError(RuntimeError):
 
 def own_agents() -> list[AgentSpec]:
     """This project's registered agents (third-party ones installed beside it are not frozen here)."""
-    return [spec for spec in registered_agents()
-            if str(spec.entry_point).split(".", 1)[0].split(":", 1)[0] in OWN_AGENT_PACKAGES]
+    return [spec for spec in registered_agents() if is_own_agent(spec.entry_point)]
 
 
 def frozen_fit_budget(spec: AgentSpec, trainer_budget: int) -> int:
