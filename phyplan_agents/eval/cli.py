@@ -61,9 +61,10 @@ def non_negative_int(text: str) -> int:
     return value
 
 
-def fit_budget_of(args: argparse.Namespace, spec: AgentSpec) -> int:
-    """The fit budget of ``spec`` under the parsed options (``--fit-budget`` applies to trainers only)."""
-    return spec.fit_budget if args.fit_budget is None or spec.fit_budget == 0 else args.fit_budget
+def fit_budget_of(spec: AgentSpec, trainer_budget: int | None) -> int:
+    """The fit budget ``spec`` runs with when training agents are given ``trainer_budget`` (``--fit-budget``,
+    a preset's; None: each its registered one): it applies to trainers only."""
+    return spec.fit_budget if trainer_budget is None or spec.fit_budget == 0 else trainer_budget
 
 
 def add_run_arguments(parser: argparse.ArgumentParser, contexts: int = 20,
@@ -125,7 +126,7 @@ def units_for(args: argparse.Namespace, agents: Sequence[AgentSpec], tasks: Sequ
               preset_record: dict[str, Any] | None = None) -> list[UnitSpec]:
     """Every (agent, task, seed) unit the parsed options ask for (``preset_record``: written in each result file)."""
     return [UnitSpec(agent=spec.name, entry_point=spec.entry_point, task=task, split=args.split, seed=seed,
-                     contexts=args.contexts, trials=args.trials, fit_budget=fit_budget_of(args, spec),
+                     contexts=args.contexts, trials=args.trials, fit_budget=fit_budget_of(spec, args.fit_budget),
                      trial_timeout_s=args.trial_timeout, fit_timeout_s=args.fit_timeout, results_root=args.results,
                      setting=args.setting, test_seed=args.test_seed, spec=spec, preset_record=preset_record)
             for spec in agents for task in tasks for seed in args.seeds]

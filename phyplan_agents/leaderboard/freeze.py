@@ -33,6 +33,7 @@ from typing import Any
 
 from phyplan_agents.eval import configuration, provenance
 from phyplan_agents.eval.agent_process import load_entry_point
+from phyplan_agents.eval.cli import fit_budget_of
 from phyplan_agents.eval.registry import AgentSpec, is_own_agent, registered_agents
 from phyplan_agents.leaderboard.presets import FREEZE_FILE, PRESETS
 from phyplan_envs.files import atomic_path
@@ -51,11 +52,6 @@ class FreezeError(RuntimeError):
 def own_agents() -> list[AgentSpec]:
     """This project's registered agents (third-party ones installed beside it are not frozen here)."""
     return [spec for spec in registered_agents() if is_own_agent(spec.entry_point)]
-
-
-def frozen_fit_budget(spec: AgentSpec, trainer_budget: int) -> int:
-    """The fit budget ``spec`` runs with under a preset whose trainers get ``trainer_budget``."""
-    return spec.fit_budget if spec.fit_budget == 0 else trainer_budget
 
 
 def agent_record(spec: AgentSpec, fit_budget: int) -> dict[str, Any]:
@@ -109,7 +105,7 @@ def record_freeze(path: Path, source: Path, agents: Sequence[AgentSpec], trainer
     commit = _clean_commit(source)
     record = {"commit": commit, "recorded_at": _now(), "trainer_fit_budget": trainer_budget,
               "running_code": list(RUNNING_CODE), "test_seed": None,
-              "agents": {spec.name: agent_record(spec, frozen_fit_budget(spec, trainer_budget)) for spec in agents}}
+              "agents": {spec.name: agent_record(spec, fit_budget_of(spec, trainer_budget)) for spec in agents}}
     _write(path, record)
     return record
 
