@@ -7,14 +7,20 @@ commands that check what they claim::
     python -m phyplan_agents.leaderboard.freeze record          # at a clean commit: every agent's hash
     git add leaderboard_results/freeze.json && git commit -m "Freeze"
     python -m phyplan_agents.leaderboard.freeze check           # do the agents still build as frozen?
+    python -m phyplan_agents.leaderboard.freeze add-tasks       # after held-out tasks land (agents untouched)
+    git add leaderboard_results/freeze.json && git commit -m "Held-out tasks after the freeze"
     python -m phyplan_agents.leaderboard.freeze draw-test-seed  # once: refuses unless nothing ran has changed
     git add leaderboard_results/freeze.json && git commit -m "Test seed"
 
 ``record`` writes, for every registered agent of this project, its entry point, the fit budget of
 the paper preset, the digest of the weights it loads and its configuration hash (the one its result
-files will record), with the commit, into ``leaderboard_results/freeze.json``. ``draw-test-seed``
-refuses unless the tree is clean, the record is committed, no file of the code that runs
-(:data:`RUNNING_CODE`) changed since the recorded commit and every agent still builds with its
+files will record), with the commit and the registered tasks, into ``leaderboard_results/freeze.json``.
+``add-tasks`` admits tasks registered after the freeze (the held-out tasks, which no agent may have
+met while it was tuned): it refuses unless no file of the agents' code (:data:`AGENT_CODE`) changed
+since the freeze and every agent still builds with its recorded hash, then records the new tasks and
+the commit from which the code that runs is fixed. ``draw-test-seed`` refuses unless the tree is
+clean, the record is committed, no file of the code that runs (:data:`RUNNING_CODE`) changed since
+that commit (the freeze's, or the last ``add-tasks``') and every agent still builds with its
 recorded hash; it then draws the seed with :func:`secrets.randbelow` and records it with the commit
 and the time. The paper preset takes its test seed from there
 (:func:`~phyplan_agents.leaderboard.presets.frozen_test_seed`).
@@ -37,10 +43,14 @@ from phyplan_agents.eval.cli import fit_budget_of
 from phyplan_agents.eval.registry import AgentSpec, is_own_agent, registered_agents
 from phyplan_agents.leaderboard.presets import FREEZE_FILE, PRESETS
 from phyplan_envs.files import atomic_path
+from phyplan_envs.tasks import TASKS
 
 #: The files whose change changes what a run does: no file under them may change between the freeze
 #: and the test seed's draw (documentation, benchmarks and tests may).
 RUNNING_CODE = ("phyplan_envs", "phyplan_agents", "baselines", "setup.cfg", "pyproject.toml")
+#: The agents' code: ``add-tasks`` refuses when a file under these changed since the freeze (tasks may
+#: land after it, agents may not change).
+AGENT_CODE = ("phyplan_agents", "baselines")
 #: The seed's range: that of ``--test-seed`` (a non-negative 31-bit integer).
 SEED_RANGE = 2 ** 31
 
@@ -100,14 +110,61 @@ def _write(path: Path, record: dict[str, Any]) -> None:
         temporary.write_text(json.dumps(record, indent=1, sort_keys=True) + "\n")
 
 
-def record_freeze(path: Path, source: Path, agents: Sequence[AgentSpec], trainer_budget: int) -> dict[str, Any]:
-    """Write the freeze record of ``agents`` at the clean commit of ``source`` to ``path``."""
+def record_freeze(path: Path, source: Path, agents: Sequence[AgentSpec], trainer_budget: int,
+                  tasks: Sequence[str] = tuple(TASKS)) -> dict[str, Any]:
+    """Write the freeze record of ``agents`` (and the registered ``tasks``) at the clean commit of
+    ``source`` to ``path``."""
     commit = _clean_commit(source)
     record = {"commit": commit, "recorded_at": _now(), "trainer_fit_budget": trainer_budget,
-              "running_code": list(RUNNING_CODE), "test_seed": None,
+              "running_code": list(RUNNING_CODE), "test_seed": None, "tasks": list(tasks), "added_tasks": [],
               "agents": {spec.name: agent_record(spec, fit_budget_of(spec, trainer_budget)) for spec in agents}}
     _write(path, record)
     return record
+
+
+def _code_commit(record: dict[str, Any]) -> str:
+    """The commit since which the code that runs may not change: the last ``add-tasks``', else the freeze's."""
+    return record["added_tasks"][-1]["commit"] if record.get("added_tasks") else record["commit"]
+
+
+def _committed_record(path: Path, source: Path) -> dict[str, Any]:
+    """The record at ``path``, refused unless it is committed and no test seed was drawn from it yet."""
+    record = _read(path)
+    if record.get("test_seed") is not None:
+        drawn = record["test_seed"]
+        raise FreezeError(f"a test seed was already drawn for this freeze ({drawn['seed']}, at {drawn['drawn_at']}); "
+                          "a new draw needs a new freeze record")
+    relative = path.resolve().relative_to(source.resolve()).as_posix()
+    if not _git(source, "ls-files", relative).strip():
+        raise FreezeError(f"{relative} is not committed: commit the freeze record first")
+    return record
+
+
+def _changed(source: Path, since: str, head: str, paths: Sequence[str]) -> list[str]:
+    return _git(source, "diff", "--name-only", since, head, "--", *paths).split()
+
+
+def add_tasks(path: Path, source: Path, agents: Sequence[AgentSpec], tasks: Sequence[str] = tuple(TASKS)) -> list[str]:
+    """Admit the ``tasks`` registered since the freeze into the committed record at ``path``; returns
+    their names. Refuses (:class:`FreezeError`) when there are none, when the agents' code changed since
+    the freeze or when an agent no longer builds as frozen."""
+    head = _clean_commit(source)
+    record = _committed_record(path, source)
+    known = set(record.get("tasks", ())) | {name for added in record.get("added_tasks", ()) for name in added["tasks"]}
+    new = [name for name in tasks if name not in known]
+    if not new:
+        raise FreezeError(f"no task was registered since the freeze (the record knows {sorted(known)})")
+    changed = _changed(source, record["commit"], head, AGENT_CODE)
+    if changed:
+        raise FreezeError(f"{len(changed)} file(s) of the agents' code changed since the freeze at "
+                          f"{record['commit'][:12]} (e.g. {changed[0]}): the agents have seen the new tasks' "
+                          "time; record a new freeze")
+    different = mismatches(record, agents)
+    if different:
+        raise FreezeError("agents do not build as frozen: " + "; ".join(different))
+    record.setdefault("added_tasks", []).append({"tasks": new, "commit": head, "added_at": _now()})
+    _write(path, record)
+    return new
 
 
 def mismatches(record: dict[str, Any], agents: Sequence[AgentSpec]) -> list[str]:
@@ -130,18 +187,13 @@ def draw_test_seed(path: Path, source: Path, agents: Sequence[AgentSpec]) -> int
     """Draw the test seed into the committed freeze record at ``path``; refuses (:class:`FreezeError`)
     unless nothing that runs changed since the freeze and every agent builds as frozen."""
     head = _clean_commit(source)
-    record = _read(path)
-    if record.get("test_seed") is not None:
-        drawn = record["test_seed"]
-        raise FreezeError(f"a test seed was already drawn for this freeze ({drawn['seed']}, at {drawn['drawn_at']}); "
-                          "a new draw needs a new freeze record")
-    relative = path.resolve().relative_to(source.resolve()).as_posix()
-    if not _git(source, "ls-files", relative).strip():
-        raise FreezeError(f"{relative} is not committed: commit the freeze record before drawing the seed")
-    changed = _git(source, "diff", "--name-only", record["commit"], head, "--", *record["running_code"]).split()
+    record = _committed_record(path, source)
+    since = _code_commit(record)
+    changed = _changed(source, since, head, record["running_code"])
     if changed:
-        raise FreezeError(f"{len(changed)} file(s) of the code that runs changed since the freeze at "
-                          f"{record['commit'][:12]} (e.g. {changed[0]}): record a new freeze")
+        what = "the freeze" if since == record["commit"] else "the tasks were added"
+        raise FreezeError(f"{len(changed)} file(s) of the code that runs changed since {what} at "
+                          f"{since[:12]} (e.g. {changed[0]}): record a new freeze")
     different = mismatches(record, agents)
     if different:
         raise FreezeError("agents do not build as frozen: " + "; ".join(different))
@@ -158,7 +210,7 @@ def _now() -> str:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m phyplan_agents.leaderboard.freeze", description=__doc__.split(
         "\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("step", choices=("record", "check", "draw-test-seed"))
+    parser.add_argument("step", choices=("record", "check", "add-tasks", "draw-test-seed"))
     parser.add_argument("--file", type=Path, default=FREEZE_FILE, help=f"the freeze record (default: {FREEZE_FILE})")
     args = parser.parse_args(argv)
     source = Path.cwd()
@@ -177,6 +229,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             if different:
                 return 1
             print(f"every agent builds as frozen in {args.file}")
+        elif args.step == "add-tasks":
+            added = add_tasks(args.file, source, agents)
+            print(f"added the task(s) {', '.join(added)} to {args.file} (the agents build as frozen); commit it: "
+                  f"git add {args.file} && git commit")
         else:
             seed = draw_test_seed(args.file, source, agents)
             print(f"test seed {seed} drawn into {args.file}; commit it: git add {args.file} && git commit")

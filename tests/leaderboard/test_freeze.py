@@ -83,6 +83,36 @@ def test_no_seed_is_drawn_after_a_change_of_the_code_that_runs(checkout):
     assert presets.frozen_test_seed(path) is None
 
 
+def test_tasks_added_after_the_freeze_are_recorded_and_fix_the_code_from_then_on(checkout):
+    path = checkout / "leaderboard_results" / "freeze.json"
+    record = freeze.record_freeze(path, checkout, [RANDOM], 1000, tasks=["Launch", "Slide"])
+    assert record["tasks"] == ["Launch", "Slide"] and record["added_tasks"] == []
+    committed(checkout, "Freeze")
+    with pytest.raises(freeze.FreezeError, match="no task was registered since the freeze"):
+        freeze.add_tasks(path, checkout, [RANDOM], tasks=["Launch", "Slide"])
+    (checkout / "phyplan_envs").mkdir()
+    (checkout / "phyplan_envs" / "cascade.py").write_text("held_out = True\n")  # a task lands: env code
+    committed(checkout, "a held-out task")
+    with pytest.raises(freeze.FreezeError, match="phyplan_envs/cascade.py"):  # the code changed since the freeze
+        freeze.draw_test_seed(path, checkout, [RANDOM])
+    assert freeze.add_tasks(path, checkout, [RANDOM], tasks=["Launch", "Slide", "Cascade"]) == ["Cascade"]
+    added = json.loads(path.read_text())["added_tasks"]
+    assert [entry["tasks"] for entry in added] == [["Cascade"]]
+    assert added[0]["commit"] == provenance.git_commit.__wrapped__(checkout).removesuffix("+dirty")
+    committed(checkout, "Held-out tasks after the freeze")
+    assert 0 <= freeze.draw_test_seed(path, checkout, [RANDOM]) < freeze.SEED_RANGE  # nothing ran changed since
+
+
+def test_no_task_is_added_once_an_agent_changed(checkout):
+    path = checkout / "leaderboard_results" / "freeze.json"
+    freeze.record_freeze(path, checkout, [RANDOM], 1000, tasks=["Launch"])
+    committed(checkout, "Freeze")
+    (checkout / "phyplan_agents" / "agent.py").write_text("depth = 21\n")  # tuned with the new task in sight
+    committed(checkout, "a task and a tuning")
+    with pytest.raises(freeze.FreezeError, match="agents' code changed since the freeze.*phyplan_agents/agent.py"):
+        freeze.add_tasks(path, checkout, [RANDOM], tasks=["Launch", "Cascade"])
+
+
 def test_an_agent_that_builds_differently_or_is_new_is_named(checkout):
     record = freeze.record_freeze(checkout / "freeze.json", checkout, [RANDOM], 1000)
     moved = AgentSpec("random", RANDOM_TOOLS.entry_point, "another agent under the frozen name")
