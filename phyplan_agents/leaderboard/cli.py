@@ -34,7 +34,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import sys
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from pathlib import Path
 
 import phyplan_envs
@@ -47,8 +47,9 @@ from phyplan_agents.leaderboard.aggregate import AgentRow, collect
 from phyplan_agents.leaderboard.plots import plot_regret_vs_time, plot_regret_vs_trial
 from phyplan_agents.leaderboard.presets import (DEFAULT_PRESET, PRESET_OPTIONS, PRESETS, Preset, describe_defaults,
                                                 get_preset)
-from phyplan_agents.leaderboard.report import (claims_lines, compute_time_lines, regret_table, render_markdown,
-                                               write_csv)
+from phyplan_agents.leaderboard.report import (claims_lines, compute_time_lines, generalisation_section,
+                                               regret_table, render_markdown, write_csv)
+from phyplan_envs.tasks import get_task
 from phyplan_agents.runtime import setup_runtime
 
 DESCRIPTION = """run every available agent on every task under a preset, then tabulate, test and plot.
@@ -88,14 +89,28 @@ def apply_preset(args: argparse.Namespace) -> tuple[Preset, tuple[str, ...]]:
     return dataclasses.replace(preset, **overrides, overridden=tuple(sorted(overrides))), settings
 
 
+def split_held_out(tasks: Sequence[str]) -> tuple[list[str], list[str]]:
+    """``tasks`` as (the tuned ones, the held-out ones: ``Task.held_out``), each in the given order."""
+    held_out = [task for task in tasks if getattr(get_task(task), "held_out", False)]
+    return [task for task in tasks if task not in held_out], held_out
+
+
+def baseline_names(agents: Sequence[AgentSpec]) -> set[str]:
+    """The agents of the ``baselines`` package: what the generalisation table tests against."""
+    return {spec.name for spec in agents if str(spec.entry_point).split(".", 1)[0].split(":", 1)[0] == "baselines"}
+
+
 def write_leaderboard(out: Path, rows: Sequence[AgentRow], tasks: Sequence[str], split: str, contexts: int,
                       seeds: Sequence[int], command: str, setting: str = "ideal",
-                      preset: str | None = None) -> list[Path]:
-    """Write the Markdown, the CSV and (with matplotlib installed) the plots into ``out``; return their paths."""
+                      preset: str | None = None, baselines: Collection[str] = ()) -> list[Path]:
+    """Write the Markdown, the CSV and (with matplotlib installed) the plots into ``out``; return their paths.
+    Held-out tasks among ``tasks`` get the generalisation section; every other table and plot is over the rest."""
     out.mkdir(parents=True, exist_ok=True)
     paths = [out / "leaderboard.md", out / "leaderboard.csv"]
-    paths[0].write_text(render_markdown(rows, tasks, split, contexts, seeds, command, setting, preset))
     write_csv(paths[1], rows, tasks, split)
+    tasks, held_out = split_held_out(tasks)
+    paths[0].write_text(render_markdown(rows, tasks, split, contexts, seeds, command, setting, preset, held_out,
+                                        baselines))
     if not is_installed("matplotlib"):
         print("matplotlib is not installed: plots skipped (pip install 'phyplan[agents]' adds it)", file=sys.stderr)
         return paths
@@ -106,12 +121,19 @@ def write_leaderboard(out: Path, rows: Sequence[AgentRow], tasks: Sequence[str],
     return paths
 
 
-def summary_markdown(rows_by_setting: dict[str, Sequence[AgentRow]], tasks: Sequence[str]) -> str:
-    """Every setting's regret table and headline claims: the README's block, a function of the result files only."""
+def summary_markdown(rows_by_setting: dict[str, Sequence[AgentRow]], tasks: Sequence[str],
+                     baselines: Collection[str] = ()) -> str:
+    """Every setting's regret table and headline claims, then each setting's generalisation section
+    when ``tasks`` hold held-out ones: the README's block, a function of the result files only."""
+    tasks, held_out = split_held_out(tasks)
     lines = regret_table(rows_by_setting, tasks)
     for setting, rows in rows_by_setting.items():
         lines += ["", f"Headline claims, {setting} setting:", "", *claims_lines(rows, tasks)]
-    return "\n".join(lines) + "\n"
+    for setting, rows in rows_by_setting.items():
+        section = generalisation_section(rows, tasks, held_out, baselines, heading="###")
+        if section:
+            lines += ["", section[0] + f", {setting} setting", *section[1:]]
+    return "\n".join(lines).rstrip() + "\n"
 
 
 def replace_readme_block(readme: str, block: str) -> str:
@@ -249,13 +271,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     if recorded:
         _warn_of_mujoco(recorded, _results_folders(args, settings))
     try:
-        written = _write_outputs(args, preset, settings, rows_by_setting, tasks, command)
+        written = _write_outputs(args, preset, settings, rows_by_setting, tasks, command, baseline_names(agents))
     except OSError as error:  # e.g. --collect on a read-only results folder
         print(f"phyplan-leaderboard: cannot write {error.filename}: {error.strerror}; give --out a writable folder",
               file=sys.stderr)
         return 2
+    tuned = split_held_out(tasks)[0]
     for setting, rows in rows_by_setting.items():
-        print(f"The paper's headline claims, {setting} setting:", *claims_lines(rows, tasks), sep="\n")
+        print(f"The paper's headline claims, {setting} setting:", *claims_lines(rows, tuned), sep="\n")
     print(*compute_time_lines(rows_by_setting, tasks), sep="\n")
     print(*written, sep="\n")
     if failed:
@@ -265,16 +288,17 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _write_outputs(args: argparse.Namespace, preset: Preset, settings: Sequence[str],
-                   rows_by_setting: dict[str, Sequence[AgentRow]], tasks: Sequence[str], command: str) -> list[str]:
+                   rows_by_setting: dict[str, Sequence[AgentRow]], tasks: Sequence[str], command: str,
+                   baselines: Collection[str]) -> list[str]:
     """Write every setting's tables, summary.md and (``--readme``) the README; return one line on each."""
     written = []
     for setting, rows in rows_by_setting.items():
         paths = write_leaderboard(_out_folder(args, setting, len(settings) > 1), rows, tasks, args.split,
-                                  args.contexts, args.seeds, command, setting, preset.name)
+                                  args.contexts, args.seeds, command, setting, preset.name, baselines)
         written.append(f"wrote the {setting} setting's leaderboard: {paths[0]} "
                        f"(and {', '.join(path.name for path in paths[1:])} beside it)")
     summary_path = (Path(args.out) if args.out else _out_folder(args, settings[0], False)) / "summary.md"
-    summary_path.write_text(summary_markdown(rows_by_setting, tasks))
+    summary_path.write_text(summary_markdown(rows_by_setting, tasks, baselines))
     written.append(f"wrote {summary_path}")
     if args.readme:
         readme = Path(args.readme)

@@ -4,7 +4,7 @@ from __future__ import annotations
 import csv
 import datetime
 import math
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -14,6 +14,7 @@ from phyplan_agents.eval.provenance import is_installed
 from phyplan_agents.leaderboard.aggregate import AgentRow, CellResult, ComputeTime, SIGNIFICANCE, holm_adjusted, \
     paired_wilcoxon
 from phyplan_agents.leaderboard.claims import headline_claims
+from phyplan_agents.leaderboard.generalisation import RATIO_GOAL, generalisation_claims, generalisation_lines
 from phyplan_agents.leaderboard.paper import PAPER_REGRET
 from phyplan_envs._version import MUJOCO_VERSION
 
@@ -114,9 +115,28 @@ def claims_lines(rows: Sequence[AgentRow], tasks: Sequence[str]) -> list[str]:
     return [f"- {claim.text}" for claim in headline_claims(rows, tasks)]
 
 
+def generalisation_section(rows: Sequence[AgentRow], tasks: Sequence[str], held_out: Sequence[str],
+                           baselines: Collection[str], heading: str = "##") -> list[str]:
+    """The held-out tasks' table and the generalisation claims (:mod:`.generalisation`); empty when no
+    agent has results on a held-out task."""
+    table = generalisation_lines(rows, tasks, held_out, baselines)
+    if not table:
+        return []
+    return [f"{heading} Generalisation: the held-out tasks", "",
+            "Held-out tasks were registered after every agent was frozen (`docs/leaderboard.md`, \"Dev and test\"): "
+            "no agent or setting was tuned with them in sight. Each cell: regret after the budget (mean ± SE over "
+            "contexts), its ratio to the agent's mean on the tuned tasks (the first column; the goal for PhyPlan "
+            f"is at most {RATIO_GOAL}x) and p, the one-sided paired Wilcoxon test of \"lower than the best "
+            "baseline's on this task\" (the baseline with the lowest mean there), **Holm-adjusted** over every "
+            "test of this table (bold: adjusted p < 0.05).", "", *table, "",
+            *(f"- {line}" for line in generalisation_claims(rows, tasks, held_out, baselines)), ""]
+
+
 def render_markdown(rows: Sequence[AgentRow], tasks: Sequence[str], split: str, contexts: int,
-                    seeds: Sequence[int], command: str, setting: str = "ideal", preset: str | None = None) -> str:
-    """The leaderboard of one split and setting as Markdown."""
+                    seeds: Sequence[int], command: str, setting: str = "ideal", preset: str | None = None,
+                    held_out: Sequence[str] = (), baselines: Collection[str] = ()) -> str:
+    """The leaderboard of one split and setting as Markdown: every table over ``tasks``, then the
+    generalisation section over ``held_out`` (tested against the rows named in ``baselines``)."""
     budget = _budget(rows)
     software = sorted({line for row in rows for cell in row.cells.values() for line in cell.software})
     other_mujoco = sorted({version for row in rows for cell in row.cells.values() for version in cell.mujoco_versions}
@@ -205,6 +225,7 @@ def render_markdown(rows: Sequence[AgentRow], tasks: Sequence[str], split: str, 
                                f"**{p:.3f}**" if p < SIGNIFICANCE else f"{p:.3f}")
             matrix.append([row.name, *entries])
         lines += _table(["row < column", *(row.name for row in ran)], matrix) + [""]
+    lines += generalisation_section(rows, tasks, held_out, baselines)
     lines += ["## Configurations", "",
               "The hash of each agent's recorded configuration (entry point, config dataclass, fit budget; "
               "`docs/leaderboard.md`, \"Dev and test\"). A table never mixes two hashes of one agent.", ""]
