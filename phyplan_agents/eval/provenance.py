@@ -18,6 +18,13 @@ from pathlib import Path
 from phyplan_envs import __version__
 from phyplan_envs._version import MUJOCO_VERSION
 
+#: Result files, which change nothing that runs: the unit files in the subfolders of the committed
+#: results folder (``leaderboard_results/<setting>/...``), left out of :func:`git_commit`'s and
+#: :func:`code_identity`'s view of the tree, so a long run's finished units do not make the units
+#: after them ``+dirty``. Files at its top (the freeze record and its test seed, which the paper preset
+#: reads) still count.
+RESULT_FILES = ":(exclude,glob)leaderboard_results/*/**"
+
 #: Distributions whose versions a result depends on (``None`` where one is not installed).
 RECORDED_DISTRIBUTIONS = {"mujoco": "mujoco", "gymnasium": "gymnasium", "torch": "torch"}
 
@@ -26,11 +33,13 @@ RECORDED_DISTRIBUTIONS = {"mujoco": "mujoco", "gymnasium": "gymnasium", "torch":
 def git_commit(source: Path = Path(__file__).resolve().parents[2]) -> str | None:
     """The commit of the checkout ``source`` (by default the one the package is imported from), if it is
     one; ``+dirty`` when the tree differs from it: a changed tracked file, or an untracked one that git
-    does not ignore (a new module can change what runs as much as an edit)."""
+    does not ignore (a new module can change what runs as much as an edit); result files
+    (:data:`RESULT_FILES`) do not count."""
     try:
         commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=source, capture_output=True, text=True,
                                 timeout=10, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=normal"], cwd=source,
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=normal", "--", ".",
+                                RESULT_FILES], cwd=source,
                                capture_output=True, text=True, timeout=10, check=True).stdout.strip()
     except (OSError, subprocess.SubprocessError):  # no git, or not a checkout (an installed wheel)
         return None
@@ -50,9 +59,10 @@ def code_identity(source: Path = Path(__file__).resolve().parents[2]) -> str:
         return commit
     digest = hashlib.sha256()
     try:
-        digest.update(subprocess.run(["git", "diff", "HEAD", "--binary"], cwd=source, capture_output=True,
-                                     timeout=60, check=True).stdout)
-        untracked = subprocess.run(["git", "ls-files", "--others", "--exclude-standard", "-z"], cwd=source,
+        digest.update(subprocess.run(["git", "diff", "HEAD", "--binary", "--", ".", RESULT_FILES], cwd=source,
+                                     capture_output=True, timeout=60, check=True).stdout)
+        untracked = subprocess.run(["git", "ls-files", "--others", "--exclude-standard", "-z", "--", ".",
+                                    RESULT_FILES], cwd=source,
                                    capture_output=True, timeout=60, check=True).stdout.split(b"\0")
         for name in sorted(filter(None, untracked)):
             digest.update(name + b"\0" + (source / name.decode()).read_bytes())

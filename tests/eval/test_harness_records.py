@@ -127,10 +127,24 @@ def test_an_untracked_file_makes_the_commit_dirty(tmp_path):
     (tmp_path / "ignored" / "cache.json").write_text("{}")
     provenance.git_commit.cache_clear()
     assert provenance.git_commit(tmp_path) == clean  # what git ignores does not run
+    (tmp_path / "leaderboard_results" / "realistic" / "test").mkdir(parents=True)
+    (tmp_path / "leaderboard_results" / "realistic" / "test" / "unit.json").write_text("{}")
+    provenance.git_commit.cache_clear()
+    assert provenance.git_commit(tmp_path) == clean  # a finished unit of a long run changes nothing that runs
+    (tmp_path / "leaderboard_results" / "freeze.json").write_text("{}")  # the test seed the paper preset reads
+    provenance.git_commit.cache_clear()
+    assert provenance.git_commit(tmp_path) == clean + "+dirty"
+    (tmp_path / "leaderboard_results" / "freeze.json").unlink()
     (tmp_path / "new_module.py").write_text("x = 1\n")
     provenance.git_commit.cache_clear()
     assert provenance.git_commit(tmp_path) == clean + "+dirty"
     provenance.git_commit.cache_clear()
+
+
+def test_the_result_files_pattern_is_the_committed_results_folder():
+    from phyplan_agents.leaderboard.presets import COMMITTED_ROOT
+
+    assert provenance.RESULT_FILES == f":(exclude,glob){COMMITTED_ROOT.as_posix()}/*/**"
 
 
 def test_the_code_identity_tells_apart_two_edits_of_one_commit(tmp_path):
