@@ -151,6 +151,20 @@ def test_the_headline_claims_are_computed_from_the_rows(tmp_path):
     assert found["success_phyplan"].ours == 0 and "success_dqn" in found and "success_mbpo" in found
 
 
+def test_success_data_efficiency_and_adaptation_claims(tmp_path):
+    found = {claim.name: claim for claim in claims.headline_claims(claim_rows(tmp_path), ["Bounce"])}
+    assert math.isnan(found["success_vs_mbpo"].ours) and "MBPO never succeeds" in found["success_vs_mbpo"].text
+    assert "no learning baseline has results" in found["data_efficiency"].text  # these synthetic units train nothing
+    assert "needs results on every task for PhyPlan and phyplan-noadapt" in found["adaptation_vs_noadapt"].text
+    write_unit(tmp_path, "phyplan-noadapt", "Bounce", [context(i, [0.7] * 5) for i in range(2)], chooses_tools=True)
+    rows = claim_rows(tmp_path) + aggregate.collect(tmp_path, "test", [AgentSpec("phyplan-noadapt", "m:N", "n")],
+                                                    ["Bounce"], [0], 2, paper_only_rows=False)
+    adaptation = next(c for c in claims.headline_claims(rows, ["Bounce"]) if c.name == "adaptation_vs_noadapt")
+    assert adaptation.ours == pytest.approx(0.3 - 0.2)
+    assert "regret 0.200 against 0.300 without it (phyplan-noadapt); lower on 1 of 1 tasks, significantly on 0" \
+        in adaptation.text  # 2 pairs cannot reach p < 0.05
+
+
 def test_missing_agents_make_a_claim_say_what_it_needs(tmp_path):
     rows = [row for row in claim_rows(tmp_path) if row.name != "mbpo"]
     found = {claim.name: claim for claim in claims.headline_claims(rows, ["Bounce"])}
