@@ -21,11 +21,31 @@ from typing import Literal
 
 import numpy as np
 import torch
+from torch.nn import functional
 
 from phyplan_agents.common.checks import ConfigValueError, check_choices, check_numbers
 from phyplan_envs.description import ConstructionSpace
 
 UNDECIDED = -1  # the value of a position not decided yet in a partial construction
+_LEAKY_SLOPE = 0.01  # torch.nn.LeakyReLU's default, the policy's activation
+
+
+@dataclasses.dataclass(frozen=True)
+class Trajectories:
+    """The trajectories that build N constructions, ready for the policy's forward pass.
+
+    :param chosen: (N, P) the option taken at each step (the constructions).
+    :param encodings: (P, N, E) the encoded state before each step.
+    :param invalid: (P, N, width) the options not valid at each of those states.
+    """
+
+    chosen: torch.Tensor
+    encodings: torch.Tensor
+    invalid: torch.Tensor
+
+    def __getitem__(self, rows: slice) -> Trajectories:
+        """The trajectories ``rows`` of these."""
+        return Trajectories(self.chosen[rows], self.encodings[:, rows], self.invalid[:, rows])
 
 
 @dataclasses.dataclass(frozen=True)
@@ -92,10 +112,21 @@ class ConstructionGFlowNet(torch.nn.Module):
         encoding[rows, self._offsets[positions] + partial[rows, positions]] = 1.0
         return encoding
 
+    def forward(self, encoding: torch.Tensor) -> torch.Tensor:
+        """The MLP's logits (N, width) of encoded states (N, sum of the option counts).
+
+        The layers of ``net`` applied as functions: the same kernels as calling ``net``, without a
+        module call's hook machinery per layer (the training's steps are mostly such overhead).
+        """
+        first, _, second, _, last = self.net
+        hidden = functional.leaky_relu(functional.linear(encoding, first.weight, first.bias), _LEAKY_SLOPE)
+        hidden = functional.leaky_relu(functional.linear(hidden, second.weight, second.bias), _LEAKY_SLOPE)
+        return functional.linear(hidden, last.weight, last.bias)
+
     def logits(self, partial: np.ndarray, position: int) -> torch.Tensor:
         """(N, width) logits of the options for ``position``; -inf where an option is not valid."""
         valid = torch.as_tensor(self.space.valid_options(partial, position))
-        return self.net(self.encode(partial)).masked_fill(~valid, -torch.inf)
+        return self(self.encode(partial)).masked_fill(~valid, -torch.inf)
 
     @torch.no_grad()
     def sample(self, n: int, rng: np.random.Generator, exploration: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
@@ -114,30 +145,37 @@ class ConstructionGFlowNet(torch.nn.Module):
             log_q += np.log(probabilities[np.arange(n), partial[:, position]])
         return partial, log_q
 
-    def _step_logits(self, constructions: np.ndarray) -> list[torch.Tensor]:
-        """The logits at each state along the trajectories that build ``constructions`` (N, P),
-        from one forward pass over all those states."""
+    def trajectories(self, constructions: np.ndarray) -> Trajectories:
+        """The states along the trajectories that build ``constructions`` (N, P), encoded once (a
+        training round's samples are encoded at the round's start, not at each step)."""
+        constructions = np.asarray(constructions, dtype=np.int64)
         n, n_positions = constructions.shape
         step, position = np.arange(n_positions)[:, None, None], np.arange(n_positions)[None, None, :]
         states = np.where(position >= step, UNDECIDED, constructions[None])  # states[t]: the state before step t
-        valid = np.concatenate([self.space.valid_options(states[t], t) for t in range(n_positions)])
-        logits = self.net(self.encode(states.reshape(-1, n_positions)))
-        return list(logits.masked_fill(~torch.as_tensor(valid), -torch.inf).split(n))
+        valid = np.stack([self.space.valid_options(states[t], t) for t in range(n_positions)])
+        return Trajectories(torch.as_tensor(constructions), self.encode(states.reshape(-1, n_positions)).view(
+            n_positions, n, -1), ~torch.as_tensor(valid))
 
-    def log_prob(self, constructions: np.ndarray) -> torch.Tensor:
+    def _step_logits(self, paths: Trajectories) -> list[torch.Tensor]:
+        """The logits at each state along ``paths``, from one forward pass over all those states."""
+        n_positions, n, size = paths.encodings.shape
+        logits = self(paths.encodings.reshape(n_positions * n, size))
+        return list(logits.masked_fill(paths.invalid.reshape(n_positions * n, -1), -torch.inf).split(n))
+
+    def log_prob(self, constructions: np.ndarray | Trajectories) -> torch.Tensor:
         """(N,) log P(x): the sum of the policy's log probabilities along the (only) trajectory to x."""
-        constructions = np.asarray(constructions, dtype=np.int64)
-        chosen = torch.as_tensor(constructions)
-        return sum(torch.log_softmax(logits, dim=1).gather(1, chosen[:, t:t + 1])[:, 0]
-                   for t, logits in enumerate(self._step_logits(constructions)))
+        paths = constructions if isinstance(constructions, Trajectories) else self.trajectories(constructions)
+        return sum(torch.log_softmax(logits, dim=1).gather(1, paths.chosen[:, t:t + 1])[:, 0]
+                   for t, logits in enumerate(self._step_logits(paths)))
 
-    def loss(self, constructions: np.ndarray, log_rewards: torch.Tensor, objective: str = "tb") -> torch.Tensor:
+    def loss(self, constructions: np.ndarray | Trajectories, log_rewards: torch.Tensor, objective: str = "tb"
+             ) -> torch.Tensor:
         """The mean trajectory-balance (``"tb"``) or flow-matching (``"fm"``) loss of the trajectories to ``constructions``."""
+        paths = constructions if isinstance(constructions, Trajectories) else self.trajectories(constructions)
         if objective == "tb":
-            return (self.log_z + self.log_prob(constructions) - log_rewards).square().mean()
-        chosen = torch.as_tensor(constructions)
-        steps = self._step_logits(constructions)
-        inflows = [logits.gather(1, chosen[:, t:t + 1])[:, 0] for t, logits in enumerate(steps)]
+            return (self.log_z + self.log_prob(paths) - log_rewards).square().mean()
+        steps = self._step_logits(paths)
+        inflows = [logits.gather(1, paths.chosen[:, t:t + 1])[:, 0] for t, logits in enumerate(steps)]
         outflows = [torch.logsumexp(logits, dim=1) for logits in steps[1:]] + [log_rewards]
         return sum((inflow - outflow).square() for inflow, outflow in zip(inflows, outflows)).mean()
 
@@ -152,6 +190,41 @@ class ConstructionGFlowNet(torch.nn.Module):
         constructions, probabilities = self.distribution()
         order = np.argsort(-probabilities, kind="stable")[:k]
         return constructions[order], probabilities[order]
+
+
+class _Adam:
+    """Adam (``torch.optim.Adam``'s defaults, ``foreach=True``) with a learning rate per parameter.
+
+    The same ``torch._foreach`` updates as ``torch.optim.Adam``'s multi-tensor step, so training
+    gives the same parameters to the bit, without the optimiser framework's per-step bookkeeping
+    (about as costly as the tiny network's backward pass). As there, a parameter without a gradient
+    is left alone (log Z under flow matching). ``step`` clears the gradients it applied.
+    """
+
+    def __init__(self, learning_rates: dict[torch.nn.Parameter, float], betas: tuple[float, float] = (0.9, 0.999),
+                 eps: float = 1e-8):
+        self.learning_rates, self.betas, self.eps = learning_rates, betas, eps
+        self.moments = {p: (torch.zeros_like(p), torch.zeros_like(p)) for p in learning_rates}
+        self.steps = dict.fromkeys(learning_rates, 0)
+
+    @torch.no_grad()
+    def step(self) -> None:
+        beta1, beta2 = self.betas
+        params = [p for p in self.learning_rates if p.grad is not None]
+        grads = [p.grad for p in params]
+        means, squares = [self.moments[p][0] for p in params], [self.moments[p][1] for p in params]
+        for p in params:
+            self.steps[p] += 1
+        torch._foreach_lerp_(means, grads, 1 - beta1)
+        torch._foreach_mul_(squares, beta2)
+        torch._foreach_addcmul_(squares, grads, grads, 1 - beta2)
+        denominators = torch._foreach_sqrt(squares)
+        torch._foreach_div_(denominators, [(1 - beta2 ** self.steps[p]) ** 0.5 for p in params])
+        torch._foreach_add_(denominators, self.eps)
+        torch._foreach_addcdiv_(params, means, denominators,
+                                [(self.learning_rates[p] / (1 - beta1 ** self.steps[p])) * -1 for p in params])
+        for p in params:
+            p.grad = None
 
 
 #: ``reward(constructions (n, P)) -> R (n,)``; the GFlowNet learns ``P(x) ~ exp(beta R(x))``.
@@ -169,22 +242,21 @@ def train_gflownet(space: ConstructionSpace, reward: ConstructionReward, config:
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
     model = ConstructionGFlowNet(space, config.hidden)
-    network = [p for name, p in model.named_parameters() if name != "log_z"]
-    optimiser = torch.optim.Adam([{"params": network, "lr": config.learning_rate},
-                                  {"params": [model.log_z], "lr": config.log_z_learning_rate}], foreach=True)
+    optimiser = _Adam({p: config.log_z_learning_rate if name == "log_z" else config.learning_rate
+                       for name, p in model.named_parameters()})
     steps_per_round = -(-config.steps // config.rounds)
     for step in range(config.steps):
         batch = step % steps_per_round
         if batch == 0:
             samples, log_q = model.sample(config.batch_size * steps_per_round, rng, config.exploration)
+            paths = model.trajectories(samples)
             log_rewards = config.beta * torch.as_tensor(np.asarray(reward(samples), dtype=float), dtype=torch.float32)
             if step == 0:  # start log Z at its importance-sampling estimate, log mean(R'(x) / q(x))
                 with torch.no_grad():
                     model.log_z.fill_(torch.logsumexp(log_rewards - torch.as_tensor(log_q, dtype=torch.float32), 0)
                                       - np.log(len(samples)))
         rows = slice(batch * config.batch_size, (batch + 1) * config.batch_size)
-        loss = model.loss(samples[rows], log_rewards[rows], config.objective)
-        optimiser.zero_grad()
+        loss = model.loss(paths[rows], log_rewards[rows], config.objective)
         loss.backward()
         optimiser.step()
         if on_step is not None:
