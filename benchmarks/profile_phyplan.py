@@ -5,7 +5,7 @@ Per task, one agent is built and plays contexts 0.. of the dev split: ``reset``,
 gives each context (:func:`phyplan_agents.eval.harness._play_context`), in one thread as the
 harness's agent process runs. Only the agent's calls are profiled and timed (the env's steps are
 not reasoning). Prints the reasoning seconds per context of each task (reset, act, observe) and
-the top cumulative costs of its calls::
+the top cumulative costs of its calls, in CPU seconds (the load of a shared machine stays out)::
 
     python benchmarks/profile_phyplan.py                       # PhyPlan, every task, top 25
     python benchmarks/profile_phyplan.py --tasks Bridge --top 40
@@ -56,7 +56,8 @@ class _TimedCalls:
     """Runs agent calls, optionally under one profiler, and adds up their wall and CPU seconds per phase."""
 
     def __init__(self, profile: bool):
-        self.profile = cProfile.Profile() if profile else None
+        # CPU seconds: on a shared machine a wall-clock profile mostly measures the other jobs.
+        self.profile = cProfile.Profile(time.process_time) if profile else None
         self.seconds = dict.fromkeys(PHASES, 0.0)
         self.cpu_seconds = 0.0
 

@@ -22,9 +22,13 @@ from typing import NamedTuple
 import numpy as np
 import torch
 import torch.nn.functional as F
+
 # The first torch optimiser of a process imports torch._dynamo (5-8 s): import it with the GPs, so that
-# an agent pays it when it is built, not inside its first context's reasoning time (the MAP fit's Adam).
+# an agent that steps a torch.optim optimiser while it reasons (a baseline's adaptation) pays it when it
+# is built, not inside its first context's reasoning time. (The MAP fit below uses LeanAdam.)
 import torch._dynamo  # noqa: F401
+
+from phyplan_agents.common.adam import LeanAdam
 
 #: Smallest residual scale: below it a residual is within the reward's numerical noise.
 MIN_RESIDUAL_SCALE = 1e-2
@@ -166,11 +170,10 @@ def map_hyperparameters(x: torch.Tensor, y: torch.Tensor, priors: MaternPriors, 
     after ``iterations`` Adam steps on the log posterior per point from :meth:`MaternHyperparameters.initial`."""
     hyperparameters = MaternHyperparameters.initial(priors, x.shape[-1])
     squared_differences = _squared_differences(x, x)  # the points do not move: once, not per step
-    optimiser = torch.optim.Adam([hyperparameters.raw], lr=learning_rate)
+    optimiser = LeanAdam([(hyperparameters.raw, learning_rate)])
     for _ in range(iterations):
         hyperparameters.raw.grad = -_log_posterior_gradient(hyperparameters, squared_differences, y)  # Adam descends
         optimiser.step()
-    hyperparameters.raw.grad = None
     return hyperparameters
 
 

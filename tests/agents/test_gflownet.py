@@ -49,35 +49,6 @@ def test_reward_is_asked_once_per_round_and_steps_are_reported():
     assert asked == [5 * 8] * 4 and steps == list(range(20))
 
 
-def test_its_adam_gives_torch_adams_parameters_to_the_bit():
-    """The training's own Adam (one learning rate per parameter, no optimiser bookkeeping) is
-    torch.optim.Adam's multi-tensor step: the same parameters after 30 steps, a parameter without
-    a gradient (log Z under flow matching) left alone by both."""
-    from phyplan_agents.phyplan.planning.gflownet import _Adam
-
-    def trained(use_torch: bool) -> list[torch.Tensor]:
-        torch.manual_seed(0)
-        # log Z's stand-in (idle) never gets a gradient
-        weight, bias, idle = (torch.nn.Parameter(torch.randn(shape)) for shape in ((4, 3), (4,), ()))
-        rates = {weight: 1e-2, bias: 0.1, idle: 0.3}
-        optimiser = torch.optim.Adam([{"params": [p], "lr": lr} for p, lr in rates.items()], foreach=True) \
-            if use_torch else _Adam(rates)
-        for step in range(30):
-            inputs = torch.randn(8, 3)
-            loss = (inputs @ weight.T + bias).tanh().square().mean() * (1 + step % 3)
-            loss.backward()
-            optimiser.step()
-            if use_torch:
-                optimiser.zero_grad()
-        return [p.detach().clone() for p in rates]
-
-    ours, torchs = trained(False), trained(True)
-    assert all(torch.equal(a, b) for a, b in zip(ours, torchs))
-    torch.manual_seed(0)
-    initial = [torch.randn(shape) for shape in ((4, 3), (4,), ())]
-    assert not torch.equal(ours[0], initial[0]) and torch.equal(ours[2], initial[2])  # trained; idle untouched
-
-
 @pytest.mark.parametrize("objective", ["tb", "fm"])
 def test_a_slice_of_encoded_trajectories_gives_the_loss_of_its_constructions(objective):
     space = ConstructionSpace((4, 4, 3), n_slots=2)

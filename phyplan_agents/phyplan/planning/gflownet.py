@@ -23,6 +23,7 @@ import numpy as np
 import torch
 from torch.nn import functional
 
+from phyplan_agents.common.adam import LeanAdam
 from phyplan_agents.common.checks import ConfigValueError, check_choices, check_numbers
 from phyplan_envs.description import ConstructionSpace
 
@@ -192,41 +193,6 @@ class ConstructionGFlowNet(torch.nn.Module):
         return constructions[order], probabilities[order]
 
 
-class _Adam:
-    """Adam (``torch.optim.Adam``'s defaults, ``foreach=True``) with a learning rate per parameter.
-
-    The same ``torch._foreach`` updates as ``torch.optim.Adam``'s multi-tensor step, so training
-    gives the same parameters to the bit, without the optimiser framework's per-step bookkeeping
-    (about as costly as the tiny network's backward pass). As there, a parameter without a gradient
-    is left alone (log Z under flow matching). ``step`` clears the gradients it applied.
-    """
-
-    def __init__(self, learning_rates: dict[torch.nn.Parameter, float], betas: tuple[float, float] = (0.9, 0.999),
-                 eps: float = 1e-8):
-        self.learning_rates, self.betas, self.eps = learning_rates, betas, eps
-        self.moments = {p: (torch.zeros_like(p), torch.zeros_like(p)) for p in learning_rates}
-        self.steps = dict.fromkeys(learning_rates, 0)
-
-    @torch.no_grad()
-    def step(self) -> None:
-        beta1, beta2 = self.betas
-        params = [p for p in self.learning_rates if p.grad is not None]
-        grads = [p.grad for p in params]
-        means, squares = [self.moments[p][0] for p in params], [self.moments[p][1] for p in params]
-        for p in params:
-            self.steps[p] += 1
-        torch._foreach_lerp_(means, grads, 1 - beta1)
-        torch._foreach_mul_(squares, beta2)
-        torch._foreach_addcmul_(squares, grads, grads, 1 - beta2)
-        denominators = torch._foreach_sqrt(squares)
-        torch._foreach_div_(denominators, [(1 - beta2 ** self.steps[p]) ** 0.5 for p in params])
-        torch._foreach_add_(denominators, self.eps)
-        torch._foreach_addcdiv_(params, means, denominators,
-                                [(self.learning_rates[p] / (1 - beta1 ** self.steps[p])) * -1 for p in params])
-        for p in params:
-            p.grad = None
-
-
 #: ``reward(constructions (n, P)) -> R (n,)``; the GFlowNet learns ``P(x) ~ exp(beta R(x))``.
 ConstructionReward = Callable[[np.ndarray], np.ndarray]
 
@@ -242,8 +208,8 @@ def train_gflownet(space: ConstructionSpace, reward: ConstructionReward, config:
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
     model = ConstructionGFlowNet(space, config.hidden)
-    optimiser = _Adam({p: config.log_z_learning_rate if name == "log_z" else config.learning_rate
-                       for name, p in model.named_parameters()})
+    optimiser = LeanAdam([(p, config.log_z_learning_rate if name == "log_z" else config.learning_rate)
+                          for name, p in model.named_parameters()])
     steps_per_round = -(-config.steps // config.rounds)
     for step in range(config.steps):
         batch = step % steps_per_round
