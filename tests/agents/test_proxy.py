@@ -187,3 +187,25 @@ def test_a_start_perceived_millimetres_off_keeps_its_support(task, envs, proxies
     exact = proxies[task].outcomes(tools, controls, (5.0, 5.0))
     moved = make_proxy(perceived).outcomes(tools, controls, (5.0, 5.0))
     assert np.median(np.linalg.norm(moved - exact, axis=1)) < 0.02
+
+
+@pytest.mark.parametrize("shape", [ConvexShape.wedge_incline(0.05, 0.01, 0.04),
+                                   ConvexShape.cylinder(0.03, 0.05, (0.1, 0.0, 0.05))])
+def test_projection_is_torchs_dykstra_to_the_bit_and_nears_the_shape(shape):
+    """geometry._project runs Dykstra's sweeps in numpy; it equals the same sweeps in torch."""
+    from phyplan_agents.phyplan.proxy.geometry import _project
+
+    # Points around the shape, as the rounded-edge search asks for (3 sweeps converge only near it).
+    points = shape.centre + torch.as_tensor(np.random.default_rng(0).normal(0.0, 0.05, (40, 3)), dtype=DTYPE)
+    expected, corrections = points, [torch.zeros_like(points) for _ in shape.offsets]
+    for _ in range(3):
+        for face, (normal, offset) in enumerate(zip(shape.normals, shape.offsets)):
+            shifted = expected + corrections[face]
+            expected = shifted - (shifted @ normal - offset).clamp(min=0.0)[:, None] * normal
+            corrections[face] = shifted - expected
+    projected = _project(shape, points)
+    assert torch.equal(projected, expected)
+    def outside(x):
+        return (x @ shape.normals.T - shape.offsets).clamp(min=0.0).amax(dim=1)
+
+    assert float(outside(projected).max()) < 0.2 * float(outside(points).max())

@@ -17,6 +17,7 @@ import dataclasses
 import functools
 import math
 
+import numpy as np
 import torch
 
 DTYPE = torch.float64
@@ -46,10 +47,15 @@ class ConvexShape:
     orthogonal: bool
 
     @functools.cached_property
-    def faces(self) -> list[tuple[torch.Tensor, float]]:
-        """(normal (3,), offset) of each face: the per-face loop of :func:`_project` without
-        unpacking the tensors at every call."""
-        return list(zip(self.normals, self.offsets.tolist()))
+    def faces(self) -> list[tuple[float, float, float, float]]:
+        """(normal x, y, z, offset) of each face as floats: the per-face loop of :func:`_project`
+        without unpacking the tensors at every call."""
+        return [(*normal, offset) for normal, offset in zip(self.normals.tolist(), self.offsets.tolist())]
+
+    @functools.cached_property
+    def normal_rows(self) -> list[np.ndarray]:
+        """Each face's normal (3,) as a numpy array, for :func:`_project`."""
+        return list(self.normals.numpy())
 
     @classmethod
     def from_planes(cls, normals: torch.Tensor, offsets: torch.Tensor) -> "ConvexShape":
@@ -181,8 +187,10 @@ def first_touch(placed: PlacedShape, position: torch.Tensor, velocity: torch.Ten
                 gravity: float) -> tuple[torch.Tensor, torch.Tensor]:
     """Time of the first touch (inf if none) and the contact normal in world axes, (N,) and (N, 3)."""
     shape = placed.shape
-    p = rotate_z(position - placed.position, -placed.yaw)
-    v = rotate_z(velocity, -placed.yaw)
+    # An axis-aligned placement has yaw 0 for every candidate: its rotations are the identity.
+    p, v = position - placed.position, velocity
+    if not placed.axis_aligned:
+        p, v = rotate_z(p, -placed.yaw), rotate_z(v, -placed.yaw)
     normals, offsets = shape.normals, shape.offsets + radius
     a = -0.5 * gravity * normals[:, 2]  # (F,)
     b = v @ normals.T  # (N, F)
@@ -196,7 +204,7 @@ def first_touch(placed: PlacedShape, position: torch.Tensor, velocity: torch.Ten
     valid = torch.isfinite(roots) & (roots > MIN_FLIGHT_TIME) & inside & placed.present[:, None]
     time = torch.where(valid, roots, torch.full_like(roots, math.inf)).min(dim=1).values
     time, normal = _round_edges(shape, p, v, time, radius, gravity)
-    return time, rotate_z(normal, placed.yaw)
+    return time, normal if placed.axis_aligned else rotate_z(normal, placed.yaw)
 
 
 def _round_edges(shape: ConvexShape, p: torch.Tensor, v: torch.Tensor, time: torch.Tensor, radius: float,
@@ -238,15 +246,18 @@ def _project(shape: ConvexShape, points: torch.Tensor, sweeps: int = 3) -> torch
     if len(shape.offsets) == 1 or shape.orthogonal:  # one sweep is exact
         excess = (points @ shape.normals.T - shape.offsets).clamp(min=0.0)
         return points - excess @ shape.normals
-    projected = points
-    corrections = [torch.zeros_like(points) for _ in shape.faces]  # a list: no indexed copy into a stack
+    # In numpy: the sweeps are many operations on a few rows, where a numpy operation costs a
+    # fraction of a torch one. Each face's dot product is summed term by term in x, y, z order, as
+    # torch's matrix-vector product of three columns sums it, so the result is torch's to the bit.
+    projected = points.numpy()
+    corrections = [0.0] * len(shape.faces)
     for _ in range(sweeps):
-        for face, (normal, offset) in enumerate(shape.faces):
+        for face, (nx, ny, nz, offset) in enumerate(shape.faces):
             shifted = projected + corrections[face]
-            excess = (shifted @ normal - offset).clamp(min=0.0)
-            projected = shifted - excess[:, None] * normal
+            excess = np.maximum(shifted[:, 0] * nx + shifted[:, 1] * ny + shifted[:, 2] * nz - offset, 0.0)
+            projected = shifted - excess[:, None] * shape.normal_rows[face]
             corrections[face] = shifted - projected
-    return projected
+    return torch.from_numpy(projected)
 
 
 def _entering_root(a: torch.Tensor, b: torch.Tensor, c: torch.Tensor) -> torch.Tensor:
