@@ -18,6 +18,16 @@ agent's files must share one configuration hash and one context stream) and prin
 * ``--switches``: per agent and task, the contexts whose second trial changed construction, each
   with that trial's reward less the reference's second trial's: what an agent does after its first.
 
+``--compare BEFORE`` compares instead one agent's dev results in two folders (``--results`` and
+``BEFORE``: the same agent before and after a change of its code), context by context::
+
+    python benchmarks/robust_dev_table.py --results results/after --compare results/before --agents phyplan
+
+per task: the mean regret after the budget in each, their paired difference (mean +- SE, and the
+largest in any context), how many contexts played every trial the same (tools and controls), and
+the reasoning per context (wall, median over the contexts) and the agent process's CPU seconds
+per context (mean), each before / after and as a ratio.
+
 The time ratios compare like with like only where the units ran side by side (one command, one
 after the other, as ``docs/phyplan.md`` times them); across runs made at different loads they do not.
 """
@@ -68,6 +78,61 @@ def switches(root, agent: str, reference: str, task: str) -> list[tuple[int, flo
             and index in theirs and len(theirs[index]["trials"]) > 1]
 
 
+def _contexts(root, setting: str, agent: str, task: str) -> dict[int, dict]:
+    path = results.unit_path(results.setting_root(root, setting), "dev", agent, task, 0)
+    return {context["index"]: context for context in results.read_json(path)["contexts"]}
+
+
+def _reasoning_s(context: dict) -> float:
+    """Reset plus every act and observe of a context, wall seconds."""
+    return context["reset_s"] + sum(trial["act_s"] + trial["observe_s"] for trial in context["trials"])
+
+
+def _played(context: dict) -> list[tuple]:
+    return [(tuple(trial["tools"]), tuple(trial["controls"])) for trial in context["trials"]]
+
+
+def compare_runs(after, before, agent: str, tasks: Sequence[str], setting: str = "realistic") -> list[dict]:
+    """Per task, one agent's dev results in ``after`` against those in ``before``, over the contexts
+    both played: mean regrets, the paired difference, identical contexts and reasoning times."""
+    rows = []
+    for task in tasks:
+        new, old = _contexts(after, setting, agent, task), _contexts(before, setting, agent, task)
+        both = sorted(set(new) & set(old))
+        if not both:
+            raise ValueError(f"{task}: no context of {agent} is in both {after} and {before}")
+        regret = {name: np.array([runs[i]["trials"][-1]["regret"] for i in both])
+                  for name, runs in (("after", new), ("before", old))}
+        differences = regret["after"] - regret["before"]
+        rows.append({
+            "task": task, "contexts": len(both), "regret_before": float(regret["before"].mean()),
+            "regret_after": float(regret["after"].mean()), "difference": float(differences.mean()),
+            "difference_se": results.standard_error(differences), "largest": float(np.abs(differences).max()),
+            "identical": sum(_played(new[i]) == _played(old[i]) for i in both),
+            **{f"wall_{name}": float(np.median([_reasoning_s(runs[i]) for i in both]))
+               for name, runs in (("after", new), ("before", old))},
+            **{f"cpu_{name}": float(np.mean([runs[i]["agent_cpu_s"] for i in both]))
+               for name, runs in (("after", new), ("before", old))}})
+    return rows
+
+
+def _print_comparison(rows: list[dict], agent: str) -> None:
+    print(f"{agent}: before / after, paired over the contexts both played\n")
+    print("| task | contexts | regret before | regret after | after - before | largest abs difference "
+          "| identical contexts | reasoning wall s (median) | ratio | agent CPU s (mean) | ratio |")
+    print("|---|" + "---|" * 10)
+    for row in rows:
+        print(f"| {row['task']} | {row['contexts']} | {row['regret_before']:.4f} | {row['regret_after']:.4f} "
+              f"| {row['difference']:+.4f} ± {row['difference_se']:.4f} | {row['largest']:.4f} "
+              f"| {row['identical']} / {row['contexts']} "
+              f"| {row['wall_before']:.2f} / {row['wall_after']:.2f} | {row['wall_before'] / row['wall_after']:.2f}x "
+              f"| {row['cpu_before']:.2f} / {row['cpu_after']:.2f} | {row['cpu_before'] / row['cpu_after']:.2f}x |")
+    wall = [sum(row[f"wall_{name}"] for row in rows) / len(rows) for name in ("before", "after")]
+    cpu = [sum(row[f"cpu_{name}"] for row in rows) / len(rows) for name in ("before", "after")]
+    print(f"| mean over tasks | | | | | | | {wall[0]:.2f} / {wall[1]:.2f} | {wall[0] / wall[1]:.2f}x "
+          f"| {cpu[0]:.2f} / {cpu[1]:.2f} | {cpu[0] / cpu[1]:.2f}x |")
+
+
 def main(argv: Sequence[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--results", required=True)
@@ -75,7 +140,18 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--reference", default="phyplan-noadapt")
     parser.add_argument("--contexts", type=int, default=20)
     parser.add_argument("--switches", action="store_true")
+    parser.add_argument("--compare", metavar="BEFORE", help="compare one agent's results in --results with BEFORE's")
+    parser.add_argument("--setting", default="realistic", choices=phyplan_envs.SETTING_NAMES,
+                        help="--compare: the setting of both runs (default: realistic)")
     args = parser.parse_args(argv)
+    if args.compare:
+        if len(args.agents) != 1:
+            raise SystemExit(f"--compare compares one agent's two runs; got --agents {' '.join(args.agents)}")
+        tasks = [t for t in TASKS if results.unit_path(results.setting_root(args.results, args.setting), "dev",
+                                                       args.agents[0], t, 0).exists()]
+        _print_comparison(compare_runs(args.results, args.compare, args.agents[0], tasks, args.setting),
+                          args.agents[0])
+        return
     names = list(dict.fromkeys([args.reference, *args.agents]))
     root = results.setting_root(args.results, "realistic")
     rows = {row.name: row for row in collect(root, "dev", [get_agent(n) for n in names], TASKS, [0], args.contexts,
