@@ -283,7 +283,7 @@ class PhyPlanAgent(Agent):
 
     def construction_reward(self, constructions: np.ndarray) -> np.ndarray:
         """The best proxy reward the construction search finds for each construction (cached)."""
-        keys = [tuple(int(o) for o in c) for c in constructions]
+        keys = list(map(tuple, np.asarray(constructions).tolist()))  # Python ints: a round has thousands of rows
         new = list(dict.fromkeys(k for k in keys if k not in self.construction_rewards))
         if new:
             scoring = self.config.plan_scoring

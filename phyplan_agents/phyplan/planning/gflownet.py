@@ -157,17 +157,16 @@ class ConstructionGFlowNet(torch.nn.Module):
         return Trajectories(torch.as_tensor(constructions), self.encode(states.reshape(-1, n_positions)).view(
             n_positions, n, -1), ~torch.as_tensor(valid))
 
-    def _step_logits(self, paths: Trajectories) -> list[torch.Tensor]:
-        """The logits at each state along ``paths``, from one forward pass over all those states."""
+    def _step_logits(self, paths: Trajectories) -> torch.Tensor:
+        """(P, N, width) the logits at each state along ``paths``, from one forward pass over all those states."""
         n_positions, n, size = paths.encodings.shape
-        logits = self(paths.encodings.reshape(n_positions * n, size))
-        return list(logits.masked_fill(paths.invalid.reshape(n_positions * n, -1), -torch.inf).split(n))
+        logits = self(paths.encodings.reshape(n_positions * n, size)).view(n_positions, n, -1)
+        return logits.masked_fill(paths.invalid, -torch.inf)
 
     def log_prob(self, constructions: np.ndarray | Trajectories) -> torch.Tensor:
         """(N,) log P(x): the sum of the policy's log probabilities along the (only) trajectory to x."""
         paths = constructions if isinstance(constructions, Trajectories) else self.trajectories(constructions)
-        return sum(torch.log_softmax(logits, dim=1).gather(1, paths.chosen[:, t:t + 1])[:, 0]
-                   for t, logits in enumerate(self._step_logits(paths)))
+        return torch.log_softmax(self._step_logits(paths), dim=2).gather(2, paths.chosen.T[..., None])[..., 0].sum(0)
 
     def loss(self, constructions: np.ndarray | Trajectories, log_rewards: torch.Tensor, objective: str = "tb"
              ) -> torch.Tensor:
@@ -176,9 +175,9 @@ class ConstructionGFlowNet(torch.nn.Module):
         if objective == "tb":
             return (self.log_z + self.log_prob(paths) - log_rewards).square().mean()
         steps = self._step_logits(paths)
-        inflows = [logits.gather(1, paths.chosen[:, t:t + 1])[:, 0] for t, logits in enumerate(steps)]
-        outflows = [torch.logsumexp(logits, dim=1) for logits in steps[1:]] + [log_rewards]
-        return sum((inflow - outflow).square() for inflow, outflow in zip(inflows, outflows)).mean()
+        inflows = steps.gather(2, paths.chosen.T[..., None])[..., 0]  # (P, N)
+        outflows = torch.cat([torch.logsumexp(steps[1:], dim=2), log_rewards[None]])
+        return (inflows - outflows).square().sum(0).mean()
 
     @torch.no_grad()
     def distribution(self) -> tuple[np.ndarray, np.ndarray]:

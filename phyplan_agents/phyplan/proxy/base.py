@@ -57,7 +57,7 @@ class Proxy(abc.ABC):
         """
         tools_t, controls_t = self._validate(tools, controls)
         goal_t = None if goal is None else torch.tensor(np.array(goal, dtype=float), dtype=DTYPE).expand(len(tools_t), 2)
-        with torch.no_grad():
+        with torch.inference_mode():  # no autograd bookkeeping at all: cheaper per op than no_grad
             predicted = self._simulate(tools_t, controls_t, goal_t)
             invalid = torch.as_tensor(self.description.constructions.has_duplicate(tools_t.numpy()))
             predicted = torch.where(invalid[:, None], self.start[:2], predicted)
