@@ -47,3 +47,13 @@ def test_reward_is_asked_once_per_round_and_steps_are_reported():
     train_gflownet(space, lambda batch: asked.append(len(batch)) or reward(batch),
                    GFlowNetConfig(steps=20, batch_size=8, rounds=4), on_step=lambda step, model: steps.append(step))
     assert asked == [5 * 8] * 4 and steps == list(range(20))
+
+
+@pytest.mark.parametrize("objective", ["tb", "fm"])
+def test_a_slice_of_encoded_trajectories_gives_the_loss_of_its_constructions(objective):
+    space = ConstructionSpace((4, 4, 3), n_slots=2)
+    model = ConstructionGFlowNet(space, hidden=16)
+    samples, _ = model.sample(40, np.random.default_rng(0), exploration=0.5)
+    log_rewards = torch.linspace(-1.0, 1.0, 10)
+    sliced = model.loss(model.trajectories(samples)[10:20], log_rewards, objective)
+    assert torch.equal(sliced, model.loss(samples[10:20], log_rewards, objective))
