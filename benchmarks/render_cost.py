@@ -1,4 +1,4 @@
-"""What the realistic setting's camera reset costs, and what the renderer's options would save.
+"""What the realistic setting's camera reset costs, part by part, and what the renderer's options save.
 
     MUJOCO_GL=egl python benchmarks/render_cost.py                 # Launch, 8 frames per variant
     MUJOCO_GL=egl python benchmarks/render_cost.py --task Bridge --frames 16
@@ -6,38 +6,47 @@
 Every reset in the realistic setting renders the task's RGB-D workspace camera (an RGB frame, then
 a depth frame), adds the sensor noise and runs the perception pipeline; in a learning baseline's fit
 that is most of the time (``benchmarks/fit_profile.py``). This script times, side by side in one
-run, the RGB frame as the env renders it and with one renderer option changed at a time (the
-shadow map's size, shadows off, no multisampling), and says how many pixels each changes. None of
-the options is bit-identical except where it says 0 pixels: any other would change every realistic
-result (the perceived goal and start), so it belongs before a frozen rerun, never after one.
+run (medians of ``--frames`` repetitions, the variants interleaved so that the machine's load
+falls on each alike):
+
+* the RGB frame as MuJoCo renders it by default (``mujoco.Renderer``: the model's 1280 x 960
+  framebuffer, a 4096 shadow map, 4x multisampling: what the sensor rendered before) against the
+  renderer options one at a time and the sensor's settings now
+  (:data:`phyplan_envs.perception.SENSOR_SHADOW_SIZE`, :data:`~phyplan_envs.perception.SENSOR_MULTISAMPLES`,
+  an image-sized framebuffer), with the share of pixels each changes;
+* the depth frame, the sensor noise (against drawing the RGB noise as rounded Gaussian draws), the
+  colour segmentation (against the whole frame's HSV conversion alone) and ``perceive``.
+
+A changed pixel changes what the camera perceives, so every realistic result: the perception error
+before and after is ``benchmarks/perception_error.py``'s (``docs/perception.md``).
 """
 from __future__ import annotations
 
 import argparse
 import time
+from collections.abc import Callable
 
 import gymnasium as gym
 import mujoco
 import numpy as np
 
 import phyplan_envs
+from phyplan_envs import perception
 from phyplan_envs.rendering import make_renderer
 from phyplan_envs.scene import build_scene
 
 
-def frame_ms(renderer: mujoco.Renderer, data: mujoco.MjData, camera: int, frames: int,
-             flags: dict[int, bool] | None = None) -> tuple[float, np.ndarray]:
-    """Median milliseconds of one RGB frame of ``camera`` (after a warm-up frame) and the last frame."""
-    renderer.update_scene(data, camera=camera)
-    for flag, value in (flags or {}).items():
-        renderer.scene.flags[flag] = value
-    image = renderer.render()
-    times = []
-    for _ in range(frames):
-        start = time.perf_counter()
-        image = renderer.render()
-        times.append(time.perf_counter() - start)
-    return 1e3 * float(np.median(times)), image.copy()
+def interleaved_ms(jobs: dict[str, Callable[[], object]], repeats: int) -> dict[str, float]:
+    """Median milliseconds of each job, run in turn ``repeats`` times after one warm-up round."""
+    for job in jobs.values():
+        job()
+    times: dict[str, list[float]] = {name: [] for name in jobs}
+    for _ in range(repeats):
+        for name, job in jobs.items():
+            start = time.perf_counter()
+            job()
+            times[name].append(time.perf_counter() - start)
+    return {name: 1e3 * float(np.median(values)) for name, values in times.items()}
 
 
 def main() -> None:
@@ -62,31 +71,61 @@ def main() -> None:
     model, data = scene.model, mujoco.MjData(scene.model)
     mujoco.mj_forward(model, data)
     placement = phyplan_envs.TASKS[args.task].workspace_camera
-    camera, size = scene.workspace_camera, (placement.height, placement.width)
-    variants: list[tuple[str, dict[int, bool], dict[str, int]]] = [
-        ("as the env renders it", {}, {}),
-        ("shadow map 1024 (not 4096)", {}, {"shadowsize": 1024}),
-        ("no shadows", {mujoco.mjtRndFlag.mjRND_SHADOW: False}, {}),
-        ("no reflections", {mujoco.mjtRndFlag.mjRND_REFLECTION: False}, {}),
-        ("no multisampling", {}, {"offsamples": 0}),
-    ]
-    reference = None
-    print(f"\n| RGB frame {size[1]} x {size[0]} | ms | x the env's | pixels changed |\n|---|---|---|---|")
-    for label, flags, quality in variants:
-        saved = {name: getattr(model.vis.quality, name) for name in quality}
-        for name, value in quality.items():
-            setattr(model.vis.quality, name, value)
-        renderer = make_renderer(model, *size)
+    camera, (height, width) = scene.workspace_camera, (placement.height, placement.width)
+    sensor = {"shadow_size": perception.SENSOR_SHADOW_SIZE, "multisamples": perception.SENSOR_MULTISAMPLES}
+    renderers = {
+        "MuJoCo's default (the sensor before)": mujoco.Renderer(model, height=height, width=width),
+        "image-sized framebuffer": make_renderer(model, height, width),
+        f"+ shadow map {sensor['shadow_size']} (not 4096)": make_renderer(model, height, width,
+                                                                         shadow_size=sensor["shadow_size"]),
+        "+ no multisampling": make_renderer(model, height, width, multisamples=0),
+        "the sensor now (both)": make_renderer(model, height, width, **sensor),
+        "+ no shadows": make_renderer(model, height, width),
+        "+ no reflections": make_renderer(model, height, width),
+    }
+    flags = {"+ no shadows": mujoco.mjtRndFlag.mjRND_SHADOW, "+ no reflections": mujoco.mjtRndFlag.mjRND_REFLECTION}
+    for label, renderer in renderers.items():
+        renderer.update_scene(data, camera=camera)
+        if label in flags:
+            renderer.scene.flags[flags[label]] = False
+    ms = interleaved_ms({label: renderer.render for label, renderer in renderers.items()}, args.frames)
+    reference_label = next(iter(renderers))
+    reference = renderers[reference_label].render().copy()
+    print(f"\n| RGB frame {width} x {height} | ms | x MuJoCo's default | pixels changed |\n|---|---|---|---|")
+    for label, renderer in renderers.items():
+        changed = float((renderer.render() != reference).any(axis=2).mean())
+        print(f"| {label} | {ms[label]:.1f} | {ms[reference_label] / ms[label]:.2f} | {100 * changed:.2f} % |")
+    for renderer in renderers.values():
+        renderer.close()
+
+    frame_sensor = env._sensor
+    rgb, depth = frame_sensor.capture(env._simulator.data, np.random.default_rng(0))
+    depth_renderer = frame_sensor._renderer  # made by the first capture, at the sensor's settings
+    noise, rng = perception.SensorNoise(), np.random.default_rng(0)
+    segmenter, description = perception.ColourSegmenter(), env._exact_description
+    camera_model = frame_sensor.camera(env._simulator.data)
+
+    def depth_frame() -> np.ndarray:
+        depth_renderer.enable_depth_rendering()
         try:
-            ms, image = frame_ms(renderer, data, camera, args.frames, flags)
+            return depth_renderer.render()
         finally:
-            renderer.close()
-            for name, value in saved.items():
-                setattr(model.vis.quality, name, value)
-        if reference is None:
-            reference = (ms, image)
-        changed = float((image != reference[1]).any(axis=2).mean())
-        print(f"| {label} | {ms:.1f} | {reference[0] / ms:.2f} | {100 * changed:.2f} % |")
+            depth_renderer.disable_depth_rendering()
+
+    parts = interleaved_ms({
+        "depth frame": depth_frame,
+        "sensor noise (RGB and depth)": lambda: noise.apply(rgb, depth.astype(np.float64), rng),
+        "RGB noise as table draws": lambda: perception.rounded_gaussian_table(noise.rgb_sigma)[
+            rng.integers(0, perception.QUANTILE_LEVELS, rgb.shape, dtype=np.uint16)],
+        "RGB noise as rounded Gaussian draws": lambda: np.round(
+            noise.rgb_sigma * rng.standard_normal(rgb.shape, dtype=np.float32)),
+        "colour segmentation": lambda: segmenter.segment(rgb, depth, description),
+        "whole-frame HSV conversion": lambda: perception.hsv(rgb),
+        "perceive (segmentation and fits)": lambda: perception.perceive(rgb, depth, camera_model, description),
+    }, args.frames)
+    print("\n| part of the reset | ms |\n|---|---|")
+    for label, value in parts.items():
+        print(f"| {label} | {value:.1f} |")
     env.close()
 
 

@@ -20,6 +20,7 @@ learned detector for instance, can replace it.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from typing import Protocol
 
@@ -27,7 +28,7 @@ import mujoco
 import numpy as np
 
 from phyplan_envs.description import TaskDescription
-from phyplan_envs.rendering import make_renderer
+from phyplan_envs.rendering import RGBDRenderer
 
 
 class PerceptionError(RuntimeError):
@@ -133,12 +134,49 @@ class SensorNoise:
         return self.sigma_near + self.growth * (np.asarray(depth) - self.near) ** 2
 
     def apply(self, rgb: np.ndarray, depth: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-        """A noisy copy of an (rgb uint8, depth metres) pair; invalid (0) depth pixels stay invalid."""
-        noisy = depth + self.depth_sigma(depth) * rng.standard_normal(depth.shape)
+        """A noisy copy of an (rgb uint8, depth metres) pair; invalid (0) depth pixels stay invalid.
+
+        The RGB read noise, rounded to whole grey levels, is drawn as integer offsets from a table of
+        the rounded Gaussian's quantiles (:func:`rounded_gaussian_table`) indexed by uniform 16-bit
+        draws: the same distribution (to 1 / 65536 in each offset's probability) as rounding
+        Gaussian draws, about 5x faster on a 640 x 480 frame (``benchmarks/render_cost.py``).
+        """
+        noisy = depth + self.depth_sigma(depth) * rng.standard_normal(depth.shape, dtype=np.float32)
         noisy = np.round(noisy / self.resolution) * self.resolution
         noisy[(depth <= 0) | (rng.random(depth.shape, dtype=np.float32) < self.dropout)] = 0.0
-        colour = rgb + self.rgb_sigma * rng.standard_normal(rgb.shape, dtype=np.float32)
-        return np.clip(np.round(colour), 0, 255).astype(np.uint8), noisy.astype(np.float32)
+        offsets = rounded_gaussian_table(self.rgb_sigma)[rng.integers(0, QUANTILE_LEVELS, rgb.shape, dtype=np.uint16)]
+        return np.clip(rgb.astype(np.int16) + offsets, 0, 255).astype(np.uint8), noisy.astype(np.float32)
+
+
+#: How many equally likely entries :func:`rounded_gaussian_table` has: one per 16-bit draw.
+QUANTILE_LEVELS = 2 ** 16
+
+
+@functools.lru_cache(maxsize=8)
+def rounded_gaussian_table(sigma: float) -> np.ndarray:
+    """The quantiles of round(sigma * z), z standard normal, at (i + 1/2) / 65536 for i < 65536 (int16).
+
+    Indexed by uniform 16-bit integers, it draws whole offsets k with the probability
+    Phi((k + 1/2) / sigma) - Phi((k - 1/2) / sigma), each to within 1 / 65536.
+    """
+    if not sigma >= 0 or not math.isfinite(sigma):
+        raise ValueError(f"sigma must be finite and >= 0, got {sigma!r}")
+    if sigma == 0:
+        return np.zeros(QUANTILE_LEVELS, dtype=np.int16)
+    reach = math.ceil(8 * sigma) + 1  # beyond 8 sigma the probability is far below 1 / 65536
+    offsets = np.arange(-reach, reach + 1)
+    cumulative = np.array([0.5 * (1.0 + math.erf((k + 0.5) / (sigma * math.sqrt(2.0)))) for k in offsets])
+    levels = (np.arange(QUANTILE_LEVELS) + 0.5) / QUANTILE_LEVELS
+    table = offsets[np.minimum(np.searchsorted(cumulative, levels), len(offsets) - 1)].astype(np.int16)
+    table.flags.writeable = False
+    return table
+
+
+#: The workspace camera renderer's shadow map and multisampling: a quarter of MuJoCo's default shadow
+#: map side (4096) and no multisampling render a frame about 3x faster, and the perception error is no
+#: worse (``docs/perception.md``, "Renderer settings").
+SENSOR_SHADOW_SIZE = 1024
+SENSOR_MULTISAMPLES = 0
 
 
 class RGBDSensor:
@@ -153,16 +191,20 @@ class RGBDSensor:
     :param height: image height in pixels.
     :param noise: the sensor's noise model; ``None`` gives perfect images.
     :param depth_range: (min, max) range in metres the sensor measures.
+    :param shadow_size: the renderer's shadow map side in texels (:func:`phyplan_envs.rendering.make_renderer`).
+    :param multisamples: the renderer's multisampling samples per pixel, 0 for none.
     """
 
     def __init__(self, model: mujoco.MjModel, camera_id: int, width: int, height: int,
-                 noise: SensorNoise | None = None, depth_range: tuple[float, float] = (0.3, 6.0)):
+                 noise: SensorNoise | None = None, depth_range: tuple[float, float] = (0.3, 6.0),
+                 shadow_size: int = SENSOR_SHADOW_SIZE, multisamples: int = SENSOR_MULTISAMPLES):
         if not 0 < depth_range[0] < depth_range[1]:
             raise ValueError(f"depth_range must be (min, max) with 0 < min < max, got {depth_range!r}")
         self.model, self.camera_id, self.noise = model, camera_id, noise
+        self.shadow_size, self.multisamples = shadow_size, multisamples
         self.depth_range = (float(depth_range[0]), float(depth_range[1]))
         self.width, self.height = int(width), int(height)
-        self._renderer: mujoco.Renderer | None = None
+        self._renderer: RGBDRenderer | None = None
 
     def camera(self, data: mujoco.MjData) -> CameraModel:
         """The camera's model in the state ``data`` (fixed cameras: the same in every state)."""
@@ -174,15 +216,11 @@ class RGBDSensor:
         With a noise model, ``rng`` draws the noise (required); depth 0 marks an invalid pixel.
         """
         if self._renderer is None:
-            self._renderer = make_renderer(self.model, height=self.height, width=self.width)
-        renderer = self._renderer
-        renderer.update_scene(data, camera=self.camera_id)
-        rgb = renderer.render().copy()
-        renderer.enable_depth_rendering()
-        try:
-            depth = renderer.render().astype(np.float64)
-        finally:
-            renderer.disable_depth_rendering()
+            # No task has a reflective surface, yet MuJoCo's reflection pass costs time (0 pixels change).
+            self._renderer = RGBDRenderer(self.model, self.camera_id, self.height, self.width,
+                                          shadow_size=self.shadow_size, multisamples=self.multisamples,
+                                          reflections=False)
+        rgb, depth = self._renderer.render(data)
         depth[(depth < self.depth_range[0]) | (depth > self.depth_range[1])] = 0.0
         if self.noise is None:
             return rgb, depth.astype(np.float32)
@@ -211,18 +249,30 @@ class Segmenter(Protocol):
     def segment(self, rgb: np.ndarray, depth: np.ndarray, description: TaskDescription) -> SceneMasks: ...
 
 
-def hsv(rgb: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Hue (degrees in [0, 360)), saturation and value (in [0, 1]) of a uint8 RGB image."""
+def _channels(rgb: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     colour = rgb.astype(np.float32) / np.float32(255.0)
-    r, g, b = colour[..., 0], colour[..., 1], colour[..., 2]
+    return colour[..., 0], colour[..., 1], colour[..., 2]
+
+
+def _value_spread_saturation(r: np.ndarray, g: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     # Element-wise over the three planes: the same numbers as max/min over the last axis, 3-4x faster
     # (a reduction over an axis of length 3 is numpy's slow case; this runs at every camera reset).
     value = np.maximum(np.maximum(r, g), b)
     spread = value - np.minimum(np.minimum(r, g), b)
-    saturation = np.where(value > 0, spread / np.maximum(value, 1e-12), 0.0)
+    return value, spread, np.where(value > 0, spread / np.maximum(value, 1e-12), 0.0)
+
+
+def _hue(r: np.ndarray, g: np.ndarray, b: np.ndarray, value: np.ndarray, spread: np.ndarray) -> np.ndarray:
     safe = np.maximum(spread, 1e-12)
     hue = np.where(value == r, ((g - b) / safe) % 6.0, np.where(value == g, (b - r) / safe + 2.0, (r - g) / safe + 4.0))
-    return np.where(spread == 0, 0.0, 60.0 * hue), saturation, value
+    return np.where(spread == 0, 0.0, 60.0 * hue)
+
+
+def hsv(rgb: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Hue (degrees in [0, 360)), saturation and value (in [0, 1]) of a uint8 RGB image."""
+    r, g, b = _channels(rgb)
+    value, spread, saturation = _value_spread_saturation(r, g, b)
+    return _hue(r, g, b, value, spread), saturation, value
 
 
 @dataclasses.dataclass(frozen=True)
@@ -244,15 +294,29 @@ class ColourSegmenter:
     puck_value: float = 0.35
 
     def segment(self, rgb: np.ndarray, depth: np.ndarray, description: TaskDescription) -> SceneMasks:
-        hue, saturation, value = hsv(rgb)
+        r, g, b = _channels(rgb)
+        value, spread, saturation = _value_spread_saturation(r, g, b)
+        ball = description.object.kind == "ball"
+        # Both masks need a saturated colour, and most of a frame (the grey floor) is not: the hue,
+        # the costly part, is computed only at the pixels that pass the lower saturation threshold.
+        # The same float32 operations on those pixels give the same masks as on the whole image.
+        candidates = np.nonzero(saturation >= min(self.goal_saturation,
+                                                  self.yellow_saturation if ball else self.puck_saturation))
+        r, g, b, value, spread, saturation = (plane[candidates] for plane in (r, g, b, value, spread, saturation))
+        hue = _hue(r, g, b, value, spread)
         red = (np.minimum(hue, 360.0 - hue) <= self.red_hue) & (saturation >= self.goal_saturation) \
             & (value >= self.goal_value)
-        if description.object.kind == "ball":
+        if ball:
             obj = (hue >= self.yellow_hue[0]) & (hue <= self.yellow_hue[1]) & (saturation >= self.yellow_saturation)
         else:
             obj = (hue >= self.puck_hue[0]) & (hue <= self.puck_hue[1]) & (saturation >= self.puck_saturation) \
                 & (value <= self.puck_value)
-        return SceneMasks(goal=red, object=obj)
+        masks = []
+        for selected in (red, obj):
+            mask = np.zeros(rgb.shape[:2], dtype=bool)
+            mask[candidates[0][selected], candidates[1][selected]] = True
+            masks.append(mask)
+        return SceneMasks(goal=masks[0], object=masks[1])
 
 
 # --- estimation -----------------------------------------------------------------------------------

@@ -1,7 +1,9 @@
 """Camera perception: the camera model's conventions against MuJoCo's renderer, the depth noise model,
 the estimators on every task's frames (occlusion included) and the env's ``perception`` switch."""
 import colorsys
+import dataclasses
 import warnings
+from math import erf
 
 import mujoco
 import numpy as np
@@ -12,6 +14,7 @@ import phyplan_envs
 from phyplan_envs import PhyPlanEnv, perception
 from phyplan_envs.perception import (CameraModel, ColourSegmenter, PerceptionError, RGBDSensor, SceneMasks,
                                      SensorNoise, perceive)
+from phyplan_envs.rendering import RGBDRenderer, make_renderer
 from tests.support.actions import reference_action
 
 # Bounds from benchmarks/perception_error.py (50 goals a task: goal p90 <= 0.7 cm, worst 0.9 cm; start
@@ -86,6 +89,101 @@ def test_depth_noise_grows_with_range_as_documented():
         assert spread == pytest.approx(float(noise.depth_sigma(distance)), rel=0.05)
         spreads.append(spread)
     assert spreads[0] < spreads[1] < spreads[2]
+
+
+def test_rgb_noise_draws_whole_grey_levels_from_the_rounded_gaussian():
+    noise = SensorNoise()
+    grey = np.full((300, 300, 3), 128, np.uint8)
+    offsets = noise.apply(grey, np.ones((300, 300)), np.random.default_rng(0))[0].astype(int) - 128
+    for k in range(-4, 5):  # each offset's frequency against P(k - 1/2 < sigma z < k + 1/2)
+        probability = 0.5 * (erf((k + 0.5) / (noise.rgb_sigma * np.sqrt(2))) - erf((k - 0.5) / (noise.rgb_sigma * np.sqrt(2))))
+        assert np.mean(offsets == k) == pytest.approx(probability, abs=0.003)
+    assert abs(offsets.mean()) < 0.02 and offsets.std() == pytest.approx(np.hypot(noise.rgb_sigma, np.sqrt(1 / 12)),
+                                                                          rel=0.01)
+    # Clipped at the ends of the grey scale; no noise for sigma 0.
+    black, _ = noise.apply(np.zeros((100, 100, 3), np.uint8), np.ones((100, 100)), np.random.default_rng(1))
+    assert black.min() == 0 and 0 < black.mean() < noise.rgb_sigma
+    clean, _ = SensorNoise(rgb_sigma=0.0).apply(grey, np.ones((300, 300)), np.random.default_rng(2))
+    assert np.array_equal(clean, grey)
+    with pytest.raises(ValueError, match="-1.0"):
+        perception.rounded_gaussian_table(-1.0)
+
+
+def test_colour_segmenter_masks_equal_the_thresholds_on_the_whole_image():
+    """The segmenter computes hue only where a mask can be true; its masks must be the thresholds'
+    on the whole image's HSV."""
+    segmenter = ColourSegmenter()
+    env = PhyPlanEnv("Slide", perception="camera", image_observations=True)
+    frame = env.reset(seed=3)[0]["rgb"]
+    random = np.random.default_rng(0).integers(0, 256, size=(120, 160, 3), dtype=np.uint8)
+    for rgb in (frame, random):
+        hue, saturation, value = perception.hsv(rgb)
+        red = (np.minimum(hue, 360.0 - hue) <= segmenter.red_hue) & (saturation >= segmenter.goal_saturation) \
+            & (value >= segmenter.goal_value)
+        for kind, expected in (("ball", (hue >= 45.0) & (hue <= 75.0) & (saturation >= 0.5)),
+                               ("puck", (hue >= 200.0) & (hue <= 280.0) & (saturation >= 0.12) & (value <= 0.35))):
+            description = dataclasses.replace(env.description,
+                                              object=dataclasses.replace(env.description.object, kind=kind))
+            masks = segmenter.segment(rgb, None, description)
+            assert np.array_equal(masks.goal, red) and np.array_equal(masks.object, expected)
+            assert masks.goal.any() or rgb is random  # the frame's goal is found
+    env.close()
+
+
+def test_sensor_renderer_settings_reach_mujoco_and_leave_the_model_alone():
+    env = PhyPlanEnv("Launch", perception="camera")
+    env.reset(seed=0)
+    model = env._scene.model
+    quality = (model.vis.quality.shadowsize, model.vis.quality.offsamples, model.vis.global_.offwidth)
+    context = env._sensor._renderer.context
+    assert (context.shadowSize, context.offSamples) == (perception.SENSOR_SHADOW_SIZE, perception.SENSOR_MULTISAMPLES)
+    assert (context.offWidth, context.offHeight) == (env.task.workspace_camera.width, env.task.workspace_camera.height)
+    assert quality == (4096, 4, 1280)  # the model keeps MuJoCo's defaults (the video renderer uses them)
+    env.close()
+
+
+def test_one_pass_rgbd_renderer_equals_mujocos_colour_and_depth_passes():
+    env = PhyPlanEnv("Bounce")
+    env.reset(seed=0)
+    model, data, camera = env._scene.model, env._simulator.data, env._scene.workspace_camera
+    rgbd = RGBDRenderer(model, camera, 240, 320, shadow_size=1024, multisamples=0)
+    rgb, depth = rgbd.render(data)
+    rgbd.close()
+    plain = make_renderer(model, 240, 320, shadow_size=1024, multisamples=0)
+    plain.update_scene(data, camera=camera)
+    expected_rgb = plain.render().copy()
+    plain.enable_depth_rendering()
+    expected_depth = plain.render()
+    plain.close()
+    assert np.array_equal(rgb, expected_rgb) and rgb.flags.c_contiguous
+    # The sky: the colour pass draws the skybox (hundreds of metres away), the flat pass nothing (the far
+    # plane); both lie far beyond any sensor's range. Elsewhere the depth is the same, up to the float32
+    # arithmetic of mujoco.Renderer's conversion.
+    sky = expected_depth > 100
+    assert 0 < sky.mean() < 0.5 and depth[sky].min() > 100 and expected_depth[sky].min() > 1000
+    np.testing.assert_allclose(depth[~sky], expected_depth[~sky], rtol=1e-6)
+    with pytest.raises(ValueError, match="camera_id"):
+        RGBDRenderer(model, model.ncam, 240, 320)
+    with pytest.raises(RuntimeError, match="closed"):
+        rgbd.render(data)
+    env.close()
+
+
+def test_an_image_sized_framebuffer_renders_the_same_pixels():
+    env = PhyPlanEnv("Bridge")
+    env.reset(seed=0)
+    model, data, camera = env._scene.model, env._simulator.data, env._scene.workspace_camera
+    frames = []
+    for renderer in (mujoco.Renderer(model, height=240, width=320), make_renderer(model, 240, 320)):
+        renderer.update_scene(data, camera=camera)
+        frames.append(renderer.render().copy())
+        renderer.close()
+    assert np.array_equal(*frames)
+    for bad in ({"height": 0}, {"shadow_size": 0}, {"multisamples": -1}, {"multisamples": 1.5}):
+        arguments = {"height": 240, "width": 320, **bad}
+        with pytest.raises(ValueError, match=f"{next(iter(bad))} must be an integer"):
+            make_renderer(model, **arguments)
+    env.close()
 
 
 @pytest.mark.parametrize("task", phyplan_envs.TASK_NAMES)
