@@ -14,7 +14,8 @@ falls on each alike):
   renderer options one at a time and the sensor's settings now
   (:data:`phyplan_envs.perception.SENSOR_SHADOW_SIZE`, :data:`~phyplan_envs.perception.SENSOR_MULTISAMPLES`,
   an image-sized framebuffer), with the share of pixels each changes;
-* the depth frame, the sensor noise (against drawing the RGB noise as rounded Gaussian draws), the
+* both frames as the sensor rendered them before (an RGB pass, then ``mujoco.Renderer``'s depth pass)
+  and now (one pass of :class:`phyplan_envs.rendering.RGBDRenderer`), the sensor noise (against drawing the RGB noise as rounded Gaussian draws), the
   colour segmentation (against the whole frame's HSV conversion alone) and ``perceive``.
 
 A changed pixel changes what the camera perceives, so every realistic result: the perception error
@@ -32,7 +33,7 @@ import numpy as np
 
 import phyplan_envs
 from phyplan_envs import perception
-from phyplan_envs.rendering import make_renderer
+from phyplan_envs.rendering import RGBDRenderer, make_renderer
 from phyplan_envs.scene import build_scene
 
 
@@ -95,26 +96,26 @@ def main() -> None:
     for label, renderer in renderers.items():
         changed = float((renderer.render() != reference).any(axis=2).mean())
         print(f"| {label} | {ms[label]:.1f} | {ms[reference_label] / ms[label]:.2f} | {100 * changed:.2f} % |")
-    for renderer in renderers.values():
-        renderer.close()
+    before = renderers[reference_label]
 
-    frame_sensor = env._sensor
-    rgb, depth = frame_sensor.capture(env._simulator.data, np.random.default_rng(0))
-    depth_renderer = frame_sensor._renderer  # made by the first capture, at the sensor's settings
+    def frames_before() -> None:  # the RGB pass, then mujoco.Renderer's depth pass
+        before.render()
+        before.enable_depth_rendering()
+        try:
+            before.render()
+        finally:
+            before.disable_depth_rendering()
+
+    sensor_renderer = RGBDRenderer(model, camera, height, width, reflections=False, **sensor)
+    rgb, depth = sensor_renderer.render(data)
+    depth[(depth < 0.3) | (depth > 6.0)] = 0.0
     noise, rng = perception.SensorNoise(), np.random.default_rng(0)
     segmenter, description = perception.ColourSegmenter(), env._exact_description
-    camera_model = frame_sensor.camera(env._simulator.data)
-
-    def depth_frame() -> np.ndarray:
-        depth_renderer.enable_depth_rendering()
-        try:
-            return depth_renderer.render()
-        finally:
-            depth_renderer.disable_depth_rendering()
-
+    camera_model = env._sensor.camera(env._simulator.data)
     parts = interleaved_ms({
-        "depth frame": depth_frame,
-        "sensor noise (RGB and depth)": lambda: noise.apply(rgb, depth.astype(np.float64), rng),
+        "RGB and depth frames before (two passes, MuJoCo's default)": frames_before,
+        "RGB and depth frames now (one pass, the sensor's settings)": lambda: sensor_renderer.render(data),
+        "sensor noise (RGB and depth)": lambda: noise.apply(rgb, depth, rng),
         "RGB noise as table draws": lambda: perception.rounded_gaussian_table(noise.rgb_sigma)[
             rng.integers(0, perception.QUANTILE_LEVELS, rgb.shape, dtype=np.uint16)],
         "RGB noise as rounded Gaussian draws": lambda: np.round(
@@ -123,6 +124,9 @@ def main() -> None:
         "whole-frame HSV conversion": lambda: perception.hsv(rgb),
         "perceive (segmentation and fits)": lambda: perception.perceive(rgb, depth, camera_model, description),
     }, args.frames)
+    sensor_renderer.close()
+    for renderer in renderers.values():
+        renderer.close()
     print("\n| part of the reset | ms |\n|---|---|")
     for label, value in parts.items():
         print(f"| {label} | {value:.1f} |")

@@ -15,6 +15,7 @@ import importlib
 import numbers
 import os
 import sys
+import threading
 from collections.abc import Iterator
 
 import mujoco
@@ -107,6 +108,25 @@ def _gl_context_type() -> type:
     return chosen
 
 
+#: (process id, thread id) -> the OpenGL context that thread's :class:`RGBDRenderer` objects share.
+_SHARED_GL_CONTEXTS: dict[tuple[int, int], object] = {}
+
+
+def _shared_gl_context(width: int, height: int) -> object:
+    """This thread's OpenGL context for :class:`RGBDRenderer`, made by the first one of the process.
+
+    MuJoCo builds its programs and buffers for each OpenGL context: a rendering context took about
+    1.1 s to make in a fresh OpenGL context here (Mesa's software renderer), 0.02-0.2 s in one that
+    had made one before, and every realistic env makes one (a sweep's worker, one per unit). A forked
+    child, or another thread, gets its own (a context belongs to one process and is current in one
+    thread); the size is only the context's drawable, since MuJoCo renders into its own framebuffer.
+    """
+    key = (os.getpid(), threading.get_ident())
+    if key not in _SHARED_GL_CONTEXTS:
+        _SHARED_GL_CONTEXTS[key] = _gl_context_type()(width, height)
+    return _SHARED_GL_CONTEXTS[key]
+
+
 class RGBDRenderer:
     """A fixed perspective camera's RGB image and depth image, both read from one render pass.
 
@@ -137,7 +157,7 @@ class RGBDRenderer:
         self._scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = reflections
         self._viewport = mujoco.MjrRect(0, 0, self.width, self.height)
         with _model_settings(settings):
-            self._gl = _gl_context_type()(self.width, self.height)
+            self._gl = _shared_gl_context(self.width, self.height)
             self._gl.make_current()
             self._context: mujoco.MjrContext | None = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150)
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._context)
@@ -157,6 +177,7 @@ class RGBDRenderer:
         """RGB (height, width, 3) uint8 and depth (height, width) float64 metres along the optical axis."""
         context = self.context
         self._gl.make_current()  # another renderer of this thread may have made its own current
+        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, context)  # this renderer's framebuffer
         mujoco.mjv_updateScene(self.model, data, self._option, None, self._camera, mujoco.mjtCatBit.mjCAT_ALL,
                                self._scene)
         mujoco.mjr_render(self._viewport, self._scene, context)
@@ -169,8 +190,8 @@ class RGBDRenderer:
         return np.ascontiguousarray(np.flipud(rgb)), depth
 
     def close(self) -> None:
+        """Free MuJoCo's rendering context (the shared OpenGL context stays for the next renderer)."""
         if self._context is not None:
             self._gl.make_current()
             self._context.free()
             self._context = None
-            self._gl.free()

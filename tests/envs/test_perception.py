@@ -169,6 +169,24 @@ def test_one_pass_rgbd_renderer_equals_mujocos_colour_and_depth_passes():
     env.close()
 
 
+def test_rgbd_renderers_of_one_thread_share_an_opengl_context_and_keep_their_own_images():
+    envs = [PhyPlanEnv(task) for task in ("Launch", "Bridge")]
+    renderers, frames = [], []
+    for env in envs:
+        env.reset(seed=0)
+        renderer = RGBDRenderer(env._scene.model, env._scene.workspace_camera, 120, 160, multisamples=0)
+        renderers.append(renderer)
+        frames.append(renderer.render(env._simulator.data))
+    assert renderers[0]._gl is renderers[1]._gl
+    renderers[0].close()  # the other keeps rendering its own scene into its own framebuffer
+    rgb, depth = renderers[1].render(envs[1]._simulator.data)
+    assert np.array_equal(rgb, frames[1][0]) and np.array_equal(depth, frames[1][1])
+    assert not np.array_equal(frames[0][0], frames[1][0])
+    renderers[1].close()
+    for env in envs:
+        env.close()
+
+
 def test_an_image_sized_framebuffer_renders_the_same_pixels():
     env = PhyPlanEnv("Bridge")
     env.reset(seed=0)
