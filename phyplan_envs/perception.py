@@ -22,6 +22,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+import statistics
 from typing import Protocol
 
 import mujoco
@@ -102,12 +103,17 @@ class CameraModel:
                          axis=1)
         return self.position + local @ self.rotation.T
 
-    def back_project_pixels(self, depth: np.ndarray, mask: np.ndarray) -> np.ndarray:
-        """The world points (n, 3) of the pixel centres where ``mask`` (height, width) is true."""
+    def back_project_pixels(self, depth: np.ndarray, mask: np.ndarray,
+                            window: tuple[slice, slice] = (slice(None), slice(None))) -> np.ndarray:
+        """The world points (n, 3) of the pixel centres where ``mask`` (height, width) is true, in row-major
+        order; only those inside ``window`` (a (rows, columns) pair of unit-step slices) when given."""
         if depth.shape != (self.height, self.width) or mask.shape != depth.shape:
             raise ValueError(f"depth {depth.shape} and mask {mask.shape} must be the camera's "
                              f"{(self.height, self.width)}")
-        rows, cols = np.nonzero(mask)
+        if any(part.step not in (None, 1) or (part.start or 0) < 0 for part in window):
+            raise ValueError(f"window must be two slices with non-negative starts and unit steps, got {window!r}")
+        rows, cols = np.nonzero(mask[window])
+        rows, cols = rows + (window[0].start or 0), cols + (window[1].start or 0)
         return self.back_project(np.stack([cols + 0.5, rows + 0.5], axis=1), depth[rows, cols])
 
 
@@ -117,8 +123,9 @@ class SensorNoise:
 
     Depth: Gaussian axial noise sigma(z) = sigma_near + growth * (z - near)^2 (the quadratic growth
     of triangulation sensors; the default constants are the axial model measured for the Kinect v1,
-    about 1.2 mm at 0.4 m, 6 mm at 2 m, 13 mm at 2.8 m), then quantisation to ``resolution`` (a
-    16-bit millimetre depth image), then dropped pixels (depth 0) with probability ``dropout``.
+    about 1.2 mm at 0.4 m, 6 mm at 2 m, 13 mm at 2.8 m; drawn as in :meth:`apply`), then quantisation
+    to ``resolution`` (a 16-bit millimetre depth image), then dropped pixels (depth 0) with
+    probability ``dropout``.
     RGB: Gaussian read noise of ``rgb_sigma`` grey levels, rounded and clipped to uint8.
     """
 
@@ -136,20 +143,35 @@ class SensorNoise:
     def apply(self, rgb: np.ndarray, depth: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         """A noisy copy of an (rgb uint8, depth metres) pair; invalid (0) depth pixels stay invalid.
 
-        The RGB read noise, rounded to whole grey levels, is drawn as integer offsets from a table of
-        the rounded Gaussian's quantiles (:func:`rounded_gaussian_table`) indexed by uniform 16-bit
-        draws: the same distribution (to 1 / 65536 in each offset's probability) as rounding
-        Gaussian draws, about 5x faster on a 640 x 480 frame (``benchmarks/render_cost.py``).
+        The Gaussian draws are table look-ups at uniform 16-bit integers, several times faster on a
+        640 x 480 frame than drawing normal variates (``benchmarks/render_cost.py``): the depth noise's
+        from 65536 equally likely quantiles of the standard normal (:func:`standard_normal_table`,
+        which ends at 4.3 sigma), the RGB read noise, rounded to whole grey levels, from those of the
+        rounded Gaussian (:func:`rounded_gaussian_table`).
         """
-        noisy = depth + self.depth_sigma(depth) * rng.standard_normal(depth.shape, dtype=np.float32)
+        noisy = depth + self.depth_sigma(depth) * standard_normal_table()[uniform_levels(rng, depth.shape)]
         noisy = np.round(noisy / self.resolution) * self.resolution
         noisy[(depth <= 0) | (rng.random(depth.shape, dtype=np.float32) < self.dropout)] = 0.0
-        offsets = rounded_gaussian_table(self.rgb_sigma)[rng.integers(0, QUANTILE_LEVELS, rgb.shape, dtype=np.uint16)]
+        offsets = rounded_gaussian_table(self.rgb_sigma)[uniform_levels(rng, rgb.shape)]
         return np.clip(rgb.astype(np.int16) + offsets, 0, 255).astype(np.uint8), noisy.astype(np.float32)
 
 
-#: How many equally likely entries :func:`rounded_gaussian_table` has: one per 16-bit draw.
+#: How many equally likely entries the quantile tables have: one per 16-bit draw.
 QUANTILE_LEVELS = 2 ** 16
+
+
+def uniform_levels(rng: np.random.Generator, shape: tuple[int, ...]) -> np.ndarray:
+    """Uniform indices into a quantile table (uint16)."""
+    return rng.integers(0, QUANTILE_LEVELS, shape, dtype=np.uint16)
+
+
+@functools.cache
+def standard_normal_table() -> np.ndarray:
+    """The standard normal's quantiles at (i + 1/2) / 65536 for i < 65536 (float32, read-only)."""
+    inverse = statistics.NormalDist().inv_cdf
+    table = np.array([inverse((i + 0.5) / QUANTILE_LEVELS) for i in range(QUANTILE_LEVELS)], dtype=np.float32)
+    table.flags.writeable = False
+    return table
 
 
 @functools.lru_cache(maxsize=8)
@@ -384,9 +406,9 @@ def estimate_goal(depth: np.ndarray, goal_mask: np.ndarray, camera: CameraModel,
     corners = centre0 + reach * np.array([[-1, -1], [-1, 1], [1, -1], [1, 1]])
     uv, _ = camera.project(np.column_stack([corners, np.full(4, goal.height)]))
     (u0, v0), (u1, v1) = np.clip(np.floor(uv.min(axis=0)), 0, None).astype(int), np.ceil(uv.max(axis=0)).astype(int)
-    window = np.zeros_like(valid)
-    window[v0:v1 + 1, u0:u1 + 1] = True  # the pixels that can see the floor or table around the goal
-    surface = camera.back_project_pixels(depth, window & valid & ~goal_mask)
+    # The pixels that can see the floor or table around the goal.
+    window = (slice(v0, v1 + 1), slice(u0, u1 + 1))
+    surface = camera.back_project_pixels(depth, valid & ~goal_mask, window)
     surface = surface[(np.abs(surface[:, 2] - goal.height) < SURFACE_TOLERANCE)
                       & np.all(np.abs(surface[:, :2] - centre0) < reach, axis=1)]
     n = 2 * int(round(GOAL_SEARCH_HALF_WIDTH / GOAL_SEARCH_STEP)) + 1

@@ -109,6 +109,14 @@ def test_rgb_noise_draws_whole_grey_levels_from_the_rounded_gaussian():
         perception.rounded_gaussian_table(-1.0)
 
 
+def test_depth_noise_table_holds_the_standard_normals_quantiles():
+    table = perception.standard_normal_table()
+    assert len(table) == perception.QUANTILE_LEVELS and np.all(np.diff(table) > 0)
+    np.testing.assert_array_equal(table, -table[::-1])  # symmetric about 0
+    assert table.std() == pytest.approx(1.0, abs=1e-4) and 4.3 < table.max() < 4.35  # its tails end at 4.3 sigma
+    assert np.searchsorted(table, 1.0) / len(table) == pytest.approx(0.8413, abs=1e-4)  # Phi(1)
+
+
 def test_colour_segmenter_masks_equal_the_thresholds_on_the_whole_image():
     """The segmenter computes hue only where a mask can be true; its masks must be the thresholds'
     on the whole image's HSV."""
