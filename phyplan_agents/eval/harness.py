@@ -411,7 +411,8 @@ class SweepError(RuntimeError):
 
 def run_sweep(units: Iterable[UnitSpec], executor: Executor | None = None, force: bool = False,
               progress: bool = True) -> list[Path]:
-    """Run ``units`` on ``executor`` (default: in this process) and return their result files.
+    """Run ``units`` on ``executor`` (default: in this process) and return their result files (in the
+    order of ``units``; the units that train are submitted first, the others after them in their order).
 
     Finished units are skipped (by :func:`run_unit`, in the worker) unless ``force``. A unit that
     cannot run (e.g. a results folder of another configuration) does not stop the others; they are
@@ -433,7 +434,10 @@ def run_sweep(units: Iterable[UnitSpec], executor: Executor | None = None, force
                 log.finished(unit, future)
 
         futures = {}
-        for unit in units:  # an in-process executor runs the unit right here, inside submit
+        # Units that train first: a fit is the longest part of a sweep, and a long unit started last
+        # would keep one worker busy while the others had nothing left to run. An in-process executor
+        # runs each unit right here, inside submit.
+        for unit in sorted(units, key=lambda unit: unit.fit_budget == 0):
             future = executor.submit(run_unit, unit, force, context_bars)
             future.add_done_callback(functools.partial(unit_done, unit))
             futures[future] = unit

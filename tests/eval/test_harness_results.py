@@ -93,3 +93,12 @@ def test_results_of_another_configuration_are_not_mixed_in(tmp_path):
         run_sweep([other_budget, fine], progress=False)
     assert list(caught.value.failures) == [other_budget]
     assert fine.path.exists()  # the sweep went on
+
+
+def test_a_sweep_submits_the_units_that_train_first_and_returns_its_files_in_order(tmp_path, monkeypatch):
+    units = [random_unit(tmp_path, task=task, fit_budget=budget)
+             for task, budget in (("Launch", 0), ("Slide", 5), ("Bounce", 0), ("Bridge", 5))]
+    started = []
+    monkeypatch.setattr(harness, "run_unit", lambda unit, *args: started.append(unit.task) or unit.path)
+    assert run_sweep(units, progress=False) == [unit.path for unit in units]
+    assert started == ["Slide", "Bridge", "Launch", "Bounce"]
