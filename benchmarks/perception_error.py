@@ -15,6 +15,9 @@ Then, for the tasks with a pillar (Launch, Ricochet), ``--hidden`` goals placed 
 camera sees it (0.1-0.35 m beyond the pillar along the camera's view, up to 3 cm either side), where
 the pillar and the ball hide most of the goal: the visible share of the goal and the goal error.
 
+``--shadow-size`` and ``--multisamples`` render the sensor's frames with other renderer settings
+(``--shadow-size 4096 --multisamples 4`` are MuJoCo's defaults, the sensor's before they changed).
+
 ``--figure`` saves each task's first frame (seed 0) at half size with the goal pixels tinted green,
 the object's blue, and the estimated goal square outlined in white.
 """
@@ -26,6 +29,7 @@ import json
 import numpy as np
 
 from phyplan_envs import TASK_NAMES, PhyPlanEnv
+from phyplan_envs.perception import SENSOR_MULTISAMPLES, SENSOR_SHADOW_SIZE, RGBDSensor
 
 OCCLUDED = 0.9  # a goal with fewer visible pixels than this share of its projected square is part-hidden
 PILLAR_TASKS = ("Launch", "Ricochet")  # their pillar stands at the origin
@@ -71,8 +75,20 @@ def frame_figure(path: str, tasks: list[str]) -> None:
     figure.quantize(colors=255, method=Image.Quantize.FASTOCTREE).save(path, optimize=True)
 
 
-def measure(task: str, goals: int) -> dict:
+def camera_env(task: str, renderer: dict[str, int]) -> PhyPlanEnv:
+    """An env with camera perception whose sensor renders with ``renderer``'s settings (RGBDSensor's
+    ``shadow_size`` and ``multisamples``; none given: the env's own sensor)."""
     env = PhyPlanEnv(task, perception="camera")
+    if renderer:
+        sensor = env._sensor
+        env._sensor = RGBDSensor(sensor.model, sensor.camera_id, sensor.width, sensor.height, sensor.noise,
+                                 sensor.depth_range, **renderer)
+        sensor.close()
+    return env
+
+
+def measure(task: str, goals: int, renderer: dict[str, int]) -> dict:
+    env = camera_env(task, renderer)
     goal_errors, start_errors, occluded = [], [], 0
     for seed in range(goals):
         obs, info = env.reset(seed=seed)
@@ -88,8 +104,8 @@ def measure(task: str, goals: int) -> dict:
             "part_hidden": occluded / goals}
 
 
-def measure_hidden(task: str, goals: int) -> dict:
-    env = PhyPlanEnv(task, perception="camera")
+def measure_hidden(task: str, goals: int, renderer: dict[str, int]) -> dict:
+    env = camera_env(task, renderer)
     camera = np.asarray(env.task.workspace_camera.position[:2])
     away = -camera / np.linalg.norm(camera)
     side = np.array([-away[1], away[0]])
@@ -113,18 +129,24 @@ def main() -> None:
     parser.add_argument("--hidden", type=int, default=20, help="goals behind the pillar per task with one")
     parser.add_argument("--json", help="also write the rows to this file")
     parser.add_argument("--figure", help="save the tasks' first frames with the estimates to this PNG")
+    parser.add_argument("--shadow-size", type=int, help="the sensor renderer's shadow map side (default: the env's, "
+                        f"{SENSOR_SHADOW_SIZE})")
+    parser.add_argument("--multisamples", type=int, help="the sensor renderer's multisamples per pixel (default: "
+                        f"the env's, {SENSOR_MULTISAMPLES}; MuJoCo's default is 4)")
     args = parser.parse_args()
+    renderer = {name: value for name, value in (("shadow_size", args.shadow_size), ("multisamples", args.multisamples))
+                if value is not None}
     if args.figure:
         frame_figure(args.figure, args.tasks)
     if args.goals == 0:
         return
-    rows = [measure(task, args.goals) for task in args.tasks]
+    rows = [measure(task, args.goals, renderer) for task in args.tasks]
     print("| Task | Goal error median (cm) | Goal p90 | Goal max | Start median (cm) | Start p90 | Goals part-hidden |")
     print("|---|---|---|---|---|---|---|")
     for row in rows:
         print(f"| {row['task']} | {row['goal_median_cm']:.2f} | {row['goal_p90_cm']:.2f} | {row['goal_max_cm']:.2f} | "
               f"{row['start_median_cm']:.2f} | {row['start_p90_cm']:.2f} | {row['part_hidden']:.0%} |")
-    hidden = [measure_hidden(task, args.hidden) for task in args.tasks if task in PILLAR_TASKS and args.hidden > 0]
+    hidden = [measure_hidden(task, args.hidden, renderer) for task in args.tasks if task in PILLAR_TASKS and args.hidden > 0]
     if hidden:
         print("\n| Task (goals behind the pillar) | Visible share (median) | Goal error median (cm) | Goal p90 | "
               "Goal max |")
