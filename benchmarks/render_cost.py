@@ -15,8 +15,9 @@ falls on each alike):
   (:data:`phyplan_envs.perception.SENSOR_SHADOW_SIZE`, :data:`~phyplan_envs.perception.SENSOR_MULTISAMPLES`,
   an image-sized framebuffer), with the share of pixels each changes;
 * both frames as the sensor rendered them before (an RGB pass, then ``mujoco.Renderer``'s depth pass)
-  and now (one pass of :class:`phyplan_envs.rendering.RGBDRenderer`), the sensor noise (against drawing the RGB noise as rounded Gaussian draws), the
-  colour segmentation (against the whole frame's HSV conversion alone) and ``perceive``.
+  and now (one pass of :class:`phyplan_envs.rendering.RGBDRenderer`), the sensor noise (its table
+  draws against normal variates), the colour segmentation (against the whole frame's HSV
+  conversion alone) and ``perceive``.
 
 A changed pixel changes what the camera perceives, so every realistic result: the perception error
 before and after is ``benchmarks/perception_error.py``'s (``docs/perception.md``).
@@ -116,9 +117,12 @@ def main() -> None:
         "RGB and depth frames before (two passes, MuJoCo's default)": frames_before,
         "RGB and depth frames now (one pass, the sensor's settings)": lambda: sensor_renderer.render(data),
         "sensor noise (RGB and depth)": lambda: noise.apply(rgb, depth, rng),
+        "depth normals as table draws": lambda: perception.standard_normal_table()[
+            perception.uniform_levels(rng, depth.shape)],
+        "depth normals as normal variates": lambda: rng.standard_normal(depth.shape),
         "RGB noise as table draws": lambda: perception.rounded_gaussian_table(noise.rgb_sigma)[
-            rng.integers(0, perception.QUANTILE_LEVELS, rgb.shape, dtype=np.uint16)],
-        "RGB noise as rounded Gaussian draws": lambda: np.round(
+            perception.uniform_levels(rng, rgb.shape)],
+        "RGB noise as rounded normal variates": lambda: np.round(
             noise.rgb_sigma * rng.standard_normal(rgb.shape, dtype=np.float32)),
         "colour segmentation": lambda: segmenter.segment(rgb, depth, description),
         "whole-frame HSV conversion": lambda: perception.hsv(rgb),
