@@ -16,7 +16,8 @@ camera sees it (0.1-0.35 m beyond the pillar along the camera's view, up to 3 cm
 the pillar and the ball hide most of the goal: the visible share of the goal and the goal error.
 
 ``--shadow-size`` and ``--multisamples`` render the sensor's frames with other renderer settings
-(``--shadow-size 4096 --multisamples 4`` are MuJoCo's defaults, the sensor's before they changed).
+(``--shadow-size 4096 --multisamples 4`` are MuJoCo's defaults, the sensor's colour frame before
+they changed; its depth then comes from the multisampled pass, not from a separate flat pass as then).
 
 ``--figure`` saves each task's first frame (seed 0) at half size with the goal pixels tinted green,
 the object's blue, and the estimated goal square outlined in white.
