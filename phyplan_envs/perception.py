@@ -195,8 +195,8 @@ def rounded_gaussian_table(sigma: float) -> np.ndarray:
 
 
 #: The workspace camera renderer's shadow map and multisampling: a quarter of MuJoCo's default shadow
-#: map side (4096) and no multisampling render a frame about 3x faster, and the perception error is no
-#: worse (``docs/perception.md``, "Renderer settings").
+#: map side (4096) and no multisampling render a frame about 2.7x faster, and the perception error is
+#: as good or better but in a few tails (``docs/perception.md``, "Renderer settings").
 SENSOR_SHADOW_SIZE = 1024
 SENSOR_MULTISAMPLES = 0
 
