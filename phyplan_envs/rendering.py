@@ -1,4 +1,5 @@
-"""Offscreen rendering: the MuJoCo renderer the environment draws frames with.
+"""Offscreen rendering: the MuJoCo renderers the environment draws frames with (``make_renderer``
+for videos and ``render_mode="rgb_array"``, :class:`RGBDRenderer` for the workspace camera).
 
 MuJoCo chooses its OpenGL backend from ``MUJOCO_GL`` once, when ``mujoco`` is imported
 (``mujoco/rendering/classic/gl_context.py``), and dm_control likewise when ``dm_control._render`` is
@@ -132,7 +133,8 @@ class RGBDRenderer:
 
     ``mujoco.Renderer`` renders the scene once per kind of image (its depth image in a second pass, in
     flat segmentation colours); this reads the colour and the depth buffer of the same pass. Without
-    multisampling the depth is the second pass's to the last bit (``tests/envs/test_perception.py``).
+    multisampling its depth buffer is the second pass's wherever the scene is closer than the sky
+    (``tests/envs/test_perception.py``); with multisampling it is the multisampled pass's.
 
     :param model: the compiled model to render.
     :param camera_id: the id of the fixed camera.
