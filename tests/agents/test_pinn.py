@@ -127,7 +127,8 @@ def test_shipped_throw_matches_the_parabola():
 
 
 def test_collision_model_fits_impacts_and_bounces_frictionlessly():
-    impacts = skill_scenes.record_impacts(restitutions=(0.3, 0.7), speeds=(1.0, 4.0), repeats=2)
+    impacts = skill_scenes.record_impacts(restitutions=(0.3, 0.7), speeds=(1.0, 4.0), repeats=2,
+                                          impact_classes=(False,))
     model = CollisionModel.fit(impacts)
     e = model.restitution(torch.tensor([0.3, 0.5, 0.7]), torch.tensor([2.0, 2.0, 2.0]))
     assert torch.all(e > 0.1) and torch.all(e < 0.95) and e[0] < e[1] < e[2]
@@ -156,6 +157,36 @@ def test_shipped_collision_model_agrees_with_the_skill_lab_incline_and_wall():
                           torch.tensor([[-1.0, 0.0, 0.0]], dtype=torch.float64), torch.tensor([0.55]), GRAVITY)
     assert out[0, 0].item() == pytest.approx(wall["vx"][0], abs=0.05)
     assert out[0, 2].item() == pytest.approx(wall["dvz"][0], abs=0.02)  # gravity acts during the contact
+
+
+def test_collision_model_has_the_wedges_impact_class_tables():
+    impacts = skill_scenes.record_impacts(restitutions=(0.3, 0.7), speeds=(1.0, 4.0), repeats=2)
+    model = CollisionModel.fit(impacts)
+    assert model.classes == ("standard", "impact")
+    nominal, speed = torch.tensor([0.5, 0.5]), torch.tensor([2.0, 2.0])
+    duration = model.duration(nominal, speed, torch.tensor([False, True]))
+    assert duration[0] > 6e-3 and duration[1] < 2.5e-3  # the impact class is 4 times stiffer
+    e = model.restitution(nominal, speed, torch.tensor([False, True]))
+    assert torch.all((e - 0.5).abs() < 0.03)
+    standard_only = CollisionModel.fit({k: v[impacts["impact"] == 0] for k, v in impacts.items()})
+    assert standard_only.classes == ("standard",)
+    with pytest.raises(ValueError, match="no impact-class tables"):
+        standard_only.duration(nominal, speed, torch.tensor([False, True]))
+
+
+def test_shipped_collision_model_follows_a_wedge_incline_bounce():
+    """The lag a soft contact puts on the exit point is the impact class's on a wedge, not the standard one's."""
+    model = load_collision_model()
+    incline = skill_scenes.record_incline(restitutions=(0.45,), drop_speeds=(6.0,), impact=True)
+    normal = torch.tensor([[0.0, -1.0, 1.0]], dtype=torch.float64) / math.sqrt(2)
+    velocity = torch.tensor([[0.0, 0.0, -incline["speed"][0]]], dtype=torch.float64)
+    at = torch.zeros(1, 3, dtype=torch.float64)
+    exit_point, out = model.bounce(at, velocity, normal, torch.tensor([0.45]), GRAVITY, torch.tensor([True]))
+    assert exit_point[0, 1].item() == pytest.approx(incline["dy"][0], abs=1e-3)
+    assert out[0, 1].item() == pytest.approx(incline["vy"][0], abs=0.05)
+    assert out[0, 2].item() == pytest.approx(incline["vz"][0], abs=0.05)
+    standard_exit, _ = model.bounce(at, velocity, normal, torch.tensor([0.45]), GRAVITY)
+    assert abs(standard_exit[0, 1].item() - incline["dy"][0]) > 1e-2  # the standard tables lag by centimetres
 
 
 def test_skill_lab_throw_is_a_parabola():

@@ -106,7 +106,7 @@ REFERENCE_CASES = {
     # task: (tools, controls, tolerance in m)
     "Launch": ([12], [0.0, -0.6, 1.0, 0.0], 0.03),
     "Slide": ([12, 2], [0.0, -0.7, 0.9, 0.0], 0.04),
-    "Bounce": ([6], [-2.5, 0.0, 0.5, 0.0, 1.2], 0.03),
+    "Bounce": ([6], [-2.5, 0.0, 0.5, 0.0, 1.2], 0.01),  # the wedge's impact-class bounce: 2 mm off
     "Bridge": ([12, 15], [0.0, -0.8, 1.1, 0.0, 0.0, 0.0, 0.5, 0.7708, 0.7708], 0.08),
     "Ricochet": ([12, 6], [0.0, -0.4, 1.0, 0.0, math.pi / 2 + 0.4, 0.0, 0.5, 0.0, 0.55, 4.3], 0.08),
 }
@@ -187,3 +187,18 @@ def test_a_start_perceived_millimetres_off_keeps_its_support(task, envs, proxies
     exact = proxies[task].outcomes(tools, controls, (5.0, 5.0))
     moved = make_proxy(perceived).outcomes(tools, controls, (5.0, 5.0))
     assert np.median(np.linalg.norm(moved - exact, axis=1)) < 0.02
+
+
+def test_only_the_wedges_bounce_with_the_impact_contact_class(envs, proxies):
+    """The env steps a wedge's pairs in the impact class (phyplan_envs.scene.IMPACT_TOOLS): its shapes,
+    and no other, tell the collision skill to use that class's tables."""
+    from phyplan_agents.phyplan.proxy.shapes import bridge_deck_shape, fixture_obstacles, wedge_shapes
+    n, zeros = 2, torch.zeros(2, dtype=DTYPE)
+    geometry = {"plate_side": 0.2, "plate_thickness": 0.01, "incline_half_span": 0.1, "deck_thickness": 0.01,
+                "deck_length": 0.3, "deck_width": 0.1, "deck_top": 0.05}
+    present, position = torch.ones(n, dtype=torch.bool), torch.zeros(n, 3, dtype=DTYPE)
+    assert all(s.impact for s in wedge_shapes(geometry, position, zeros, present, zeros))
+    assert all(s.subset(torch.tensor([1])).impact for s in wedge_shapes(geometry, position, zeros, present, zeros))
+    assert not bridge_deck_shape(geometry, position, zeros, present, zeros).impact
+    fixtures = envs["Bounce"].unwrapped.description.fixtures
+    assert not any(s.impact for s in fixture_obstacles(fixtures, n, 0.5))

@@ -34,12 +34,13 @@ def fly(skills: SkillSet, position: torch.Tensor, velocity: torch.Tensor, shapes
         if len(rows) == 0:
             break
         p, v = position[rows], velocity[rows]
-        times, normals, terminal, restitution = _next_touch([s.subset(rows) for s in shapes], p, v, radius, gravity)
+        times, normals, terminal, restitution, impact = _next_touch([s.subset(rows) for s in shapes], p, v, radius,
+                                                                    gravity)
         p, v = skills.flight.advance(p, v, times)
         bounce = ~terminal
         if bool(bounce.any()):
             p[bounce], v[bounce] = skills.collision.bounce(p[bounce], v[bounce], normals[bounce], restitution[bounce],
-                                                           gravity)
+                                                           gravity, impact[bounce])
         position[rows], velocity[rows] = p, v
         done[rows] = terminal
     return position[:, :2], done
@@ -64,13 +65,14 @@ def _reach(position: torch.Tensor, velocity: torch.Tensor, radius: float, gravit
 
 
 def _next_touch(shapes: list[PlacedShape], position: torch.Tensor, velocity: torch.Tensor, radius: float,
-                gravity: float) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
-    """Time, face normal, terminal flag and nominal restitution of each ball's next touch."""
+                gravity: float) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+    """Time, face normal, terminal flag, nominal restitution and impact-class flag of each ball's next touch."""
     n = len(position)
     best_time = torch.full((n,), math.inf, dtype=DTYPE)
     best_normal = torch.zeros(n, 3, dtype=DTYPE)
     terminal = torch.zeros(n, dtype=torch.bool)
     restitution = torch.zeros(n, dtype=DTYPE)
+    impact = torch.zeros(n, dtype=torch.bool)
     low, high = _reach(position, velocity, radius, gravity)
     for placed in shapes:
         rows = torch.nonzero(placed.may_touch(low, high, radius)).squeeze(1)
@@ -83,6 +85,8 @@ def _next_touch(shapes: list[PlacedShape], position: torch.Tensor, velocity: tor
         best_normal[chosen] = normal[sooner]
         terminal[chosen] = placed.terminal
         restitution[chosen] = placed.restitution[rows][sooner]
+        impact[chosen] = placed.impact
     # A flight that touches nothing (impossible with a floor) ends where it is.
     no_touch = ~torch.isfinite(best_time)
-    return torch.where(no_touch, torch.zeros_like(best_time), best_time), best_normal, terminal | no_touch, restitution
+    return (torch.where(no_touch, torch.zeros_like(best_time), best_time), best_normal, terminal | no_touch, restitution,
+            impact)

@@ -118,7 +118,8 @@ class ConvexShape:
 
 @dataclasses.dataclass
 class PlacedShape:
-    """A shape at a per-candidate pose; ``restitution`` is the nominal pair restitution with the ball."""
+    """A shape at a per-candidate pose; ``restitution`` is the nominal pair restitution with the ball,
+    ``impact`` whether its pairs use the impact contact class (a wedge's)."""
 
     shape: ConvexShape
     position: torch.Tensor  # (N, 3)
@@ -127,11 +128,12 @@ class PlacedShape:
     restitution: torch.Tensor  # (N,)
     terminal: bool = False  # touching it ends the trial (floor, goal box)
     axis_aligned: bool = False  # yaw is 0 for every candidate: its bounding box holds in world axes
+    impact: bool = False  # its contacts are of the impact class (the collision skill's second tables)
 
     def subset(self, rows: torch.Tensor) -> "PlacedShape":
         """The same shape for the candidates ``rows`` only."""
         return PlacedShape(self.shape, self.position[rows], self.yaw[rows], self.present[rows], self.restitution[rows],
-                           self.terminal, self.axis_aligned)
+                           self.terminal, self.axis_aligned, self.impact)
 
     def may_touch(self, low: torch.Tensor, high: torch.Tensor, radius: float) -> torch.Tensor:
         """(N,) whether a ball of ``radius`` whose centre stays in the box [low, high] may touch it."""

@@ -40,11 +40,12 @@ def fixture_obstacles(fixtures: tuple[Fixture, ...], n: int, object_restitution:
 
 def wedge_shapes(geometry: dict[str, float], position: torch.Tensor, yaw: torch.Tensor, present: torch.Tensor,
                  restitution: torch.Tensor) -> list[PlacedShape]:
-    """A wedge standing at ``position``: its incline (with the back wall) and its base plate."""
+    """A wedge standing at ``position``: its incline (with the back wall) and its base plate, both of
+    the impact contact class (``phyplan_envs.scene.IMPACT_TOOLS``)."""
     half_width, thickness = geometry["plate_side"] / 2, geometry["plate_thickness"]
     incline = ConvexShape.wedge_incline(half_width, thickness, geometry["incline_half_span"])
     plate = ConvexShape.box((half_width, half_width, thickness / 2), (0.0, 0.0, thickness / 2))
-    return [PlacedShape(shape, position, yaw, present, restitution) for shape in (incline, plate)]
+    return [PlacedShape(shape, position, yaw, present, restitution, impact=True) for shape in (incline, plate)]
 
 
 def bridge_deck_shape(geometry: dict[str, float], position: torch.Tensor, yaw: torch.Tensor, present: torch.Tensor,

@@ -13,8 +13,9 @@ dataset   what is recorded
 swing     a pendulum swinging freely from (theta0, omega0): theta(t)
 slide     a puck sliding on a plane from speed v0 with pair friction mu: s(t)
 throw     a ball in free flight from (vz0, vh0): dz(t), dh(t)
-impact    a ball hitting a plane along its normal at speed v, pair restitution e: the
-          normal speed after, and how long the contact lasted
+impact    a ball hitting a plane along its normal at speed v, pair restitution e, in each
+          contact class (standard, the wedges' impact class): the normal speed after, and how
+          long the contact lasted
 incline   a ball falling vertically onto a 45-degree incline: velocity and exit point after
 wall      a ball flying horizontally into a vertical wall: velocity and exit point after
 strike    a pendulum bob striking a ball on a frictionless pillar / a puck on a table
@@ -77,10 +78,12 @@ class Lab:
         """A fixed box (a support, a table)."""
         return add_geom(self.arena.worldbody, name=name, type="box", pos=list(position), size=list(half_size))
 
-    def add_pair(self, geom_a: mjcf.Element, geom_b: mjcf.Element, material_a: Material, material_b: Material) -> None:
-        """The explicit contact pair of two geoms, with the tasks' ``pair_attributes``."""
+    def add_pair(self, geom_a: mjcf.Element, geom_b: mjcf.Element, material_a: Material, material_b: Material,
+                 impact: bool = False) -> None:
+        """The explicit contact pair of two geoms, with the tasks' ``pair_attributes`` (``impact``: the
+        impact contact class, which the scene must step at ``contacts.IMPACT.timestep``)."""
         attrs = contacts.pair_attributes(material_a.friction, material_a.restitution,
-                                         material_b.friction, material_b.restitution)
+                                         material_b.friction, material_b.restitution, impact=impact)
         self.arena.contact.add("pair", geom1=geom_a, geom2=geom_b, **attrs)
 
     def compile(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
@@ -208,42 +211,54 @@ def _track_contact(model: mujoco.MjModel, data: mujoco.MjData, distance: Callabl
 
 def contact_source() -> dict:
     """The contact parameters the lab measures with, stored with the fitted tables (to tell when they are stale)."""
-    return {"physics_options": contacts.PHYSICS_OPTIONS,
-            "pair_0.5": {k: list(v) if isinstance(v, tuple) else v
-                         for k, v in contacts.pair_attributes(0.0, 0.5, 0.0, 0.5).items()}}
+    def pair(impact: bool) -> dict:
+        return {k: list(v) if isinstance(v, tuple) else v
+                for k, v in contacts.pair_attributes(0.0, 0.5, 0.0, 0.5, impact=impact).items()}
+
+    return {"physics_options": contacts.PHYSICS_OPTIONS, "pair_0.5": pair(False),
+            "impact_pair_0.5": pair(True), "impact_timestep": contacts.IMPACT.timestep}
 
 
 def record_impacts(restitutions: tuple[float, ...] = tuple(np.round(np.arange(0.25, 1.001, 0.05), 2)),
                    speeds: tuple[float, ...] = (0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0),
-                   repeats: int = 8, seed: int = 0) -> dict[str, np.ndarray]:
-    """A ball hitting a horizontal plane head-on at each (pair restitution, speed), ``repeats`` times.
+                   repeats: int = 8, seed: int = 0, impact_classes: tuple[bool, ...] = (False, True)
+                   ) -> dict[str, np.ndarray]:
+    """A ball hitting a horizontal plane head-on at each (contact class, pair restitution, speed),
+    ``repeats`` times; ``impact_classes`` lists the classes (False: standard, True: the wedges'
+    impact class, stepped at its own finer timestep as the tasks step it near a wedge).
 
     A contact lasts only about 15 time steps, so its outcome depends on where within a step the
     touch falls: each repeat starts the ball a random fraction of a step above the surface.
     """
     rng = np.random.default_rng(seed)
     rows = []
-    for e in restitutions:
-        lab = Lab("impact")
-        plane = lab.add_plane("surface")
-        ball = lab.add_free_object("ball", (0.0, 0.0, STANDARD_BALL.radius))
-        lab.add_pair(ball, plane, pair_material(0.0, e), pair_material(0.0, e))
-        model, data = lab.compile()
-        for v in speeds:
-            for _ in range(repeats):
-                mujoco.mj_resetData(model, data)
-                data.qpos[2] = STANDARD_BALL.radius + rng.uniform(0.0, v * model.opt.timestep)
-                data.qvel[2] = -v
-                before, after, _, duration = _track_contact(model, data, lambda: data.qpos[2] - STANDARD_BALL.radius)
-                rows.append((e, v, -before[2], after[2] / -before[2], duration))
+    for impact in impact_classes:
+        for e in restitutions:
+            lab = Lab("impact")
+            plane = lab.add_plane("surface")
+            ball = lab.add_free_object("ball", (0.0, 0.0, STANDARD_BALL.radius))
+            lab.add_pair(ball, plane, pair_material(0.0, e), pair_material(0.0, e), impact=impact)
+            model, data = lab.compile()
+            if impact:
+                model.opt.timestep = contacts.IMPACT.timestep
+            for v in speeds:
+                for _ in range(repeats):
+                    mujoco.mj_resetData(model, data)
+                    data.qpos[2] = STANDARD_BALL.radius + rng.uniform(0.0, v * model.opt.timestep)
+                    data.qvel[2] = -v
+                    before, after, _, duration = _track_contact(model, data,
+                                                                lambda: data.qpos[2] - STANDARD_BALL.radius)
+                    rows.append((float(impact), e, v, -before[2], after[2] / -before[2], duration))
     table = np.array(rows)
-    return {"restitution_nominal": table[:, 0], "speed_set": table[:, 1], "speed": table[:, 2],
-            "restitution": table[:, 3], "duration": table[:, 4]}
+    return {"impact": table[:, 0].astype(int), "restitution_nominal": table[:, 1], "speed_set": table[:, 2],
+            "speed": table[:, 3], "restitution": table[:, 4], "duration": table[:, 5]}
 
 
 def record_incline(restitutions: tuple[float, ...] = (0.3, 0.45, 0.55, 0.7),
-                   drop_speeds: tuple[float, ...] = (2.0, 4.0, 6.0, 8.0)) -> dict[str, np.ndarray]:
-    """A ball falling vertically at speed v onto a 45-degree plane descending towards -y.
+                   drop_speeds: tuple[float, ...] = (2.0, 4.0, 6.0, 8.0), impact: bool = False
+                   ) -> dict[str, np.ndarray]:
+    """A ball falling vertically at speed v onto a 45-degree plane descending towards -y
+    (``impact``: the pair of the impact contact class, as a wedge's incline, at its timestep).
 
     Records the velocity after the bounce (``vy``, ``vz``) and the exit point relative to the
     touch point (``dy``, ``dz``).
@@ -254,8 +269,10 @@ def record_incline(restitutions: tuple[float, ...] = (0.3, 0.45, 0.55, 0.7),
         lab = Lab("incline")
         plane = lab.add_plane("incline", euler=(math.pi / 4, 0.0, 0.0))  # normal (0, -1, 1)/sqrt(2)
         ball = lab.add_free_object("ball", (0.0, 0.0, STANDARD_BALL.radius * math.sqrt(2)))
-        lab.add_pair(ball, plane, pair_material(0.0, e), pair_material(0.0, e))
+        lab.add_pair(ball, plane, pair_material(0.0, e), pair_material(0.0, e), impact=impact)
         model, data = lab.compile()
+        if impact:
+            model.opt.timestep = contacts.IMPACT.timestep
         for v in drop_speeds:
             mujoco.mj_resetData(model, data)
             data.qvel[2] = -v
