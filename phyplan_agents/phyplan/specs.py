@@ -57,3 +57,7 @@ PHYPLAN_LATENTADAPT_ROBUST = AgentSpec("phyplan-latentadapt-robust",
                                        "phyplan_agents.phyplan.latent_adaptation:PhyPlanLatentAdaptRobustAgent",
                                        **_ABLATION, summary="PhyPlan-LatentAdapt whose plans score the expected proxy "
                                                          "reward under the declared execution error")
+PHYPLAN_MATERIALADAPT_ROBUST = AgentSpec(
+    "phyplan-materialadapt-robust", "phyplan_agents.phyplan.latent_adaptation:PhyPlanMaterialAdaptRobustAgent",
+    **_ABLATION, summary="PhyPlan-LatentAdapt with robust plans and one latent friction scale and restitution shift "
+                         "per material the context's trials touched")

@@ -12,7 +12,8 @@ from phyplan_agents import UnitSpec, run_unit
 from phyplan_agents.eval import results
 from phyplan_agents.phyplan.agent import PhyPlanConfig
 from phyplan_agents.phyplan.latent_adaptation import LatentAdaptConfig, LatentPhysicsInference, LatentPhysicsPrior, \
-    PhyPlanLatentAdaptAgent, with_latent_physics
+    PerMaterialInference, PhyPlanLatentAdaptAgent, material_keys, trial_materials, with_latent_physics, \
+    with_material_physics
 from phyplan_agents.phyplan.proxy import make_proxy
 
 torch.set_num_threads(1)
@@ -145,3 +146,86 @@ def test_the_agent_is_registered_and_plays_a_context_in_the_harness(tmp_path):
     if len(context["trials"]) > 1:  # an inference ran after each trial but the last
         assert 0 < diagnostics["inference_s"] < 2.0
         assert sum(trial["proxy_calls"] for trial in context["trials"]) > 0
+
+
+def _material_trials(description, physics, n=4, seed=0):
+    """As :func:`_trials`, landing where the proxy of per-material ``physics`` predicts."""
+    tools, controls, _ = _trials(description, (1.0, 0.0), n, seed)
+    return tools, controls, make_proxy(with_material_physics(description, physics)).outcomes(tools, controls)
+
+
+def test_per_material_physics_changes_only_the_listed_materials(slide):
+    keys = material_keys(slide)
+    assert keys[0] == "object" and "fixture:table" in keys and "tool:pendulum_12" in keys and "choice:0:5" in keys
+    changed = with_material_physics(slide, {"tool:pendulum_12": (1.0, -0.05), "choice:0:2": (1.1, 0.0)})
+    before, after = _materials(slide), _materials(changed)
+    pendulum = next(v.option for v in slide.tool_catalog if v.name == "pendulum_12")
+    assert after[f"tool {pendulum}"].restitution == pytest.approx(before[f"tool {pendulum}"].restitution - 0.05)
+    np.testing.assert_allclose(after["choice " + slide.material_choices[0].name],
+                               [f * (1.1 if j == 2 else 1.0) for j, f in
+                                enumerate(before["choice " + slide.material_choices[0].name])])
+    assert {k: v for k, v in after.items() if k not in (f"tool {pendulum}", "choice " + slide.material_choices[0].name)} \
+        == {k: v for k, v in before.items() if k not in (f"tool {pendulum}", "choice " + slide.material_choices[0].name)}
+    assert _materials(with_material_physics(slide, dict.fromkeys(keys, (1.1, 0.05)))) == \
+        _materials(with_latent_physics(slide, 1.1, 0.05))  # one latent for all: the shared physics
+    with pytest.raises(ValueError, match="tool:wedge_99"):
+        with_material_physics(slide, {"tool:wedge_99": (1.0, 0.0)})
+    with pytest.raises(ValueError, match="-1"):
+        with_material_physics(slide, {"object": (-1.0, 0.0)})
+
+
+def test_trial_materials_are_the_object_fixtures_and_what_the_trials_used(slide):
+    tools, _, _ = _trials(slide, (1.0, 0.0), n=2)
+    option, choice = int(tools[0][0]), int(tools[0][1])
+    name = next(v.name for v in slide.tool_catalog if v.option == option)
+    assert trial_materials(slide, tools) == ("object", "fixture:table", f"tool:{name}", f"choice:0:{choice}")
+
+
+def test_per_material_inference_moves_the_tried_material_and_leaves_the_untried_nominal(slide):
+    tools, controls, _ = _trials(slide, (1.0, 0.0))
+    chosen = f"choice:0:{int(tools[0][1])}"
+    truth = {chosen: (1.2, 0.0)}  # a rougher table option; every other material nominal
+    tools, controls, outcomes = _material_trials(slide, truth)
+    inference = PerMaterialInference(make_proxy(slide))
+    physics = dict(inference.infer(tools, controls, outcomes))
+    assert set(physics) <= set(trial_materials(slide, tools)) and chosen in physics
+    assert physics[chosen][0] > 1.0 and physics[chosen][1] == 0.0  # an option has no restitution axis
+    nominal_error = np.linalg.norm(make_proxy(slide).outcomes(tools, controls) - outcomes, axis=1)
+    map_error = np.linalg.norm(inference.material_proxy(tuple(sorted(physics.items()))).outcomes(tools, controls)
+                               - outcomes, axis=1)
+    assert map_error.max() < 0.3 * nominal_error.max()
+    # The options no trial picked keep their catalog friction in the proxy planned on.
+    planned = inference.material_proxy(tuple(sorted(physics.items()))).description
+    picked = int(chosen.split(":")[2])
+    assert [f for j, f in enumerate(planned.material_choices[0].frictions) if j != picked] == \
+        [f for j, f in enumerate(slide.material_choices[0].frictions) if j != picked]
+    # No trial, or trials where the nominal proxy is right: every material nominal.
+    tools, controls, outcomes = _trials(slide, (1.0, 0.0))
+    assert inference.infer(tools[:0], controls[:0], outcomes[:0]) == ()
+    assert inference.infer(tools, controls, outcomes) == ()
+    assert inference.calls > 0
+    with pytest.raises(ValueError, match="sweeps"):
+        PerMaterialInference(make_proxy(slide), sweeps=0)
+
+
+def test_the_per_material_agent_is_registered_and_plays_a_context_in_the_harness(tmp_path):
+    from phyplan_agents import get_agent
+    from phyplan_agents.phyplan.latent_adaptation import PhyPlanMaterialAdaptRobustAgent
+    spec = get_agent("phyplan-materialadapt-robust")
+    assert spec.ablation and spec.entry_point.endswith(":PhyPlanMaterialAdaptRobustAgent")
+    preset = PhyPlanMaterialAdaptRobustAgent.preset
+    assert preset.per_material and not PhyPlanLatentAdaptAgent.preset.per_material
+    with pytest.raises(ValueError, match="per_material"):
+        LatentAdaptConfig(per_material="yes")
+    tiny = dataclasses.replace(preset.with_searches(divisions=4, iterations=6),
+                               gflownet=dataclasses.replace(preset.gflownet, steps=4, batch_size=8))
+    unit = UnitSpec(agent="phyplan-materialadapt-robust", entry_point=functools.partial(PhyPlanMaterialAdaptRobustAgent, tiny),
+                    task="Bounce", contexts=1, trials=3, setting="realistic", results_root=str(tmp_path))
+    context = results.read_json(run_unit(unit))["contexts"][0]
+    assert context["status"] == "ok", context["error"]
+    diagnostics = context["diagnostics"]
+    assert isinstance(diagnostics["materials"], str) and "friction_scale" not in diagnostics
+    if len(context["trials"]) > 1:
+        assert all(key.split("=")[0] in ("object", *(f"tool:{v.name}" for v in
+                   gym.make("phyplan/Bounce-v0").unwrapped.description.tool_catalog))
+                   for key in diagnostics["materials"].split())
