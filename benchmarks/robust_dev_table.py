@@ -16,7 +16,11 @@ agent's files must share one configuration hash and one context stream) and prin
   observe, wall seconds, median over the contexts, mean over the tasks) and the agent process's
   CPU seconds (all contexts and tasks); both runs should have shared the machine alike;
 * ``--switches``: per agent and task, the contexts whose second trial changed construction, each
-  with that trial's reward less the reference's second trial's: what an agent does after its first.
+  with that trial's reward less the reference's second trial's: what an agent does after its first;
+* ``--against OTHER``: per agent, the paired difference to the same agent's results under the
+  results folder ``OTHER`` (another version of the code on the same contexts: ``this - other``, mean
+  +- SE, and the one-sided Wilcoxon p of "this version's regret is lower" and of "higher"), on the
+  tasks both folders have.
 
 The time ratios compare like with like only where the units ran side by side (one command, one
 after the other, as ``docs/phyplan.md`` times them); across runs made at different loads they do not.
@@ -51,6 +55,24 @@ def paired(row: AgentRow, reference: AgentRow, task: str) -> tuple[float, float,
     return float(np.mean(differences)), results.standard_error(differences), len(differences)
 
 
+def versus_other(rows: dict[str, AgentRow], others: dict[str, AgentRow], tasks: Sequence[str]) -> None:
+    """Print each agent's paired difference to its row from another results folder, per task (the
+    agents and tasks with results in both)."""
+    names = [n for n in rows if any(others[n].cells[t].has_results for t in tasks)]
+    tasks = [t for t in tasks if all(others[n].cells[t].has_results for n in names)]
+    print("\n| A (this) - A (other) | " + " | ".join(tasks) + " |")
+    print("|---|" + "---|" * len(tasks))
+    for name in names:
+        row, cells = rows[name], []
+        for task in tasks:
+            mean, se, n = paired(row, others[name], task)
+            lower = paired_wilcoxon(row.cells[task].regret_by_context, others[name].cells[task].regret_by_context)[0]
+            higher = paired_wilcoxon(others[name].cells[task].regret_by_context, row.cells[task].regret_by_context)[0]
+            p = "n/a" if lower is None else f"p< {lower:.3f}, p> {higher:.3f}"
+            cells.append("n/a" if n == 0 else f"{mean:+.3f} ± {se:.3f} ({p})")
+        print(f"| {name} | " + " | ".join(cells) + " |")
+
+
 def agent_cpu_s(root, agent: str, tasks: Sequence[str]) -> float:
     """The agent process's CPU seconds over every context of ``tasks`` (as the result files record them)."""
     return sum(context.get("agent_cpu_s") or 0.0 for task in tasks
@@ -75,12 +97,19 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--reference", default="phyplan-noadapt")
     parser.add_argument("--contexts", type=int, default=20)
     parser.add_argument("--switches", action="store_true")
+    parser.add_argument("--against", help="another results folder: each agent's paired difference to its results there")
     args = parser.parse_args(argv)
     names = list(dict.fromkeys([args.reference, *args.agents]))
+
+    def read(folder: str) -> dict[str, AgentRow]:
+        return {row.name: row for row in collect(results.setting_root(folder, "realistic"), "dev",
+                                                 [get_agent(n) for n in names], TASKS, [0], args.contexts,
+                                                 paper_only_rows=False)}
+
     root = results.setting_root(args.results, "realistic")
-    rows = {row.name: row for row in collect(root, "dev", [get_agent(n) for n in names], TASKS, [0], args.contexts,
-                                             paper_only_rows=False)}
-    tasks = [t for t in TASKS if all(rows[n].cells[t].has_results for n in names)]
+    rows = read(args.results)
+    others = read(args.against) if args.against else {}
+    tasks = [t for t in TASKS if all(row.cells[t].has_results for row in rows.values())]
     reference = rows[args.reference]
 
     print("| agent | " + " | ".join(tasks) + " | mean | success |")
@@ -121,6 +150,9 @@ def main(argv: Sequence[str] | None = None) -> None:
     print("|---|" + "---|" * len(tasks))
     for name in names:
         print(f"| {name} | " + " | ".join(f"{100 * rows[name].cells[t].success_rate:.0f}" for t in tasks) + " |")
+
+    if others:
+        versus_other(rows, others, tasks)
 
     if args.switches:
         print(f"\nContexts whose second trial changed construction (its reward less {args.reference}'s second):\n")
