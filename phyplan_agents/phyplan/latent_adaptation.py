@@ -38,9 +38,11 @@ after each trial it infers ``(s, d)`` from all the context's trials, swaps the b
 ModelAdapt's outcome correction to the residuals against it (the execution bias and the perception
 error are not physics, and remain the correction's to learn), then replans as ModelAdapt does (the
 construction played and the candidates not tried yet). Its settings are ModelAdapt's plus the grid
-(:class:`LatentAdaptConfig`), so result files record and hash them. What it does not model: the materials
-drawn independently of each other (one scale, one shift for all of them), the pendulum bob masses
-(nominal x U(0.95, 1.05)), and the proxy's own errors, which the latent may absorb.
+(:class:`LatentAdaptConfig`), so result files record and hash them. With ``per_material`` the
+physics is one ``(s, d)`` per material the context's trials touched (:class:`PerMaterialInference`),
+since the realistic setting draws each material independently; otherwise one scale and one shift
+stand for all of them. What it does not model: the pendulum bob masses (nominal x U(0.95, 1.05)),
+and the proxy's own errors, which the latent may absorb.
 See ``docs/phyplan.md``, "PhyPlan-LatentAdapt".
 """
 from __future__ import annotations
