@@ -27,7 +27,8 @@ torch.set_num_threads(1)
 NEW_AGENTS = {"phyplan-robust": RobustPhyPlanConfig, "phyplan-noadapt-robust": RobustPhyPlanConfig,
               "phyplan-robustgp": None,
               "phyplan-robust-robustgp": RobustScatterAwarePhyPlanConfig,
-              "phyplan-latentadapt-robust": RobustLatentAdaptConfig}
+              "phyplan-latentadapt-robust": RobustLatentAdaptConfig,
+              "phyplan-materialadapt-robust": RobustLatentAdaptConfig}
 
 
 def _description(task: str, setting: str):
@@ -196,7 +197,7 @@ def test_the_new_variants_are_registered_with_their_settings_in_the_hash(name):
     assert ("robustness" in config) == (NEW_AGENTS[name] is not None)
     if name.endswith("robustgp"):
         assert "residuals" in config and "scatter_perturbations" in config
-    base = PhyPlanAgent if "latentadapt" not in name else load_entry_point(get_agent("phyplan-latentadapt").entry_point)
+    base = PhyPlanAgent if not name.startswith(("phyplan-latentadapt", "phyplan-materialadapt")) else load_entry_point(get_agent("phyplan-latentadapt").entry_point)
     if "noadapt" in name:
         assert not agent_class().config.adapt
     assert configuration_hash(spec.entry_point, config, 0) != configuration_hash(
