@@ -197,7 +197,8 @@ def test_the_new_variants_are_registered_with_their_settings_in_the_hash(name):
     assert ("robustness" in config) == (NEW_AGENTS[name] is not None)
     if name.endswith("robustgp"):
         assert "residuals" in config and "scatter_perturbations" in config
-    base = PhyPlanAgent if not name.startswith(("phyplan-latentadapt", "phyplan-materialadapt")) else load_entry_point(get_agent("phyplan-latentadapt").entry_point)
+    latent_based = name.startswith(("phyplan-latentadapt", "phyplan-materialadapt"))
+    base = load_entry_point(get_agent("phyplan-latentadapt").entry_point) if latent_based else PhyPlanAgent
     if "noadapt" in name:
         assert not agent_class().config.adapt
     assert configuration_hash(spec.entry_point, config, 0) != configuration_hash(
