@@ -204,6 +204,10 @@ def test_per_material_inference_moves_the_tried_material_and_leaves_the_untried_
     assert inference.infer(tools[:0], controls[:0], outcomes[:0]) == ()
     assert inference.infer(tools, controls, outcomes) == ()
     assert inference.calls > 0
+    # Where the description declares the materials exact, every material stays nominal whatever the trials.
+    exact = dataclasses.replace(slide, tolerances=dataclasses.replace(slide.tolerances, friction_scale=0.0,
+                                                                      restitution_shift=0.0))
+    assert PerMaterialInference(make_proxy(exact)).infer(*_material_trials(slide, truth)) == ()
     with pytest.raises(ValueError, match="sweeps"):
         PerMaterialInference(make_proxy(slide), sweeps=0)
 
