@@ -16,7 +16,11 @@ agent's files must share one configuration hash and one context stream) and prin
   observe, wall seconds, median over the contexts, mean over the tasks) and the agent process's
   CPU seconds (all contexts and tasks); both runs should have shared the machine alike;
 * ``--switches``: per agent and task, the contexts whose second trial changed construction, each
-  with that trial's reward less the reference's second trial's: what an agent does after its first.
+  with that trial's reward less the reference's second trial's: what an agent does after its first;
+* ``--against OTHER``: per agent, the paired difference to the same agent's results under the
+  results folder ``OTHER`` (another version of the code on the same contexts: ``this - other``, mean
+  +- SE, and the one-sided Wilcoxon p of "this version's regret is lower" and of "higher"), on the
+  tasks both folders have.
 
 ``--compare BEFORE`` compares instead one agent's dev results in two folders (``--results`` and
 ``BEFORE``: the same agent before and after a change of its code), context by context::
@@ -59,6 +63,24 @@ def paired(row: AgentRow, reference: AgentRow, task: str) -> tuple[float, float,
     if not differences:
         return math.nan, math.nan, 0
     return float(np.mean(differences)), results.standard_error(differences), len(differences)
+
+
+def versus_other(rows: dict[str, AgentRow], others: dict[str, AgentRow], tasks: Sequence[str]) -> None:
+    """Print each agent's paired difference to its row from another results folder, per task (the
+    agents and tasks with results in both)."""
+    names = [n for n in rows if any(others[n].cells[t].has_results for t in tasks)]
+    tasks = [t for t in tasks if all(others[n].cells[t].has_results for n in names)]
+    print("\n| A (this) - A (other) | " + " | ".join(tasks) + " |")
+    print("|---|" + "---|" * len(tasks))
+    for name in names:
+        row, cells = rows[name], []
+        for task in tasks:
+            mean, se, n = paired(row, others[name], task)
+            lower = paired_wilcoxon(row.cells[task].regret_by_context, others[name].cells[task].regret_by_context)[0]
+            higher = paired_wilcoxon(others[name].cells[task].regret_by_context, row.cells[task].regret_by_context)[0]
+            p = "n/a" if lower is None else f"p< {lower:.3f}, p> {higher:.3f}"
+            cells.append("n/a" if n == 0 else f"{mean:+.3f} ± {se:.3f} ({p})")
+        print(f"| {name} | " + " | ".join(cells) + " |")
 
 
 def agent_cpu_s(root, agent: str, tasks: Sequence[str]) -> float:
@@ -143,6 +165,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--compare", metavar="BEFORE", help="compare one agent's results in --results with BEFORE's")
     parser.add_argument("--setting", default="realistic", choices=phyplan_envs.SETTING_NAMES,
                         help="--compare: the setting of both runs (default: realistic)")
+    parser.add_argument("--against", help="another results folder: each agent's paired difference to its results there")
     args = parser.parse_args(argv)
     if args.compare:
         if len(args.agents) != 1:
@@ -153,10 +176,16 @@ def main(argv: Sequence[str] | None = None) -> None:
                           args.agents[0])
         return
     names = list(dict.fromkeys([args.reference, *args.agents]))
+
+    def read(folder: str) -> dict[str, AgentRow]:
+        return {row.name: row for row in collect(results.setting_root(folder, "realistic"), "dev",
+                                                 [get_agent(n) for n in names], TASKS, [0], args.contexts,
+                                                 paper_only_rows=False)}
+
     root = results.setting_root(args.results, "realistic")
-    rows = {row.name: row for row in collect(root, "dev", [get_agent(n) for n in names], TASKS, [0], args.contexts,
-                                             paper_only_rows=False)}
-    tasks = [t for t in TASKS if all(rows[n].cells[t].has_results for n in names)]
+    rows = read(args.results)
+    others = read(args.against) if args.against else {}
+    tasks = [t for t in TASKS if all(row.cells[t].has_results for row in rows.values())]
     reference = rows[args.reference]
 
     print("| agent | " + " | ".join(tasks) + " | mean | success |")
@@ -197,6 +226,9 @@ def main(argv: Sequence[str] | None = None) -> None:
     print("|---|" + "---|" * len(tasks))
     for name in names:
         print(f"| {name} | " + " | ".join(f"{100 * rows[name].cells[t].success_rate:.0f}" for t in tasks) + " |")
+
+    if others:
+        versus_other(rows, others, tasks)
 
     if args.switches:
         print(f"\nContexts whose second trial changed construction (its reward less {args.reference}'s second):\n")
