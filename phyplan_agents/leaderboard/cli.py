@@ -49,7 +49,6 @@ from phyplan_agents.leaderboard.presets import (DEFAULT_PRESET, PRESET_OPTIONS, 
                                                 get_preset)
 from phyplan_agents.leaderboard.report import (claims_lines, compute_time_lines, generalisation_section,
                                                regret_table, render_markdown, write_csv)
-from phyplan_envs.tasks import get_task
 from phyplan_agents.runtime import setup_runtime
 
 DESCRIPTION = """run every available agent on every task under a preset, then tabulate, test and plot.
@@ -91,7 +90,7 @@ def apply_preset(args: argparse.Namespace) -> tuple[Preset, tuple[str, ...]]:
 
 def split_held_out(tasks: Sequence[str]) -> tuple[list[str], list[str]]:
     """``tasks`` as (the tuned ones, the held-out ones: ``Task.held_out``), each in the given order."""
-    held_out = [task for task in tasks if getattr(get_task(task), "held_out", False)]
+    held_out = [task for task in tasks if getattr(phyplan_envs.get_task(task), "held_out", False)]
     return [task for task in tasks if task not in held_out], held_out
 
 

@@ -43,7 +43,7 @@ from phyplan_agents.eval.cli import fit_budget_of
 from phyplan_agents.eval.registry import AgentSpec, is_own_agent, registered_agents
 from phyplan_agents.leaderboard.presets import FREEZE_FILE, PRESETS
 from phyplan_envs.files import atomic_path
-from phyplan_envs.tasks import TASKS
+from phyplan_envs import TASKS
 
 #: The files whose change changes what a run does: no file under them may change between the freeze
 #: and the test seed's draw (documentation, benchmarks and tests may).
