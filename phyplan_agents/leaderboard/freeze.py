@@ -48,9 +48,10 @@ from phyplan_envs import TASKS
 #: The files whose change changes what a run does: no file under them may change between the freeze
 #: and the test seed's draw (documentation, benchmarks and tests may).
 RUNNING_CODE = ("phyplan_envs", "phyplan_agents", "baselines", "setup.cfg", "pyproject.toml")
-#: The agents' code: ``add-tasks`` refuses when a file under these changed since the freeze (tasks may
-#: land after it, agents may not change).
-AGENT_CODE = ("phyplan_agents", "baselines")
+#: The agents' code, what decides their actions: ``add-tasks`` refuses when a file under these changed
+#: since the freeze (tasks may land after it, and the harness and the leaderboard may learn to run
+#: them; the agents may not change). The test seed's draw then holds all of :data:`RUNNING_CODE`.
+AGENT_CODE = ("phyplan_agents/phyplan", "phyplan_agents/common", "baselines")
 #: The seed's range: that of ``--test-seed`` (a non-negative 31-bit integer).
 SEED_RANGE = 2 ** 31
 

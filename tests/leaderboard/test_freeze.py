@@ -20,8 +20,8 @@ def git(root, *args):
 @pytest.fixture
 def checkout(tmp_path):
     """A clean git checkout with a file of running code, a doc, and where the freeze record goes."""
-    (tmp_path / "phyplan_agents").mkdir()
-    (tmp_path / "phyplan_agents" / "agent.py").write_text("depth = 20\n")
+    (tmp_path / "phyplan_agents" / "phyplan").mkdir(parents=True)
+    (tmp_path / "phyplan_agents" / "phyplan" / "agent.py").write_text("depth = 20\n")
     (tmp_path / "docs.md").write_text("notes\n")
     git(tmp_path, "init", "-q")
     git(tmp_path, "add", ".")
@@ -76,9 +76,9 @@ def test_no_seed_is_drawn_after_a_change_of_the_code_that_runs(checkout):
     path = checkout / "leaderboard_results" / "freeze.json"
     freeze.record_freeze(path, checkout, [RANDOM], 1000)
     committed(checkout, "Freeze")
-    (checkout / "phyplan_agents" / "agent.py").write_text("depth = 21\n")
+    (checkout / "phyplan_agents" / "phyplan" / "agent.py").write_text("depth = 21\n")
     committed(checkout, "tune after the freeze")
-    with pytest.raises(freeze.FreezeError, match="phyplan_agents/agent.py"):
+    with pytest.raises(freeze.FreezeError, match="phyplan_agents/phyplan/agent.py"):
         freeze.draw_test_seed(path, checkout, [RANDOM])
     assert presets.frozen_test_seed(path) is None
 
@@ -92,8 +92,10 @@ def test_tasks_added_after_the_freeze_are_recorded_and_fix_the_code_from_then_on
         freeze.add_tasks(path, checkout, [RANDOM], tasks=["Launch", "Slide"])
     (checkout / "phyplan_envs").mkdir()
     (checkout / "phyplan_envs" / "cascade.py").write_text("held_out = True\n")  # a task lands: env code
+    (checkout / "phyplan_agents" / "eval").mkdir()
+    (checkout / "phyplan_agents" / "eval" / "cli.py").write_text("tasks = 'all'\n")  # and the CLI learns to run it
     committed(checkout, "a held-out task")
-    with pytest.raises(freeze.FreezeError, match="phyplan_envs/cascade.py"):  # the code changed since the freeze
+    with pytest.raises(freeze.FreezeError, match="2 file.s. of the code that runs changed since the freeze"):
         freeze.draw_test_seed(path, checkout, [RANDOM])
     assert freeze.add_tasks(path, checkout, [RANDOM], tasks=["Launch", "Slide", "Cascade"]) == ["Cascade"]
     added = json.loads(path.read_text())["added_tasks"]
@@ -107,9 +109,9 @@ def test_no_task_is_added_once_an_agent_changed(checkout):
     path = checkout / "leaderboard_results" / "freeze.json"
     freeze.record_freeze(path, checkout, [RANDOM], 1000, tasks=["Launch"])
     committed(checkout, "Freeze")
-    (checkout / "phyplan_agents" / "agent.py").write_text("depth = 21\n")  # tuned with the new task in sight
+    (checkout / "phyplan_agents" / "phyplan" / "agent.py").write_text("depth = 21\n")  # tuned with the new task in sight
     committed(checkout, "a task and a tuning")
-    with pytest.raises(freeze.FreezeError, match="agents' code changed since the freeze.*phyplan_agents/agent.py"):
+    with pytest.raises(freeze.FreezeError, match="agents' code changed since the freeze.*phyplan_agents/phyplan/agent.py"):
         freeze.add_tasks(path, checkout, [RANDOM], tasks=["Launch", "Cascade"])
 
 
