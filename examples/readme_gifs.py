@@ -1,12 +1,16 @@
-"""Animated GIFs of a PhyPlan trial that lands in the goal, one per task (the README's pictures).
+"""Animated GIFs of a trial that lands in the goal, one per task (the README's and docs/tasks.md's pictures).
 
-    python examples/readme_gifs.py                       # every task -> docs/img/<task>.gif
+    python examples/readme_gifs.py                       # every task but the held-out -> docs/img/<task>.gif
     python examples/readme_gifs.py --tasks Bounce --contexts 3
+    python examples/readme_gifs.py --tasks Cascade Causeway   # held-out tasks: the oracle's trial
 
 For each task, PhyPlan plays test contexts (5 real trials each, in this process) until one of its
 trials lands in the goal square; that trial is replayed on a fresh env with ``record_trials=True``
-and its frames are written as a GIF. It needs the ``agents`` and ``video`` extras and a rendering
-backend (on a headless Linux machine: ``MUJOCO_GL=egl``).
+and its frames are written as a GIF. No agent may run on a held-out task (``Task.held_out``) before
+the frozen rerun, so for those the trial is the oracle's (``phyplan_envs.analysis.oracle``, a search
+on the simulator over the reference construction's controls) on goals the task's own sampler draws,
+not an agent's on a context. It needs the ``agents`` and ``video`` extras and a rendering backend
+(on a headless Linux machine: ``MUJOCO_GL=egl``).
 """
 from __future__ import annotations
 
@@ -18,8 +22,10 @@ import numpy as np
 
 import phyplan_envs
 from phyplan_agents.eval.contexts import agent_seed, context_goal
+from phyplan_envs.analysis.oracle import ControlSearch
 
 OUT_DIR = Path(__file__).resolve().parents[1] / "docs" / "img"
+ORACLE_TARGET = 0.97  # the oracle's search stops at this reward: well inside the goal square at the tasks' distances
 
 
 def landing_trial(task: str, contexts: int, trials: int, seed: int) -> tuple[np.ndarray, dict] | None:
@@ -48,6 +54,29 @@ def landing_trial(task: str, contexts: int, trials: int, seed: int) -> tuple[np.
     return None
 
 
+def oracle_landing_trial(task: str, goals: int, seed: int) -> tuple[np.ndarray, dict] | None:
+    """The goal and action of the oracle's first trial that lands in the goal square, or None.
+
+    The goals are the task's own (``sample_goal`` seeded with ``seed``), not an agent split's contexts;
+    the construction is the task's reference one."""
+    env = gym.make(phyplan_envs.ENV_ID_OF[task]).unwrapped
+    try:
+        construction = tuple(env.description.reference_construction)
+        search = ControlSearch(env, construction, pool_size=256, seed=seed)
+        rng = np.random.default_rng(seed)
+        for index in range(goals):
+            goal = env.task.sample_goal(rng)
+            value, controls = search.best_for_goal(goal, budget=240, target=ORACLE_TARGET)
+            env.reset(options={"goal": goal})
+            info = env.step({"tools": np.array(construction), "controls": controls})[4]
+            print(f"{task} oracle goal {index} {np.round(goal, 3).tolist()}: R = {value:.3f}, event {info['event']}")
+            if info["success"]:
+                return goal, {"tools": np.array(construction), "controls": controls}
+    finally:
+        env.close()
+    return None
+
+
 def record_gif(task: str, goal: np.ndarray, action: dict, path: Path, width: int, height: int) -> int:
     """Replay ``action`` in the context of ``goal`` and write its frames to ``path``; returns the frame count."""
     import imageio.v2 as imageio  # optional dependency: the ``video`` extra
@@ -71,8 +100,10 @@ def record_gif(task: str, goal: np.ndarray, action: dict, path: Path, width: int
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--tasks", nargs="+", default=list(phyplan_envs.TASK_NAMES), choices=phyplan_envs.TASK_NAMES)
-    parser.add_argument("--contexts", type=int, default=5, help="test contexts tried per task before giving up")
+    parser.add_argument("--tasks", nargs="+", default=list(phyplan_envs.TASK_NAMES), choices=list(phyplan_envs.TASKS),
+                        help="default: every task but the held-out ones, which are asked for by name")
+    parser.add_argument("--contexts", type=int, default=5,
+                        help="test contexts (held-out tasks: oracle goals) tried per task before giving up")
     parser.add_argument("--trials", type=int, default=5, help="real trials per context")
     parser.add_argument("--seed", type=int, default=0, help="evaluation seed (the agent's seeds derive from it)")
     parser.add_argument("--width", type=int, default=480)
@@ -85,7 +116,10 @@ def main(argv: list[str] | None = None) -> int:
     args.out_dir.mkdir(parents=True, exist_ok=True)
     missing = []
     for task in args.tasks:
-        found = landing_trial(task, args.contexts, args.trials, args.seed)
+        if phyplan_envs.TASKS[task].held_out:
+            found = oracle_landing_trial(task, args.contexts, args.seed)
+        else:
+            found = landing_trial(task, args.contexts, args.trials, args.seed)
         if found is None:
             missing.append(task)
             print(f"{task}: no trial landed in the goal in {args.contexts} contexts")

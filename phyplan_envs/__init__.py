@@ -23,9 +23,11 @@ with warnings.catch_warnings():
     from phyplan_envs.env import PhyPlanEnv
     from phyplan_envs.realism import SETTINGS, RealismConfig
     from phyplan_envs.registration import make_task
-    from phyplan_envs.tasks import BROKEN_TASKS, TASKS, get_task
+    from phyplan_envs.tasks import BROKEN_TASKS, HELD_OUT_TASKS, OPEN_TASKS, TASKS, get_task
 
-TASK_NAMES = tuple(TASKS)
+#: The tasks agents run on by default ("all tasks"): every registered one but the held-out ones
+#: (``HELD_OUT_TASKS``), which only run when named. ``TASKS`` holds them all.
+TASK_NAMES = OPEN_TASKS
 SETTING_NAMES = tuple(SETTINGS)  # the env's ``setting`` argument: "ideal", "realistic"
 #: Task name -> its registered env id (the version is the task's: ``ENV_ID_OF["Ricochet"]`` is ``"phyplan/Ricochet-v1"``).
 ENV_ID_OF = {name: cls().env_id for name, cls in TASKS.items()}
@@ -38,5 +40,5 @@ for _name, _env_id in ENV_ID_OF.items():
 
 
 __all__ = ["ENV_IDS", "ENV_ID_OF", "SETTING_NAMES", "__version__", "TASKS", "TASK_NAMES", "TOOL_CATALOG", "PhyPlanEnv",
-           "RealismConfig", "TaskDescription", "ToolKind", "BROKEN_TASKS", "get_task", "make_task", "reward",
+           "RealismConfig", "TaskDescription", "ToolKind", "BROKEN_TASKS", "HELD_OUT_TASKS", "OPEN_TASKS", "get_task", "make_task", "reward",
            "tool_variant"]

@@ -229,6 +229,11 @@ class Task(metaclass=TaskType):
     camera: ClassVar[dict]
     #: The fixed RGB-D camera that ``perception="camera"`` estimates the goal and object start from.
     workspace_camera: ClassVar[CameraPlacement]
+    #: A held-out task (docs/tasks.md section 11) is registered, simulated and documented like any
+    #: other, but no agent runs on it unless asked for by name or with ``--task held-out``: "all
+    #: tasks" (``phyplan_envs.TASK_NAMES``, ``--task all``, the quick preset) leaves it out, so that
+    #: agents can be tuned blind to it until the frozen rerun.
+    held_out: ClassVar[bool] = False
 
     @property
     def env_id(self) -> str:

@@ -23,12 +23,24 @@ DEFAULT_SETTING = "realistic"
 PresetDefaults = Callable[[str], str]
 
 
+#: The ``--task`` word for every held-out task (``phyplan_envs.HELD_OUT_TASKS``), for the frozen rerun.
+HELD_OUT = "held-out"
+#: The ``--task`` words that stand for a group of tasks, alone or together (``--task all held-out``).
+TASK_GROUPS = ("all", HELD_OUT)
+
+
 def parse_tasks(names: Sequence[str]) -> list[str]:
-    """Task names from the command line, in any case or as env ids (``phyplan/Launch-v0``);
-    ``all`` means every registered task: the paper's in its order, then the others'."""
-    if [name.lower() for name in names] == ["all"]:
-        return [t for t in TASK_ORDER if t in phyplan_envs.TASKS] + \
-               [t for t in phyplan_envs.TASK_NAMES if t not in TASK_ORDER]
+    """Task names from the command line, in any case or as env ids (``phyplan/Launch-v0``).
+
+    ``all`` means every registered task but the held-out ones (``phyplan_envs.TASK_NAMES``): the
+    paper's in its order, then the others' by name; ``held-out`` means the held-out tasks, which
+    otherwise run only when named.
+    """
+    groups = {"all": [t for t in TASK_ORDER if t in phyplan_envs.TASK_NAMES] +
+                     [t for t in phyplan_envs.TASK_NAMES if t not in TASK_ORDER],
+              HELD_OUT: list(phyplan_envs.HELD_OUT_TASKS)}
+    if all(name.lower() in groups for name in names):
+        return list(dict.fromkeys(task for name in names for task in groups[name.lower()]))
     by_key = {key: task for task, env_id in phyplan_envs.ENV_ID_OF.items() for key in (task.lower(), env_id.lower())}
     broken = {task.lower(): reason for task, reason in phyplan_envs.BROKEN_TASKS.items()}
     for name in names:
@@ -36,19 +48,27 @@ def parse_tasks(names: Sequence[str]) -> list[str]:
             raise ValueError(broken[name.lower()])
     unknown = [name for name in names if name.lower() not in by_key]
     if unknown:
-        raise ValueError(f"unknown task(s) {unknown}; tasks are {list(phyplan_envs.TASK_NAMES)} (any case, or "
-                         f"their env ids {list(phyplan_envs.ENV_IDS)}) or 'all'")
+        raise ValueError(f"unknown task(s) {unknown}; tasks are {list(phyplan_envs.TASKS)} (any case, or "
+                         f"their env ids {list(phyplan_envs.ENV_IDS)}), 'all' or '{HELD_OUT}'")
     return list(dict.fromkeys(by_key[name.lower()] for name in names))
 
 
-def add_selection_arguments(parser: argparse.ArgumentParser, default_tasks: Sequence[str] | None) -> None:
-    """``--agent/--agents`` and ``--task/--tasks`` (either spelling in both CLIs)."""
+def add_selection_arguments(parser: argparse.ArgumentParser, default_tasks: Sequence[str] | None,
+                            default_help: str | None = None) -> None:
+    """``--agent/--agents`` and ``--task/--tasks`` (either spelling in both CLIs).
+
+    ``default_tasks`` None: ``--task`` is required, unless ``default_help`` says what fills it when it is
+    not given (the leaderboard's preset: the option is then ``None``).
+    """
     parser.add_argument("--agent", "--agents", dest="agents", nargs="+", metavar="AGENT",
                         help=f"registered agent(s) ({', '.join(agent_names())}) or module:Class")
-    tasks_help = f"task(s): {', '.join(parse_tasks(['all']))} (any case), env ids such as phyplan/Launch-v0, or 'all'"
+    tasks_help = (f"task(s): {', '.join(parse_tasks(['all']))} (any case), env ids such as phyplan/Launch-v0, 'all' "
+                  f"(those) or '{HELD_OUT}' (the held-out tasks {', '.join(phyplan_envs.HELD_OUT_TASKS)}, run only "
+                  "when asked for)")
     if default_tasks is None:
-        parser.add_argument("--task", "--tasks", dest="tasks", nargs="+", metavar="TASK", required=True,
-                            help=tasks_help)
+        parser.add_argument("--task", "--tasks", dest="tasks", nargs="+", metavar="TASK",
+                            required=default_help is None,
+                            help=tasks_help if default_help is None else f"{tasks_help} (default: {default_help})")
     else:
         parser.add_argument("--task", "--tasks", dest="tasks", nargs="+", metavar="TASK", default=list(default_tasks),
                             help=f"{tasks_help} (default: {' '.join(default_tasks)})")

@@ -78,10 +78,11 @@ def apply_preset(args: argparse.Namespace) -> tuple[Preset, tuple[str, ...]]:
     overrides = {}
     for option, field in PRESET_OPTIONS.items():
         given = getattr(args, option)
+        given = tuple(given) if isinstance(given, list) else given  # nargs options are lists, a preset's tuples
         if given is None:
             setattr(args, option, getattr(preset, field))
         elif given != getattr(preset, field):
-            overrides[field] = tuple(given) if isinstance(given, list) else given
+            overrides[field] = given
     settings = preset.settings if args.setting is None else (args.setting,)
     if settings != preset.settings:
         overrides["settings"] = settings
@@ -193,7 +194,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """``phyplan-leaderboard`` (and ``python -m phyplan_agents.leaderboard``); returns the exit status."""
     parser = argparse.ArgumentParser(prog="phyplan-leaderboard", description=DESCRIPTION, epilog=EXAMPLES,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    add_selection_arguments(parser, default_tasks=["all"])
+    add_selection_arguments(parser, default_tasks=None, default_help=describe_defaults("tasks"))
     parser.add_argument("--preset", choices=list(PRESETS), default=DEFAULT_PRESET,
                         help=f"the protocol (default: {DEFAULT_PRESET}); the options below override its fields")
     parser.add_argument("--out", help="output folder (default: <results>/leaderboard for the ideal setting, "

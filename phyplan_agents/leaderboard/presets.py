@@ -13,7 +13,7 @@ from typing import Any
 
 import phyplan_envs
 from phyplan_agents.eval import results
-from phyplan_agents.eval.cli import DEFAULT_SETTING
+from phyplan_agents.eval.cli import DEFAULT_SETTING, HELD_OUT
 from phyplan_agents.eval.contexts import CONTEXT_SEED
 
 #: Where the paper preset's results are committed (``results/`` is not in git).
@@ -40,6 +40,8 @@ class Preset:
         :data:`CONTEXT_SEED`); a fresh one gives contexts no one has looked at.
     :param results_root: the results folder.
     :param summary: one line for ``--help``.
+    :param tasks: the ``--task`` words run when ``--task`` is not given: ``all`` (every task but the held-out
+        ones), and for the frozen rerun ``held-out`` too (``phyplan_agents.eval.cli.parse_tasks``).
     :param ablations: run the agents registered as ablation rows (``AgentSpec.ablation``) too.
     :param seed_from_freeze: once the freeze record holds a test seed drawn after the freeze
         (:mod:`phyplan_agents.leaderboard.freeze`), :func:`get_preset` gives that one as ``test_seed``.
@@ -54,6 +56,7 @@ class Preset:
     test_seed: int
     results_root: str
     summary: str
+    tasks: tuple[str, ...] = ("all",)
     ablations: bool = True
     seed_from_freeze: bool = False
     overridden: tuple[str, ...] = ()
@@ -67,7 +70,7 @@ class Preset:
     def record(self) -> dict[str, Any]:
         """The preset as a result file records it."""
         return {**dataclasses.asdict(self), "seeds": list(self.seeds), "settings": list(self.settings),
-                "overridden": list(self.overridden)}
+                "tasks": list(self.tasks), "overridden": list(self.overridden)}
 
 
 PRESETS: dict[str, Preset] = {preset.name: preset for preset in (
@@ -77,17 +80,19 @@ PRESETS: dict[str, Preset] = {preset.name: preset for preset in (
            summary="5 test contexts per task, seed 0, the realistic setting, the registered (reduced) fit budgets, "
                    "no ablation rows (its run time on 2 cores: the README's 'The main job itself')"),
     # The paper's protocol (section 7): 1000 real samples for the learning baselines (their 1000
-    # candidate actions per trial are their configs' default), 5 trials per context, both settings.
+    # candidate actions per trial are their configs' default), 5 trials per context, both settings;
+    # the held-out tasks too, for the generalisation table of the frozen rerun (docs/tasks.md section 11).
     Preset("paper", contexts=30, seeds=(0,), settings=tuple(phyplan_envs.SETTING_NAMES), fit_budget=1000,
            test_seed=PAPER_TEST_SEED, results_root=str(COMMITTED_ROOT), seed_from_freeze=True,
-           summary="the paper's protocol: 30 test contexts per task, 1000 real samples per fit, both settings, "
-                   "results committed in leaderboard_results/"),
+           tasks=("all", HELD_OUT),
+           summary="the paper's protocol: 30 test contexts per task, the held-out tasks included, 1000 real samples "
+                   "per fit, both settings, results committed in leaderboard_results/"),
 )}
 DEFAULT_PRESET = "quick"
 #: The options a preset fills when they are not given: (option's dest, the preset's field); ``--setting``
 #: picks one of the preset's ``settings``.
 PRESET_OPTIONS = {"contexts": "contexts", "seeds": "seeds", "fit_budget": "fit_budget", "test_seed": "test_seed",
-                  "results": "results_root"}
+                  "results": "results_root", "tasks": "tasks"}
 
 
 def _describe_field(preset: Preset, field: str) -> str:

@@ -103,6 +103,13 @@ TASKS: dict[str, type[Task]]
 #: Why each task whose entry point is broken was left out, by name (one line each).
 BROKEN_TASKS: dict[str, str]
 TASKS, BROKEN_TASKS = read_registry()
+#: The held-out tasks' names (``Task.held_out``), in registry order: registered and simulated like the
+#: others, but left out of "all tasks" (:data:`OPEN_TASKS`), so that no agent is tuned on them before
+#: the frozen rerun (docs/tasks.md section 11).
+HELD_OUT_TASKS: tuple[str, ...] = tuple(name for name, task_class in TASKS.items() if task_class.held_out)
+#: The tasks "all tasks" means wherever agents run (``--task all``, the quick preset, the agents'
+#: tests, the examples): every registered task but the held-out ones.
+OPEN_TASKS: tuple[str, ...] = tuple(name for name in TASKS if name not in HELD_OUT_TASKS)
 
 
 def get_task(name: str) -> type[Task]:
@@ -124,4 +131,4 @@ def __getattr__(name: str) -> type[Task]:
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-__all__ = ["BROKEN_TASKS", "ENTRY_POINT_GROUP", "TASKS", "get_task", "read_registry", *TASKS]
+__all__ = ["BROKEN_TASKS", "ENTRY_POINT_GROUP", "HELD_OUT_TASKS", "OPEN_TASKS", "TASKS", "get_task", "read_registry", *TASKS]

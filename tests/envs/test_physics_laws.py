@@ -138,3 +138,106 @@ def test_ricochet_pendulum_alone_stays_in_the_far_half_plane():
     for plane in np.linspace(-math.pi / 2, 0.0, 5):
         info = trial(env, [12, 0], [0.0, plane, 1.4, 0.0, 0.0, -0.5, 1.0, 0.0, 0.5, math.pi])
         assert info["outcome"][0] <= 0.03, plane
+
+
+# --- the held-out tasks (docs/tasks.md section 11) -----------------------------------------------
+@pytest.fixture(scope="module")
+def cascade():
+    return phyplan_envs.PhyPlanEnv("Cascade")
+
+
+def cascade_controls(first_yaw, second_yaw, height, radius, along) -> list[float]:
+    """Cascade's controls: wedge yaws in slots 1 and 2, the drop height, slot 2 at ``radius`` along ``along``."""
+    alpha = math.atan2(along[1], along[0]) % (2 * math.pi)
+    return [first_yaw, -0.5, 1.0, 0.0, second_yaw, -0.5, 1.0, 0.0, height, radius, alpha]
+
+
+@pytest.mark.parametrize("option", [1, 3, 6])
+def test_cascade_one_wedge_cannot_reach_the_goals(cascade, option):
+    from phyplan_envs.tasks.cascade import GOAL_DISTANCES
+    # The highest drop, the fastest exit: with slot 2 empty the ball still lands short of every goal.
+    info = trial(cascade, [option, 0], cascade_controls(-0.7, 0.0, 3.4, 0.5, (-1.0, -1.0)))
+    assert info["event"] == "floor"
+    assert np.linalg.norm(info["outcome"]) < GOAL_DISTANCES[0] - 0.15
+
+
+def rebounds(trajectory, jump: float = 1.0) -> list[np.ndarray]:
+    """The sampling intervals at which the ball's vertical velocity jumps up, grouped by rebound."""
+    velocity = np.diff(trajectory.position, axis=0) / np.diff(trajectory.time)[:, None]
+    up = np.flatnonzero(np.diff(velocity[:, 2]) > jump)
+    return np.split(up, np.flatnonzero(np.diff(up) > 1) + 1) if len(up) else []
+
+
+@pytest.mark.parametrize("option", [1, 3])
+@pytest.mark.parametrize("height", [2.4, 3.4])
+def test_cascade_second_wedge_turns_the_flight_upward(cascade, option, height):
+    first_yaw = -0.7
+    along = np.array([math.sin(first_yaw), -math.cos(first_yaw)])
+    # Slot 2 on the path, its incline rising along it (yaw + pi): the ball climbs it and is thrown up.
+    info = trial(cascade, [6, option], cascade_controls(first_yaw, first_yaw + math.pi, height, 0.35, along))
+    assert info["event"] == "floor" and angle_degrees(info["outcome"], along) < 2.0
+    path = info["trajectory"]
+    velocity = np.diff(path.position, axis=0) / np.diff(path.time)[:, None]
+    step = float(np.diff(path.time)[0])
+    first, second = rebounds(path)[:2]
+    before = velocity[second[0]] - [0.0, 0.0, G * step / 2]  # at the end of the last interval before the hit
+    after = velocity[second[-1] + 2] + [0.0, 0.0, G * step / 2]  # at the start of the first one after it
+    forward, up = before[:2] @ along, before[2]
+    # A frictionless rebound off a 45-degree incline rising along the path, pair restitution e.
+    e = 0.5 * (tool_variant(option).material.restitution + cascade.task.object.material.restitution)
+    assert after[2] == pytest.approx((1 - e) / 2 * up + (1 + e) / 2 * forward, rel=0.08)
+    assert after[:2] @ along == pytest.approx((1 - e) / 2 * forward + (1 + e) / 2 * up, abs=0.1)
+
+
+@pytest.fixture(scope="module")
+def causeway():
+    return phyplan_envs.PhyPlanEnv("Causeway")
+
+
+def causeway_controls(plane: float, release: float) -> list[float]:
+    """Causeway's controls: the strike, both slots and both bridges on the strike's path."""
+    alpha = (math.pi / 2 + plane) % math.pi  # the slots' polar angle of direction (sin psi, -cos psi)
+    return [0.0, plane, release, 0.0, 0.0, -0.5, 1.0, alpha, 0.0, -0.5, 1.0, alpha, alpha, alpha]
+
+
+def test_causeway_gaps_cannot_be_jumped(causeway):
+    from phyplan_envs.tasks.causeway import FAR_INNER_RADIUS, PLATFORM_TOP, RING_TOP
+    from phyplan_envs.tasks.bridge import GAP_OUTER_RADIUS
+    for plane in np.linspace(-math.pi / 2, 0.0, 5):
+        # The strongest strike of the catalog (10 kg bob from horizontal): without a bridge in gap 1 the
+        # puck never reaches the ring; with one there but none in gap 2, never the far platform.
+        for tools, beyond, top in (([12, 0, 0], GAP_OUTER_RADIUS, RING_TOP), ([12, 13, 0], FAR_INNER_RADIUS, PLATFORM_TOP)):
+            info = trial(causeway, tools, causeway_controls(plane, math.pi / 2))
+            assert info["event"] == "floor", (plane, tools)
+            position = info["trajectory"].position
+            landed = (np.linalg.norm(position[:, :2], axis=1) > beyond) & (position[:, 2] > top)
+            assert not landed.any(), (plane, tools)
+
+
+@pytest.mark.parametrize("bridges", [(13, 14), (15, 16)])
+def test_causeway_slide_over_both_bridges_stays_within_the_friction_law(causeway, bridges):
+    from phyplan_envs.tasks.bridge import LAUNCH_TABLE_RADIUS, LAUNCH_TABLE_TOP, PLATFORM_TOP
+    from phyplan_envs.tasks.causeway import FAR_INNER_RADIUS
+    plane, distances = -0.8, []
+    for release in (1.1, 1.15, 1.2):
+        info = trial(causeway, [12, *bridges], causeway_controls(plane, release))
+        outcome = info["outcome"]
+        assert info["event"] == "rest" and np.linalg.norm(outcome) > FAR_INNER_RADIUS, release
+        assert angle_degrees(outcome, (math.sin(plane), -math.cos(plane))) < 2.0
+        # From its speed just after the strike (10 ms average: a slight underestimate), Coulomb friction
+        # on the rest of the table, then 0.25 m each of deck, ring and deck, then on the platform, spends
+        # v^2 / 2 plus the two 5 mm steps down. The puck hops where it drops onto a deck, which only
+        # loses more: the law bounds the distance from above (the hops cost under 15 % of it).
+        path = info["trajectory"]
+        speed = np.linalg.norm(np.diff(path.position[:, :2], axis=0), axis=1) / np.diff(path.time)
+        hit = int(np.argmax(speed))
+        puck = causeway.task.object.material.friction
+        table, deck1, ring, deck2, platform = (0.5 * (puck + f) for f in (
+            0.0, tool_variant(bridges[0]).material.friction, 0.2, tool_variant(bridges[1]).material.friction, 0.2))
+        stages = (LAUNCH_TABLE_RADIUS - np.linalg.norm(path.position[hit, :2])) * table + \
+            LAUNCH_TABLE_RADIUS * (deck1 + ring + deck2)
+        spare = speed[hit] ** 2 / (2 * G) + (LAUNCH_TABLE_TOP - PLATFORM_TOP) - stages
+        bound = FAR_INNER_RADIUS + spare / platform
+        assert 0.85 * bound <= np.linalg.norm(outcome) <= 1.02 * bound, (release, bound)
+        distances.append(np.linalg.norm(outcome))
+    assert distances == sorted(distances)  # a stronger strike slides farther

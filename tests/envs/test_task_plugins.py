@@ -19,7 +19,8 @@ from phyplan_envs.analysis import reference
 from phyplan_envs.seeding import SPLIT_IDS, benchmark_context_sequence, env_context_root
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "support" / "third_party_task"
-OURS = {"Launch": "launch", "Slide": "slide", "Bounce": "bounce", "Bridge": "bridge", "Ricochet": "ricochet"}
+OURS = {"Launch": "launch", "Slide": "slide", "Bounce": "bounce", "Bridge": "bridge", "Ricochet": "ricochet",
+        "Cascade": "cascade", "Causeway": "causeway"}
 #: Two task names with one CRC-32, the spawn key of the env's realistic-setting streams.
 SAME_CRC = ("TfejCBZYB", "TeNLZdt")
 
@@ -148,7 +149,7 @@ def test_all_is_the_papers_order_then_the_others(monkeypatch):
 
 
 def test_an_unknown_task_names_the_registered_ones():
-    with pytest.raises(ValueError, match=r"unknown task 'Nope'; tasks are \['Bounce', 'Bridge', 'Launch'"):
+    with pytest.raises(ValueError, match=r"unknown task 'Nope'; tasks are \['Bounce', 'Bridge', 'Cascade', 'Causeway', 'Launch'"):
         registry.get_task("Nope")
     with warnings.catch_warnings():
         warnings.simplefilter("error")

@@ -182,7 +182,7 @@ def test_rl_zoo_file_has_every_task_and_a_tuple_of_monitor_keywords():
     argv = zoo_command()
     config = REPO / argv[argv.index("-conf") + 1]
     entries = yaml.safe_load(config.read_text())
-    assert sorted(entries) == sorted(phyplan_envs.ENV_IDS)
+    assert sorted(entries) == sorted(phyplan_envs.ENV_ID_OF[name] for name in phyplan_envs.TASK_NAMES)  # no held-out
     for entry in entries.values():
         assert eval(entry["monitor_kwargs"]) == {"info_keywords": ("regret", "success")}  # RL Zoo evals it
         assert entry["env_wrapper"] == ["phyplan_envs.wrappers.HybridBox", "gymnasium.wrappers.FlattenObservation"]
