@@ -23,7 +23,7 @@ GOAL_SEED = 2024  # the slow test's goals
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--task", required=True, choices=list(phyplan_envs.TASK_NAMES))
+    parser.add_argument("--task", required=True, choices=list(phyplan_envs.TASKS))  # held-out ones too: no agent
     parser.add_argument("--construction", type=int, nargs="+", help="default: the task's reference construction")
     parser.add_argument("--goals", type=int, default=20)
     parser.add_argument("--pool", type=int, default=1024)

@@ -54,7 +54,7 @@ def landing_trial(task: str, contexts: int, trials: int, seed: int) -> tuple[np.
     return None
 
 
-def oracle_landing_trial(task: str, goals: int, seed: int) -> tuple[np.ndarray, dict] | None:
+def oracle_landing_trial(task: str, goals: int, seed: int, pool: int = 256) -> tuple[np.ndarray, dict] | None:
     """The goal and action of the oracle's first trial that lands in the goal square, or None.
 
     The goals are the task's own (``sample_goal`` seeded with ``seed``), not an agent split's contexts;
@@ -62,7 +62,7 @@ def oracle_landing_trial(task: str, goals: int, seed: int) -> tuple[np.ndarray, 
     env = gym.make(phyplan_envs.ENV_ID_OF[task]).unwrapped
     try:
         construction = tuple(env.description.reference_construction)
-        search = ControlSearch(env, construction, pool_size=256, seed=seed)
+        search = ControlSearch(env, construction, pool_size=pool, seed=seed)
         rng = np.random.default_rng(seed)
         for index in range(goals):
             goal = env.task.sample_goal(rng)

@@ -40,5 +40,5 @@ for _name, _env_id in ENV_ID_OF.items():
 
 
 __all__ = ["ENV_IDS", "ENV_ID_OF", "SETTING_NAMES", "__version__", "TASKS", "TASK_NAMES", "TOOL_CATALOG", "PhyPlanEnv",
-           "RealismConfig", "TaskDescription", "ToolKind", "BROKEN_TASKS", "HELD_OUT_TASKS", "OPEN_TASKS", "get_task", "make_task", "reward",
-           "tool_variant"]
+           "RealismConfig", "TaskDescription", "ToolKind", "BROKEN_TASKS", "HELD_OUT_TASKS", "OPEN_TASKS", "get_task",
+           "make_task", "reward", "tool_variant"]

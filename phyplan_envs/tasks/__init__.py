@@ -131,4 +131,5 @@ def __getattr__(name: str) -> type[Task]:
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-__all__ = ["BROKEN_TASKS", "ENTRY_POINT_GROUP", "HELD_OUT_TASKS", "OPEN_TASKS", "TASKS", "get_task", "read_registry", *TASKS]
+__all__ = ["BROKEN_TASKS", "ENTRY_POINT_GROUP", "HELD_OUT_TASKS", "OPEN_TASKS", "TASKS",
+           "get_task", "read_registry", *TASKS]

@@ -6,7 +6,8 @@ import math
 import numpy as np
 
 from phyplan_envs.control_layout import Control
-from phyplan_envs.task import STANDARD_BALL, CameraPlacement, FixedPlace, Goal, PolarPlace, Release, Slot, Task, polar_goal
+from phyplan_envs.task import (STANDARD_BALL, CameraPlacement, FixedPlace, Goal, PolarPlace, Release, Slot, Task,
+                               polar_goal)
 from phyplan_envs.tasks.bounce import DROP_HEIGHT
 
 # One wedge under the drop sends the ball off at most about 0.7 m (docs/tasks.md section 2.1); goals
@@ -87,6 +88,7 @@ class Cascade(Task):
                   PolarPlace(SLOT2_RADIUS.name, SLOT2_ANGLE.name)))
     extra_controls = (DROP_HEIGHT, SLOT2_RADIUS, SLOT2_ANGLE)
     goal = Goal.open_box(0.0, sampler="g = (-d sin a, -d cos a), a ~ U(0, pi/2), d ~ U(0.9, 1.3)")
+    reference_construction = (6, 1)
     camera = {"lookat": (-0.45, -0.45, 0.5), "distance": 3.0, "azimuth": 215.0, "elevation": -25.0}
     workspace_camera = CameraPlacement((1.0, 0.9, 2.2), (-0.5, -0.5, 0.4), fovy=58.0)
 

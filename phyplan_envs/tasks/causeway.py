@@ -105,6 +105,7 @@ class Causeway(Task):
                   PolarPlace(SLOT3_RADIUS, SLOT3_ANGLE.name, opposite=True)))
     extra_controls = (SLOT2_ANGLE, SLOT3_ANGLE)
     goal = Goal("marker", PLATFORM_TOP, sampler="g = (-d sin a, -d cos a), a ~ U(0, pi/2), d ~ U(1.15, 1.6)")
+    reference_construction = (12, 13, 14)
     camera = {"lookat": (-0.8, -0.8, 0.25), "distance": 3.2, "azimuth": 225.0, "elevation": -45.0}
     workspace_camera = CameraPlacement((0.9, 0.9, 2.4), (-0.8, -0.8, 0.3), fovy=58.0)
 

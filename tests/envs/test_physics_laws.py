@@ -206,7 +206,8 @@ def test_causeway_gaps_cannot_be_jumped(causeway):
     for plane in np.linspace(-math.pi / 2, 0.0, 5):
         # The strongest strike of the catalog (10 kg bob from horizontal): without a bridge in gap 1 the
         # puck never reaches the ring; with one there but none in gap 2, never the far platform.
-        for tools, beyond, top in (([12, 0, 0], GAP_OUTER_RADIUS, RING_TOP), ([12, 13, 0], FAR_INNER_RADIUS, PLATFORM_TOP)):
+        for tools, beyond, top in (([12, 0, 0], GAP_OUTER_RADIUS, RING_TOP),
+                                   ([12, 13, 0], FAR_INNER_RADIUS, PLATFORM_TOP)):
             info = trial(causeway, tools, causeway_controls(plane, math.pi / 2))
             assert info["event"] == "floor", (plane, tools)
             position = info["trajectory"].position

@@ -1,4 +1,5 @@
-"""Every task is solvable with its reference construction; Bridge and Ricochet need their second tool.
+"""Every task is solvable with its reference construction; Bridge, Ricochet and the held-out tasks need
+their second tool.
 
 The full study (20 goals per task, docs/tasks.md section 4) is marked slow: ``python -m pytest -m slow``.
 The default suite checks a few goals of the quick tasks.
@@ -96,24 +97,39 @@ def test_reference_construction_solves_a_few_goals(name, pool, budget):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", phyplan_envs.TASK_NAMES)
+@pytest.mark.parametrize("name", list(phyplan_envs.TASKS))  # the held-out tasks too: no agent, the oracle
 def test_reference_construction_solves_20_goals(name):
     task = phyplan_envs.TASKS[name]()
     # Ricochet's outcomes scatter by centimetres where the ball meets the wedge's edges: its search
     # needs more starts and more samples to land within the 5 % of the distance that R >= 0.9 means.
     pool, budget = (1024, 480) if name == "Ricochet" else (384, 240)
     rewards = best_rewards(name, task.reference_construction, sampled_goals(task, 20), pool=pool, budget=budget)
+    print(name, task.reference_construction, "best R per goal:", np.round(rewards, 3).tolist())
     assert min(rewards) >= SOLVED, np.round(rewards, 3)
 
 
+PENDULUMS = [variant.option for variant in phyplan_envs.TOOL_CATALOG if variant.kind == phyplan_envs.ToolKind.PENDULUM]
+EVERY_OPTION = range(len(phyplan_envs.TOOL_CATALOG))
+#: The constructions without the tool each task is about, which must not reach R = 0.9 on any goal.
+#: Bridge, Ricochet, Cascade: every option in slot 1, slot 2 empty. Causeway: each pendulum (a wedge or
+#: bridge in the striker slot is held out of the puck's reach) with either gap left empty.
+WITHOUT_THE_TOOL = {
+    "Bridge": [(option, 0) for option in EVERY_OPTION],
+    "Ricochet": [(option, 0) for option in EVERY_OPTION],
+    "Cascade": [(option, 0) for option in EVERY_OPTION],
+    "Causeway": [(pendulum, *gaps) for pendulum in PENDULUMS for gaps in ((0, 0), (13, 0), (0, 13))],
+}
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["Bridge", "Ricochet"])
-def test_unsolvable_without_the_second_tool(name):
+@pytest.mark.parametrize("name", list(WITHOUT_THE_TOOL))
+def test_unsolvable_without_the_tool(name):
     task = phyplan_envs.TASKS[name]()
     goals = sampled_goals(task, 20)
-    for option in range(len(phyplan_envs.TOOL_CATALOG)):
-        construction = (option, 0)
-        # Without a second tool the outcome does not depend on the goal (a flat marker): the pool's
-        # outcomes bound every goal at once; the local search then tries hard on each goal.
+    for construction in WITHOUT_THE_TOOL[name]:
+        # Without the tool the outcome does not depend on the goal (a flat marker; a box only when the
+        # object reaches it): the pool's outcomes bound every goal at once; the local search then tries
+        # hard on each goal.
         rewards = best_rewards(name, construction, goals, pool=256, budget=40)
+        print(name, construction, f"best R {max(rewards):.3f}", flush=True)
         assert max(rewards) < SOLVED, (construction, np.round(rewards, 3))

@@ -17,3 +17,16 @@ def test_bounce_gif_shows_a_landing_trial(tmp_path):
     frames = imageio.mimread(tmp_path / "bounce.gif")
     assert len(frames) > 3 and frames[0].shape[:2] == (72, 96)
     assert any((a != b).any() for a, b in zip(frames, frames[1:]))  # the ball moves
+
+
+def test_a_held_out_task_gets_the_oracles_trial_not_an_agents(tmp_path, monkeypatch):
+    spec = importlib.util.spec_from_file_location("readme_gifs", SCRIPT)
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    monkeypatch.setattr(script, "landing_trial", None)  # PhyPlan's path: calling it would fail the test
+    found = script.oracle_landing_trial("Causeway", goals=1, seed=0, pool=64)
+    assert found is not None
+    goal, action = found
+    assert tuple(action["tools"]) == script.phyplan_envs.TASKS["Causeway"].reference_construction
+    frames = script.record_gif("Causeway", goal, action, tmp_path / "causeway.gif", 96, 72)  # raises unless it lands
+    assert frames > 3 and len(imageio.mimread(tmp_path / "causeway.gif")) == frames

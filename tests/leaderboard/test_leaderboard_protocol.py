@@ -76,7 +76,7 @@ def test_a_leaderboard_run_records_its_preset_and_every_agents_configuration(tmp
     assert code == 0
     # The quick preset runs the realistic setting, whose results live in their own folder.
     data = json.loads((tmp_path / "realistic" / "test" / "random" / "Launch" / "seed0.json").read_text())
-    assert data["preset"]["name"] == "quick" and data["preset"]["overridden"] == ["contexts", "results_root"]
+    assert data["preset"]["name"] == "quick" and data["preset"]["overridden"] == ["contexts", "results_root", "tasks"]
     assert data["header"]["setting"] == "realistic"
     recorded = data["configuration"]
     assert recorded["spec"]["name"] == "random" and recorded["spec"]["entry_point"] == get_agent("random").entry_point
