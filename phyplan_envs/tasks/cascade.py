@@ -3,16 +3,22 @@ from __future__ import annotations
 
 import dataclasses
 import math
+
 import numpy as np
 
 from phyplan_envs.control_layout import Control
 from phyplan_envs.task import (STANDARD_BALL, CameraPlacement, FixedPlace, Goal, PolarPlace, Release, Slot, Task,
                                polar_goal)
-from phyplan_envs.tasks.bounce import DROP_HEIGHT
 
-# One wedge under the drop sends the ball off at most about 0.7 m (docs/tasks.md section 2.1); goals
-# start well beyond that, where only a second rebound can carry the ball.
+# One wedge under the drop sends the ball off at most about 0.7 m; goals start well beyond that, where
+# only a second rebound can carry the ball.
 GOAL_DISTANCES = (0.9, 1.3)
+# A pendulum in slot 1 hangs at the origin, and its bob, swinging through the bottom of its arc, could
+# bat the falling ball into the box (R 0.995 with pendulum_11 and Bounce's drop range). The bob passes
+# the bottom at T/4, 3T/4, ... (T = 1.1-1.3 s over the release range), within about 0.08 s; the ball
+# reaches the floor sqrt(2 (h - 0.02) / g) after release, which for h in [1.0, 2.7] falls between the
+# first and the second passage for every release angle.
+DROP_HEIGHT = Control("drop_height", "m", 1.0, 2.7, "height of the ball centre above the floor when dropped")
 SLOT2_RADIUS = Control("slot2_radius", "m", 0.2, 0.8, "distance r of slot 2 from the origin, on the floor")
 SLOT2_ANGLE = Control("slot2_angle", "rad", math.pi, 1.5 * math.pi,
                       "polar angle alpha of slot 2: it lies at (r cos alpha, r sin alpha), x, y <= 0")
@@ -24,7 +30,8 @@ class Cascade(Task):
     ## Description
     Held out: a composition none of the five tasks uses (two surface slots, two rebounds in one
     flight). A 0.0335 kg ball (radius 0.02 m, the ball of Bounce) is held above the origin and
-    dropped from rest at height ``drop_height`` (m). Slot 1 is the floor at the origin, under the
+    dropped from rest at height ``drop_height`` (m, a narrower range than Bounce's: a pendulum there
+    cannot meet the falling ball). Slot 1 is the floor at the origin, under the
     ball: a 45-degree wedge there with yaw omega (rad) sends it along (sin omega, -cos omega), fast
     and low, with horizontal speed (1+e)/2 v and vertical speed -(1-e)/2 v (m/s, v the speed at
     impact, e the pair restitution). Slot 2 is the floor at polar (``slot2_radius`` r in m,
@@ -89,7 +96,7 @@ class Cascade(Task):
     extra_controls = (DROP_HEIGHT, SLOT2_RADIUS, SLOT2_ANGLE)
     goal = Goal.open_box(0.0, sampler="g = (-d sin a, -d cos a), a ~ U(0, pi/2), d ~ U(0.9, 1.3)")
     reference_construction = (6, 1)
-    camera = {"lookat": (-0.45, -0.45, 0.5), "distance": 3.0, "azimuth": 215.0, "elevation": -25.0}
+    camera = {"lookat": (-0.45, -0.45, 0.6), "distance": 3.0, "azimuth": 135.0, "elevation": -15.0}
     workspace_camera = CameraPlacement((1.0, 0.9, 2.2), (-0.5, -0.5, 0.4), fovy=58.0)
 
     def build_fixtures(self, scene) -> None:

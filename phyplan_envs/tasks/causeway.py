@@ -23,12 +23,15 @@ FAR_INNER_RADIUS = 1.0
 FAR_OUTER_RADIUS = 1.75
 RING_PIECES = 8
 SLOT3_RADIUS = 0.5 * (RING_OUTER_RADIUS + FAR_INNER_RADIUS)
-GOAL_DISTANCES = (1.15, 1.6)
+# A puck that leaves the ring without a bridge in gap 2 lands on the gap's floor short of r = 1.0; goals
+# from 1.25 m keep that below R = 0.8.
+GOAL_DISTANCES = (1.25, 1.65)
 
-SLOT2_ANGLE = Control("slot2_angle", "rad", 0.0, math.pi / 2,
-                      "polar angle alpha of slot 2 in gap 1, at (-0.375 cos alpha, -0.375 sin alpha)")
-SLOT3_ANGLE = Control("slot3_angle", "rad", 0.0, math.pi / 2,
-                      "polar angle beta of slot 3 in gap 2, at (-0.875 cos beta, -0.875 sin beta)")
+# One angle places both gap slots: the puck's path is a straight ray, so two bridges in series lie on one
+# ray (a second angle would only add a way to miss it).
+GAP_ANGLE = Control("gap_angle", "rad", 0.0, math.pi / 2,
+                    "polar angle alpha of both gap slots: slot 2 at (-0.375 cos alpha, -0.375 sin alpha), "
+                    "slot 3 at (-0.875 cos alpha, -0.875 sin alpha)")
 
 
 class Causeway(Task):
@@ -41,11 +44,11 @@ class Causeway(Task):
     separates it from a quarter-annulus middle ring (r from 0.50 m to 0.75 m, top z = 0.31 m, flush
     with a bridge deck; pair friction 0.3), and gap 2 (r from 0.75 m to 1.00 m) the ring from the far
     platform (r from 1.00 m to 1.75 m, top z = 0.305 m; pair friction 0.3). A pendulum in slot 1
-    strikes the puck along u = (sin psi, -cos psi). Slot 2 is gap 1 at polar angle ``slot2_angle``
-    alpha (rad), at (-0.375 cos alpha, -0.375 sin alpha) m; slot 3 is gap 2 at ``slot3_angle`` beta
-    (rad), at (-0.875 cos beta, -0.875 sin beta) m. A bridge in each spans its gap (aligned with the
-    path when its yaw is the slot's angle mod pi). Without a bridge on its path the puck falls into
-    the gap: neither gap can be jumped (tested).
+    strikes the puck along u = (sin psi, -cos psi). Both gap slots lie on the ray at polar angle
+    ``gap_angle`` alpha (rad): slot 2 in gap 1 at (-0.375 cos alpha, -0.375 sin alpha) m, slot 3 in
+    gap 2 at (-0.875 cos alpha, -0.875 sin alpha) m. A bridge in each spans its gap (aligned with the
+    path when its yaw is alpha mod pi). Without a bridge on its path the puck falls into the gap:
+    neither gap can be jumped (tested).
 
     ## Tools
     ``MultiDiscrete([19, 19, 19])``: slot 1 (above the puck), slot 2 (gap 1's floor), slot 3
@@ -58,7 +61,7 @@ class Causeway(Task):
 
     ## Goal
     A flat red 0.1 m x 0.1 m square on the far platform at g = (-d sin a, -d cos a), a ~ U(0, pi/2)
-    rad, d ~ U(1.15, 1.6) m.
+    rad, d ~ U(1.25, 1.65) m.
 
     {success_rule}
 
@@ -99,12 +102,12 @@ class Causeway(Task):
     object = STANDARD_PUCK.at((0.0, 0.0, LAUNCH_TABLE_TOP + STANDARD_PUCK.half_height))
     airborne = False
     slots = (Slot("slot1", "striker", "above the puck: a pendulum mounted there strikes it"),
-             Slot("slot2", "surface", "gap 1's floor at polar angle slot2_angle, radius 0.375",
-                  PolarPlace(BRIDGE_SLOT_RADIUS, SLOT2_ANGLE.name, opposite=True)),
-             Slot("slot3", "surface", "gap 2's floor at polar angle slot3_angle, radius 0.875",
-                  PolarPlace(SLOT3_RADIUS, SLOT3_ANGLE.name, opposite=True)))
-    extra_controls = (SLOT2_ANGLE, SLOT3_ANGLE)
-    goal = Goal("marker", PLATFORM_TOP, sampler="g = (-d sin a, -d cos a), a ~ U(0, pi/2), d ~ U(1.15, 1.6)")
+             Slot("slot2", "surface", "gap 1's floor at polar angle gap_angle, radius 0.375",
+                  PolarPlace(BRIDGE_SLOT_RADIUS, GAP_ANGLE.name, opposite=True)),
+             Slot("slot3", "surface", "gap 2's floor at polar angle gap_angle, radius 0.875",
+                  PolarPlace(SLOT3_RADIUS, GAP_ANGLE.name, opposite=True)))
+    extra_controls = (GAP_ANGLE,)
+    goal = Goal("marker", PLATFORM_TOP, sampler="g = (-d sin a, -d cos a), a ~ U(0, pi/2), d ~ U(1.25, 1.65)")
     reference_construction = (12, 13, 14)
     camera = {"lookat": (-0.8, -0.8, 0.25), "distance": 3.2, "azimuth": 225.0, "elevation": -45.0}
     workspace_camera = CameraPlacement((0.9, 0.9, 2.4), (-0.8, -0.8, 0.3), fovy=58.0)

@@ -154,11 +154,24 @@ def cascade_controls(first_yaw, second_yaw, height, radius, along) -> list[float
 
 @pytest.mark.parametrize("option", [1, 3, 6])
 def test_cascade_one_wedge_cannot_reach_the_goals(cascade, option):
-    from phyplan_envs.tasks.cascade import GOAL_DISTANCES
+    from phyplan_envs.tasks.cascade import DROP_HEIGHT, GOAL_DISTANCES
     # The highest drop, the fastest exit: with slot 2 empty the ball still lands short of every goal.
-    info = trial(cascade, [option, 0], cascade_controls(-0.7, 0.0, 3.4, 0.5, (-1.0, -1.0)))
+    info = trial(cascade, [option, 0], cascade_controls(-0.7, 0.0, DROP_HEIGHT.high, 0.5, (-1.0, -1.0)))
     assert info["event"] == "floor"
     assert np.linalg.norm(info["outcome"]) < GOAL_DISTANCES[0] - 0.15
+
+
+@pytest.mark.parametrize("option", [7, 11, 12])
+def test_cascade_drop_misses_a_pendulum_under_it(cascade, option):
+    from phyplan_envs.tasks.cascade import DROP_HEIGHT
+    # The drop-height range puts the ball's arrival between the bob's first and second passages through
+    # the bottom of its arc, for every release angle: the ball falls straight to the floor.
+    for release in (math.pi / 12, math.pi / 4, math.pi / 2):
+        for height in (DROP_HEIGHT.low, 0.5 * (DROP_HEIGHT.low + DROP_HEIGHT.high), DROP_HEIGHT.high):
+            controls = cascade_controls(0.0, 0.0, height, 0.5, (-1.0, -1.0))
+            controls[1:3] = [-0.5, release]
+            info = trial(cascade, [option, 0], controls)
+            assert info["event"] == "floor" and np.linalg.norm(info["outcome"]) < 1e-3, (release, height)
 
 
 def rebounds(trajectory, jump: float = 1.0) -> list[np.ndarray]:
@@ -169,7 +182,7 @@ def rebounds(trajectory, jump: float = 1.0) -> list[np.ndarray]:
 
 
 @pytest.mark.parametrize("option", [1, 3])
-@pytest.mark.parametrize("height", [2.4, 3.4])
+@pytest.mark.parametrize("height", [1.8, 2.7])
 def test_cascade_second_wedge_turns_the_flight_upward(cascade, option, height):
     first_yaw = -0.7
     along = np.array([math.sin(first_yaw), -math.cos(first_yaw)])
@@ -197,7 +210,7 @@ def causeway():
 def causeway_controls(plane: float, release: float) -> list[float]:
     """Causeway's controls: the strike, both slots and both bridges on the strike's path."""
     alpha = (math.pi / 2 + plane) % math.pi  # the slots' polar angle of direction (sin psi, -cos psi)
-    return [0.0, plane, release, 0.0, 0.0, -0.5, 1.0, alpha, 0.0, -0.5, 1.0, alpha, alpha, alpha]
+    return [0.0, plane, release, 0.0, 0.0, -0.5, 1.0, alpha, 0.0, -0.5, 1.0, alpha, alpha]
 
 
 def test_causeway_gaps_cannot_be_jumped(causeway):

@@ -111,12 +111,13 @@ def test_reference_construction_solves_20_goals(name):
 PENDULUMS = [variant.option for variant in phyplan_envs.TOOL_CATALOG if variant.kind == phyplan_envs.ToolKind.PENDULUM]
 EVERY_OPTION = range(len(phyplan_envs.TOOL_CATALOG))
 #: The constructions without the tool each task is about, which must not reach R = 0.9 on any goal.
-#: Bridge, Ricochet, Cascade: every option in slot 1, slot 2 empty. Causeway: each pendulum (a wedge or
-#: bridge in the striker slot is held out of the puck's reach) with either gap left empty.
+#: Bridge, Ricochet, Cascade: every option in slot 1, slot 2 empty; Cascade also the most elastic wedge
+#: with a pendulum in slot 2. Causeway: each pendulum (a wedge or bridge in the striker slot is held out
+#: of the puck's reach) with either gap left empty.
 WITHOUT_THE_TOOL = {
     "Bridge": [(option, 0) for option in EVERY_OPTION],
     "Ricochet": [(option, 0) for option in EVERY_OPTION],
-    "Cascade": [(option, 0) for option in EVERY_OPTION],
+    "Cascade": [(option, 0) for option in EVERY_OPTION] + [(6, pendulum) for pendulum in PENDULUMS],
     "Causeway": [(pendulum, *gaps) for pendulum in PENDULUMS for gaps in ((0, 0), (13, 0), (0, 13))],
 }
 
