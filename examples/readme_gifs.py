@@ -2,7 +2,8 @@
 
     python examples/readme_gifs.py                       # every task but the held-out -> docs/img/<task>.gif
     python examples/readme_gifs.py --tasks Bounce --contexts 3
-    python examples/readme_gifs.py --tasks Cascade Causeway   # held-out tasks: the oracle's trial
+    python examples/readme_gifs.py --tasks Cascade            # a held-out task: the oracle's trial
+    python examples/readme_gifs.py --tasks Causeway --oracle-pool 2048
 
 For each task, PhyPlan plays test contexts (5 real trials each, in this process) until one of its
 trials lands in the goal square; that trial is replayed on a fresh env with ``record_trials=True``
@@ -106,6 +107,9 @@ def main(argv: list[str] | None = None) -> int:
                         help="test contexts (held-out tasks: oracle goals) tried per task before giving up")
     parser.add_argument("--trials", type=int, default=5, help="real trials per context")
     parser.add_argument("--seed", type=int, default=0, help="evaluation seed (the agent's seeds derive from it)")
+    parser.add_argument("--oracle-pool", type=int, default=256,
+                        help="held-out tasks: random control vectors the oracle simulates before its goals' searches "
+                             "(Causeway needs 2048 to put both bridges on the path)")
     parser.add_argument("--width", type=int, default=480)
     parser.add_argument("--height", type=int, default=360)
     parser.add_argument("--out-dir", type=Path, default=OUT_DIR)
@@ -117,7 +121,7 @@ def main(argv: list[str] | None = None) -> int:
     missing = []
     for task in args.tasks:
         if phyplan_envs.TASKS[task].held_out:
-            found = oracle_landing_trial(task, args.contexts, args.seed)
+            found = oracle_landing_trial(task, args.contexts, args.seed, args.oracle_pool)
         else:
             found = landing_trial(task, args.contexts, args.trials, args.seed)
         if found is None:

@@ -21,10 +21,16 @@ def sampled_goals(task, n: int, seed: int = 2024) -> list[np.ndarray]:
     return [task.sample_goal(rng) for _ in range(n)]
 
 
-def best_rewards(name: str, construction, goals, pool: int, budget: int) -> list[float]:
+def best_rewards(name: str, construction, goals, pool: int, budget: int, passes: int = 1) -> list[float]:
+    """The best reward the oracle finds per goal; each pass after the first searches the goals still below
+    0.9 again, from every candidate simulated so far (benchmarks/solvability_study.py ``--passes``)."""
     env = phyplan_envs.PhyPlanEnv(name)
     search = ControlSearch(env, tuple(construction), pool_size=pool, seed=0)
-    return [search.best_for_goal(goal, budget=budget, target=SOLVED)[0] for goal in goals]
+    best = [-np.inf] * len(goals)
+    for _ in range(passes):
+        best = [b if b >= SOLVED else max(b, search.best_for_goal(goal, budget=budget, target=SOLVED)[0])
+                for b, goal in zip(best, goals)]
+    return best
 
 
 def test_nearest_reward_is_the_reward_of_the_outcome_nearest_to_the_goal():
@@ -102,8 +108,13 @@ def test_reference_construction_solves_20_goals(name):
     task = phyplan_envs.TASKS[name]()
     # Ricochet's outcomes scatter by centimetres where the ball meets the wedge's edges: its search
     # needs more starts and more samples to land within the 5 % of the distance that R >= 0.9 means.
-    pool, budget = (1024, 480) if name == "Ricochet" else (384, 240)
-    rewards = best_rewards(name, task.reference_construction, sampled_goals(task, 20), pool=pool, budget=budget)
+    # Causeway's pool needs candidates with both bridges on the path, their two yaws and the shared
+    # gap angle all near the path's: rare among the anchored candidates (with a second slot angle, pool
+    # 384 certified 9 of 20 goals). Its second pass starts the goals still below 0.9 from the aligned
+    # candidates the other goals' searches found.
+    pool, budget, passes = {"Ricochet": (1024, 480, 1), "Causeway": (2048, 240, 2)}.get(name, (384, 240, 1))
+    rewards = best_rewards(name, task.reference_construction, sampled_goals(task, 20), pool=pool, budget=budget,
+                           passes=passes)
     print(name, task.reference_construction, "best R per goal:", np.round(rewards, 3).tolist())
     assert min(rewards) >= SOLVED, np.round(rewards, 3)
 

@@ -24,9 +24,7 @@ def test_a_held_out_task_gets_the_oracles_trial_not_an_agents(tmp_path, monkeypa
     script = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(script)
     monkeypatch.setattr(script, "landing_trial", None)  # PhyPlan's path: calling it would fail the test
-    found = script.oracle_landing_trial("Causeway", goals=1, seed=0, pool=64)
-    assert found is not None
-    goal, action = found
-    assert tuple(action["tools"]) == script.phyplan_envs.TASKS["Causeway"].reference_construction
-    frames = script.record_gif("Causeway", goal, action, tmp_path / "causeway.gif", 96, 72)  # raises unless it lands
-    assert frames > 3 and len(imageio.mimread(tmp_path / "causeway.gif")) == frames
+    assert script.main(["--tasks", "Cascade", "--contexts", "2", "--oracle-pool", "64", "--width", "96",
+                        "--height", "72", "--out-dir", str(tmp_path)]) == 0  # record_gif raises unless it lands
+    frames = imageio.mimread(tmp_path / "cascade.gif")
+    assert len(frames) > 3 and frames[0].shape[:2] == (72, 96)
