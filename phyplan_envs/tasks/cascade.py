@@ -56,7 +56,7 @@ class Cascade(Task):
     ## Observation Space
     {observation_space_table}
 
-    ``object_start`` is (0, 0, 1.9) m: the ball held above the origin at the middle of the
+    ``object_start`` is (0, 0, 1.85) m: the ball held above the origin at the middle of the
     drop-height range (the drop height itself is a control).
     No friction, restitution or mass: the description holds their nominal values, ``info`` the
     true ones.

@@ -110,9 +110,9 @@ def test_reference_construction_solves_20_goals(name):
     # needs more starts and more samples to land within the 5 % of the distance that R >= 0.9 means.
     # Causeway's pool needs candidates with both bridges on the path, their two yaws and the shared
     # gap angle all near the path's: rare among the anchored candidates (with a second slot angle, pool
-    # 384 certified 9 of 20 goals). Its second pass starts the goals still below 0.9 from the aligned
-    # candidates the other goals' searches found.
-    pool, budget, passes = {"Ricochet": (1024, 480, 1), "Causeway": (2048, 240, 2)}.get(name, (384, 240, 1))
+    # 384 certified 9 of 20 goals). Its later passes start the goals still below 0.9 from the aligned
+    # candidates the other goals' searches found (pass 1: 16 of 20 goals, pass 2: 18).
+    pool, budget, passes = {"Ricochet": (1024, 480, 1), "Causeway": (2048, 240, 4)}.get(name, (384, 240, 1))
     rewards = best_rewards(name, task.reference_construction, sampled_goals(task, 20), pool=pool, budget=budget,
                            passes=passes)
     print(name, task.reference_construction, "best R per goal:", np.round(rewards, 3).tolist())
@@ -122,13 +122,14 @@ def test_reference_construction_solves_20_goals(name):
 PENDULUMS = [variant.option for variant in phyplan_envs.TOOL_CATALOG if variant.kind == phyplan_envs.ToolKind.PENDULUM]
 EVERY_OPTION = range(len(phyplan_envs.TOOL_CATALOG))
 #: The constructions without the tool each task is about, which must not reach R = 0.9 on any goal.
-#: Bridge, Ricochet, Cascade: every option in slot 1, slot 2 empty; Cascade also the most elastic wedge
-#: with a pendulum in slot 2. Causeway: each pendulum (a wedge or bridge in the striker slot is held out
-#: of the puck's reach) with either gap left empty.
+#: Bridge, Ricochet, Cascade: every option in slot 1, slot 2 empty. Causeway: each pendulum (a wedge or
+#: bridge in the striker slot is held out of the puck's reach) with either gap left empty. (Cascade is
+#: solvable with a pendulum, not a wedge, in slot 2: its bob can bat the flying ball into the box,
+#: docs/tasks.md section 11.)
 WITHOUT_THE_TOOL = {
     "Bridge": [(option, 0) for option in EVERY_OPTION],
     "Ricochet": [(option, 0) for option in EVERY_OPTION],
-    "Cascade": [(option, 0) for option in EVERY_OPTION] + [(6, pendulum) for pendulum in PENDULUMS],
+    "Cascade": [(option, 0) for option in EVERY_OPTION],
     "Causeway": [(pendulum, *gaps) for pendulum in PENDULUMS for gaps in ((0, 0), (13, 0), (0, 13))],
 }
 
