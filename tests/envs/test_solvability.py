@@ -111,8 +111,8 @@ def test_reference_construction_solves_20_goals(name):
     # Causeway's pool needs candidates with both bridges on the path, their two yaws and the shared
     # gap angle all near the path's: rare among the anchored candidates (with a second slot angle, pool
     # 384 certified 9 of 20 goals). Its later passes start the goals still below 0.9 from the aligned
-    # candidates the other goals' searches found (pass 1: 16 of 20 goals, pass 2: 18).
-    pool, budget, passes = {"Ricochet": (1024, 480, 1), "Causeway": (2048, 240, 4)}.get(name, (384, 240, 1))
+    # candidates the other goals' searches found (pass 1: 16 of 20 goals, pass 2: 18, pass 4: 19).
+    pool, budget, passes = {"Ricochet": (1024, 480, 1), "Causeway": (2048, 240, 8)}.get(name, (384, 240, 1))
     rewards = best_rewards(name, task.reference_construction, sampled_goals(task, 20), pool=pool, budget=budget,
                            passes=passes)
     print(name, task.reference_construction, "best R per goal:", np.round(rewards, 3).tolist())
