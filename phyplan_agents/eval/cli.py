@@ -25,8 +25,6 @@ PresetDefaults = Callable[[str], str]
 
 #: The ``--task`` word for every held-out task (``phyplan_envs.HELD_OUT_TASKS``), for the frozen rerun.
 HELD_OUT = "held-out"
-#: The ``--task`` words that stand for a group of tasks, alone or together (``--task all held-out``).
-TASK_GROUPS = ("all", HELD_OUT)
 
 
 def parse_tasks(names: Sequence[str]) -> list[str]:
