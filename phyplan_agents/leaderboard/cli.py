@@ -90,8 +90,8 @@ def apply_preset(args: argparse.Namespace) -> tuple[Preset, tuple[str, ...]]:
 
 
 def split_held_out(tasks: Sequence[str]) -> tuple[list[str], list[str]]:
-    """``tasks`` as (the tuned ones, the held-out ones: ``Task.held_out``), each in the given order."""
-    held_out = [task for task in tasks if getattr(phyplan_envs.get_task(task), "held_out", False)]
+    """``tasks`` as (the tuned ones, the held-out ones: ``phyplan_envs.HELD_OUT_TASKS``), each in the given order."""
+    held_out = [task for task in tasks if task in phyplan_envs.HELD_OUT_TASKS]
     return [task for task in tasks if task not in held_out], held_out
 
 

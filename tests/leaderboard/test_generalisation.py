@@ -70,3 +70,16 @@ def test_the_leaderboard_shows_the_section_only_with_held_out_results():
                                                           held_out=HELD_OUT, baselines={"mbpo"})
     assert generalisation.generalisation_claims(without, TUNED, HELD_OUT, {"mbpo"})[-1].startswith("ours: no PhyPlan")
     assert math.isnan(without[0].mean_regret(HELD_OUT)[0])
+
+
+def test_the_leaderboard_splits_the_held_out_tasks_and_tests_against_the_baselines_package():
+    from phyplan_agents.eval.registry import registered_agents
+    from phyplan_agents.leaderboard import cli
+    import phyplan_envs
+
+    held_out = list(phyplan_envs.HELD_OUT_TASKS)
+    assert held_out  # the held-out tasks are registered (and run only when named)
+    assert cli.split_held_out(["Launch", held_out[0], "Bounce"]) == (["Launch", "Bounce"], [held_out[0]])
+    baselines = cli.baseline_names(registered_agents())
+    assert {"random", "dqn", "ppo", "mbpo", "mcts-tool-control"} <= baselines
+    assert not any(name.startswith("phyplan") for name in baselines)
