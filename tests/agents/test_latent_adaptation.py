@@ -8,13 +8,12 @@ import pytest
 import torch
 
 import phyplan_envs  # noqa: F401  (registers the envs)
-from phyplan_agents import UnitSpec, run_unit
-from phyplan_agents.eval import results
 from phyplan_agents.phyplan.agent import PhyPlanConfig
 from phyplan_agents.phyplan.latent_adaptation import LatentAdaptConfig, LatentPhysicsInference, LatentPhysicsPrior, \
     PerMaterialInference, PhyPlanLatentAdaptAgent, material_keys, trial_materials, with_latent_physics, \
     with_material_physics
 from phyplan_agents.phyplan.proxy import make_proxy
+from tests.support.phyplan_runs import play_one_context, tiny
 
 torch.set_num_threads(1)
 
@@ -133,13 +132,8 @@ def test_the_agent_is_registered_and_plays_a_context_in_the_harness(tmp_path):
         PhyPlanLatentAdaptAgent(LatentAdaptConfig(adapt=True))
     with pytest.raises(TypeError, match="LatentAdaptConfig"):
         PhyPlanLatentAdaptAgent(PhyPlanConfig(adapt=False))
-    preset = PhyPlanLatentAdaptAgent.preset
-    tiny = dataclasses.replace(preset.with_searches(divisions=4, iterations=6),
-                               gflownet=dataclasses.replace(preset.gflownet, steps=4, batch_size=8))
-    unit = UnitSpec(agent="phyplan-latentadapt", entry_point=functools.partial(PhyPlanLatentAdaptAgent, tiny),
-                    task="Slide", contexts=1, trials=3, setting="realistic", results_root=str(tmp_path))
-    context = results.read_json(run_unit(unit))["contexts"][0]
-    assert context["status"] == "ok", context["error"]
+    context = play_one_context("phyplan-latentadapt", functools.partial(PhyPlanLatentAdaptAgent, tiny(
+        PhyPlanLatentAdaptAgent.preset)), "Slide", tmp_path, trials=3, setting="realistic")
     diagnostics = context["diagnostics"]
     assert len(context["trials"]) >= 1 and 0.75 <= diagnostics["friction_scale"] <= 1.25
     assert "mode_switches" in diagnostics  # ModelAdapt's diagnostics are kept
@@ -221,12 +215,8 @@ def test_the_per_material_agent_is_registered_and_plays_a_context_in_the_harness
     assert preset.per_material and not PhyPlanLatentAdaptAgent.preset.per_material
     with pytest.raises(ValueError, match="per_material"):
         LatentAdaptConfig(per_material="yes")
-    tiny = dataclasses.replace(preset.with_searches(divisions=4, iterations=6),
-                               gflownet=dataclasses.replace(preset.gflownet, steps=4, batch_size=8))
-    unit = UnitSpec(agent="phyplan-materialadapt-robust", entry_point=functools.partial(PhyPlanMaterialAdaptRobustAgent, tiny),
-                    task="Bounce", contexts=1, trials=3, setting="realistic", results_root=str(tmp_path))
-    context = results.read_json(run_unit(unit))["contexts"][0]
-    assert context["status"] == "ok", context["error"]
+    context = play_one_context("phyplan-materialadapt-robust", functools.partial(PhyPlanMaterialAdaptRobustAgent, tiny(
+        preset)), "Bounce", tmp_path, trials=3, setting="realistic")
     diagnostics = context["diagnostics"]
     assert isinstance(diagnostics["materials"], str) and "friction_scale" not in diagnostics
     if len(context["trials"]) > 1:

@@ -16,6 +16,7 @@ from phyplan_agents.eval.protocol import check_action, check_agent
 from phyplan_agents.phyplan.agent import ADDITIONS, PhyPlanAgent, PhyPlanConfig, PhyPlanConvMCTSAgent, \
     PhyPlanNoAdaptAgent
 from phyplan_agents.phyplan.planning import MCTSConfig
+from tests.support.phyplan_runs import play_one_context, tiny
 
 torch.set_num_threads(1)
 
@@ -52,8 +53,7 @@ def _differences(config: PhyPlanConfig, reference: PhyPlanConfig) -> set[tuple[s
 
 def _tiny(config: PhyPlanConfig) -> PhyPlanConfig:
     """``config`` with budgets small enough for a test; every switch of the variant is kept."""
-    return dataclasses.replace(config.with_searches(divisions=4, iterations=6), gp_iterations=5,
-                               gflownet=dataclasses.replace(config.gflownet, steps=4, batch_size=8))
+    return tiny(config, gp_iterations=5)
 
 
 def _play(agent, task: str, goal, trials: int = 5, rewards=None):
@@ -155,8 +155,5 @@ def test_the_paper_row_runs_algorithm_1_as_written_and_the_authors_row_their_sea
 @pytest.mark.parametrize("name", VARIANTS)
 def test_each_ablation_plays_a_context_through_the_harness(name, tmp_path):
     agent_class = load_entry_point(get_agent(name).entry_point)
-    unit = UnitSpec(agent=name, entry_point=functools.partial(agent_class, _tiny(agent_class.preset)), task="Launch",
-                    contexts=1, results_root=str(tmp_path))
-    context = results.read_json(run_unit(unit))["contexts"][0]
-    assert context["status"] == "ok", context["error"]
+    context = play_one_context(name, functools.partial(agent_class, _tiny(agent_class.preset)), "Launch", tmp_path)
     assert 1 <= len(context["trials"]) <= 5 and context["reset_proxy_calls"] > 0

@@ -10,10 +10,9 @@ import pytest
 import torch
 
 import phyplan_envs
-from phyplan_agents import UnitSpec, get_agent, run_unit
+from phyplan_agents import get_agent
 from phyplan_agents.common.checks import ConfigValueError
 from phyplan_agents.common.gp_ucb import ResidualPrior, RewardCorrection, ScatterAwareCorrection
-from phyplan_agents.eval import results
 from phyplan_agents.eval.agent_process import load_entry_point
 from phyplan_agents.eval.configuration import agent_config, configuration_hash
 from phyplan_agents.phyplan.agent import PhyPlanAgent, PhyPlanConfig, PhyPlanRobustAgent, PhyPlanRobustFullAgent, \
@@ -21,6 +20,7 @@ from phyplan_agents.phyplan.agent import PhyPlanAgent, PhyPlanConfig, PhyPlanRob
 from phyplan_agents.phyplan.latent_adaptation import LatentAdaptConfig, RobustLatentAdaptConfig
 from phyplan_agents.phyplan.planning.robust import ControlScorer, ExecutionScatter, RobustScoring
 from phyplan_agents.phyplan.proxy import make_proxy
+from tests.support.phyplan_runs import play_one_context, tiny
 
 torch.set_num_threads(1)
 
@@ -213,8 +213,7 @@ def test_the_existing_agents_keep_their_configs():
 
 
 def _tiny(config):
-    return dataclasses.replace(config.with_searches(divisions=4, iterations=6), gp_iterations=5,
-                               gflownet=dataclasses.replace(config.gflownet, steps=4, batch_size=8))
+    return tiny(config, gp_iterations=5)
 
 
 def _actions(agent, setting: str, trials: int = 3):
@@ -237,9 +236,7 @@ def test_in_the_ideal_setting_robust_planning_is_phyplan_exactly():
 
 
 def test_robust_plans_with_the_repaired_gp_play_a_realistic_context_in_the_harness(tmp_path):
-    tiny = _tiny(RobustScatterAwarePhyPlanConfig())
-    unit = UnitSpec(agent="phyplan-robust-robustgp", entry_point=functools.partial(PhyPlanRobustFullAgent, tiny),
-                    task="Launch", contexts=1, trials=3, setting="realistic", results_root=str(tmp_path))
-    context = results.read_json(run_unit(unit))["contexts"][0]
-    assert context["status"] == "ok", context["error"]
+    context = play_one_context("phyplan-robust-robustgp",
+                               functools.partial(PhyPlanRobustFullAgent, _tiny(RobustScatterAwarePhyPlanConfig())),
+                               "Launch", tmp_path, trials=3, setting="realistic")
     assert len(context["trials"]) == 3
