@@ -176,9 +176,14 @@ def _registered_spec_with_entry_point(path: str) -> AgentSpec | None:
     return None
 
 
+def agent_package(entry_point: EntryPoint) -> str:
+    """The top-level package of ``entry_point`` (``module:attribute``), e.g. ``"baselines"``."""
+    return str(entry_point).partition(":")[0].split(".")[0]
+
+
 def is_own_agent(entry_point: EntryPoint) -> bool:
     """Whether ``entry_point`` (``module:attribute``) is in one of this project's packages of agents."""
-    return str(entry_point).partition(":")[0].split(".")[0] in OWN_AGENT_PACKAGES
+    return agent_package(entry_point) in OWN_AGENT_PACKAGES
 
 
 def _missing_module_message(name: str, path: str, missing: str | None) -> str:

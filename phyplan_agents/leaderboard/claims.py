@@ -152,11 +152,11 @@ def headline_claims(rows: Sequence[AgentRow], tasks: Sequence[str]) -> list[Clai
                             "the paper: 3x faster)", speedup, PAPER_CLAIMS["speedup_vs_mbpo"]))
         claims.append(_time_to_solution_claim(phyplan, mbpo, tasks))
         ours, theirs = phyplan.mean_success(tasks), mbpo.mean_success(tasks)
-        relative = f"{100 * (ours / theirs - 1):+.0f} %" if theirs > 0 else "undefined (MBPO never succeeds)"
+        higher = ours / theirs - 1 if theirs > 0 else math.nan
+        relative = "undefined (MBPO never succeeds)" if math.isnan(higher) else f"{100 * higher:+.0f} %"
         claims.append(Claim("success_vs_mbpo", f"{phyplan.name}'s success rate is {100 * ours:.0f} % against "
                             f"{mbpo.name}'s {100 * theirs:.0f} % ({relative} relative; the paper: 45 % higher than "
-                            "model-based RL)", ours / theirs - 1 if theirs > 0 else math.nan,
-                            PAPER_CLAIMS["success_vs_mbpo"]))
+                            "model-based RL)", higher, PAPER_CLAIMS["success_vs_mbpo"]))
     if phyplan is not None:
         learners = [row for row in rows if row.status == "ok" and row.complete(tasks) and row is not phyplan
                     and any(row.cells[task].fits_trained or row.cells[task].fits_from_cache for task in tasks)]

@@ -42,7 +42,7 @@ from phyplan_agents.eval import results
 from phyplan_agents.eval.cli import (add_run_arguments, add_selection_arguments, executor_for, parse_tasks,
                                      run_units, units_for)
 from phyplan_agents.eval.provenance import is_installed, mujoco_warning
-from phyplan_agents.eval.registry import AgentSpec, get_agent, registered_agents
+from phyplan_agents.eval.registry import AgentSpec, agent_package, get_agent, registered_agents
 from phyplan_agents.leaderboard.aggregate import AgentRow, collect
 from phyplan_agents.leaderboard.plots import plot_regret_vs_time, plot_regret_vs_trial
 from phyplan_agents.leaderboard.presets import (DEFAULT_PRESET, PRESET_OPTIONS, PRESETS, Preset, describe_defaults,
@@ -97,7 +97,7 @@ def split_held_out(tasks: Sequence[str]) -> tuple[list[str], list[str]]:
 
 def baseline_names(agents: Sequence[AgentSpec]) -> set[str]:
     """The agents of the ``baselines`` package: what the generalisation table tests against."""
-    return {spec.name for spec in agents if str(spec.entry_point).split(".", 1)[0].split(":", 1)[0] == "baselines"}
+    return {spec.name for spec in agents if agent_package(spec.entry_point) == "baselines"}
 
 
 def write_leaderboard(out: Path, rows: Sequence[AgentRow], tasks: Sequence[str], split: str, contexts: int,
