@@ -29,7 +29,7 @@ import json
 
 import numpy as np
 
-from phyplan_envs import TASK_NAMES, PhyPlanEnv
+from phyplan_envs import TASK_NAMES, TASKS, PhyPlanEnv
 from phyplan_envs.perception import SENSOR_MULTISAMPLES, SENSOR_SHADOW_SIZE, RGBDSensor
 
 OCCLUDED = 0.9  # a goal with fewer visible pixels than this share of its projected square is part-hidden
@@ -125,7 +125,8 @@ def measure_hidden(task: str, goals: int, renderer: dict[str, int]) -> dict:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--tasks", nargs="+", default=list(TASK_NAMES), choices=TASK_NAMES)
+    parser.add_argument("--tasks", nargs="+", default=list(TASK_NAMES), choices=list(TASKS),
+                        help="default: every task but the held-out ones (perception runs no agent: they may be named)")
     parser.add_argument("--goals", type=int, default=50)
     parser.add_argument("--hidden", type=int, default=20, help="goals behind the pillar per task with one")
     parser.add_argument("--json", help="also write the rows to this file")

@@ -14,7 +14,7 @@ from phyplan_agents.leaderboard.presets import PRESET_OPTIONS, PRESETS
 from phyplan_envs.task import Task
 
 REPO = Path(__file__).resolve().parents[2]
-HELD_OUT_TASKS = ("Cascade", "Causeway")
+HELD_OUT_TASKS = ("Cascade", "Causeway", "Spillway")
 #: Test folders whose tests run agents, proxies or baselines: none may collect a held-out task.
 AGENT_FACING_TESTS = ("tests/agents", "tests/baselines", "tests/eval", "tests/leaderboard")
 #: What names the whole registry, held-out tasks included.

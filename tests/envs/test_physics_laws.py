@@ -101,9 +101,10 @@ def test_bounce_exit_direction_and_distance(bounce, option, height, yaw):
     assert np.linalg.norm(outcome) == pytest.approx(horizontal * t, rel=0.05)
 
 
-def test_bridge_gap_cannot_be_jumped():
+@pytest.mark.parametrize("name", ["Bridge", "Spillway"])  # Spillway: Bridge's gap and steps before a narrow ring
+def test_bridge_gap_cannot_be_jumped(name):
     from phyplan_envs.tasks.bridge import GAP_OUTER_RADIUS, PLATFORM_TOP
-    env = phyplan_envs.PhyPlanEnv("Bridge")
+    env = phyplan_envs.PhyPlanEnv(name)
     for plane in np.linspace(-math.pi / 2, 0.0, 5):
         # The strongest strike of the catalog (10 kg bob from horizontal), no bridge.
         info = trial(env, [12, 0], [0.0, plane, math.pi / 2, 0.0, 0.0, -0.5, 1.0, 0.0, 0.5])
@@ -255,3 +256,26 @@ def test_causeway_slide_over_both_bridges_stays_within_the_friction_law(causeway
         assert 0.85 * bound <= np.linalg.norm(outcome) <= 1.02 * bound, (release, bound)
         distances.append(np.linalg.norm(outcome))
     assert distances == sorted(distances)  # a stronger strike slides farther
+
+
+@pytest.mark.parametrize("plane", [-0.3, -1.2])
+def test_spillway_flight_off_the_ring_follows_the_projectile_law(plane):
+    from phyplan_envs.tasks.bridge import PLATFORM_TOP
+    from phyplan_envs.tasks.spillway import RING_OUTER_RADIUS
+    env = phyplan_envs.PhyPlanEnv("Spillway")
+    alpha = (math.pi / 2 + plane) % math.pi  # slot 2 and the bridge on the strike's path
+    fall = math.sqrt(2 * PLATFORM_TOP / G)  # the puck's bottom from the ring's top to the floor
+    distances = []
+    for release in (0.9, 1.2, 1.5):
+        info = trial(env, [12, 13], [0.0, plane, release, 0.0, 0.0, -0.5, 1.0, alpha, alpha])
+        assert info["event"] == "floor", release
+        outcome, path = info["outcome"], info["trajectory"]
+        assert angle_degrees(outcome, (math.sin(plane), -math.cos(plane))) < 1.0
+        # Its speed over the last 30 ms on the ring, then a parabola from the ring's edge: the puck
+        # tips over the edge as it leaves, so it lands a little short (at most 3 % here).
+        speed = np.linalg.norm(np.diff(path.position[:, :2], axis=0), axis=1) / np.diff(path.time)
+        leaves = int(np.argmax(np.linalg.norm(path.position[:, :2], axis=1) > RING_OUTER_RADIUS))
+        edge_speed = speed[leaves - 3:leaves].mean()
+        assert np.linalg.norm(outcome) == pytest.approx(RING_OUTER_RADIUS + edge_speed * fall, rel=0.04), release
+        distances.append(np.linalg.norm(outcome))
+    assert distances == sorted(distances)  # a stronger strike lands farther

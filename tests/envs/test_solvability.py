@@ -123,14 +123,16 @@ PENDULUMS = [variant.option for variant in phyplan_envs.TOOL_CATALOG if variant.
 EVERY_OPTION = range(len(phyplan_envs.TOOL_CATALOG))
 #: The constructions without the tool each task is about, which must not reach R = 0.9 on any goal.
 #: Bridge, Ricochet, Cascade: every option in slot 1, slot 2 empty. Causeway: each pendulum (a wedge or
-#: bridge in the striker slot is held out of the puck's reach) with either gap left empty. (Cascade is
-#: solvable with a pendulum, not a wedge, in slot 2: its bob can bat the flying ball into the box,
-#: docs/tasks.md section 11.)
+#: bridge in the striker slot is held out of the puck's reach) with either gap left empty. Spillway:
+#: Bridge's. (Cascade is solvable with a pendulum, not a wedge, in slot 2: its bob can bat the flying
+#: ball into the box; Spillway with a wedge, not a bridge, in the gap: the falling puck can jump off its
+#: incline over the ring; docs/tasks.md section 11.)
 WITHOUT_THE_TOOL = {
     "Bridge": [(option, 0) for option in EVERY_OPTION],
     "Ricochet": [(option, 0) for option in EVERY_OPTION],
     "Cascade": [(option, 0) for option in EVERY_OPTION],
     "Causeway": [(pendulum, *gaps) for pendulum in PENDULUMS for gaps in ((0, 0), (13, 0), (0, 13))],
+    "Spillway": [(option, 0) for option in EVERY_OPTION],
 }
 
 

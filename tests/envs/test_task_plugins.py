@@ -20,7 +20,7 @@ from phyplan_envs.seeding import SPLIT_IDS, benchmark_context_sequence, env_cont
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "support" / "third_party_task"
 OURS = {"Launch": "launch", "Slide": "slide", "Bounce": "bounce", "Bridge": "bridge", "Ricochet": "ricochet",
-        "Cascade": "cascade", "Causeway": "causeway"}
+        "Cascade": "cascade", "Causeway": "causeway", "Spillway": "spillway"}
 #: Two task names with one CRC-32, the spawn key of the env's realistic-setting streams.
 SAME_CRC = ("TfejCBZYB", "TeNLZdt")
 

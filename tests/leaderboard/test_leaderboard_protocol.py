@@ -207,10 +207,10 @@ def test_the_readme_table_equals_the_committed_results():
         pytest.skip("no committed results yet (leaderboard_results/): nothing to compare the README with")
     preset = PRESETS["paper"]
     agents = registered_agents()
-    tasks = parse_tasks(["all"])
+    tasks = parse_tasks(list(preset.tasks))  # the held-out tasks too: their generalisation sections
     rows = {setting: aggregate.collect(results.setting_root(committed, setting), "test", agents, tasks, preset.seeds,
                                        preset.contexts, unregistered=True) for setting in preset.settings}
-    assert cli.readme_block(readme) == cli.summary_markdown(rows, tasks)
+    assert cli.readme_block(readme) == cli.summary_markdown(rows, tasks, cli.baseline_names(agents))
 
 
 # --- Fig. 11 -------------------------------------------------------------------------------------------------------
