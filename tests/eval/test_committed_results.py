@@ -3,6 +3,7 @@ trials bit for bit (on the MuJoCo release that recorded them)."""
 import json
 from pathlib import Path
 
+import mujoco
 import pytest
 
 from phyplan_agents import UnitSpec, get_agent, run_unit
@@ -22,6 +23,15 @@ def committed(relative: str) -> dict:
     return json.loads((COMMITTED / relative).read_text())
 
 
+def recorded_mujoco() -> str:
+    """The MuJoCo release that recorded the first of :data:`UNITS` committed so far; before the frozen
+    rerun has committed any, the installed one (each test then skips for its missing unit)."""
+    for relative, _ in UNITS:
+        if (COMMITTED / relative).exists():
+            return committed(relative)["run"]["software"]["mujoco"]
+    return mujoco.__version__
+
+
 def rerun_of(data: dict, contexts: int, root: Path) -> dict:
     """``data``'s unit, rebuilt from what its file records, played again into ``root``."""
     header = data["header"]
@@ -36,12 +46,14 @@ def rerun_of(data: dict, contexts: int, root: Path) -> dict:
 
 
 @pytest.mark.parametrize("relative, contexts", UNITS)
-@recorded_with(committed(UNITS[0][0])["run"]["software"]["mujoco"],
+@recorded_with(recorded_mujoco(),
                instead="a rerun may differ in its trials, and the calibration-law tests (tests/envs/test_contacts.py, "
                        "test_physics_laws.py) are what holds")
 def test_a_rerun_of_a_committed_unit_gives_its_trials_bit_for_bit(relative, contexts, tmp_path):
+    if not (COMMITTED / relative).exists():
+        pytest.skip(f"{relative} is not committed yet: the frozen rerun commits its units as they finish")
     data = committed(relative)
-    assert {committed(path)["run"]["software"]["mujoco"] for path, _ in UNITS} == {data["run"]["software"]["mujoco"]}
+    assert data["run"]["software"]["mujoco"] == recorded_mujoco()
     expected = data["contexts"][:contexts]
     rerun = rerun_of(data, len(expected), tmp_path)
     assert rerun["preset"] == data["preset"]
