@@ -16,21 +16,19 @@ agent's files must share one configuration hash and one context stream) and prin
   observe, wall seconds, median over the contexts, mean over the tasks) and the agent process's
   CPU seconds (all contexts and tasks); both runs should have shared the machine alike;
 * ``--switches``: per agent and task, the contexts whose second trial changed construction, each
-  with that trial's reward less the reference's second trial's: what an agent does after its first;
-* ``--against OTHER``: per agent, the paired difference to the same agent's results under the
-  results folder ``OTHER`` (another version of the code on the same contexts: ``this - other``, mean
-  +- SE, and the one-sided Wilcoxon p of "this version's regret is lower" and of "higher"), on the
-  tasks both folders have.
+  with that trial's reward less the reference's second trial's: what an agent does after its first.
 
-``--compare BEFORE`` compares instead one agent's dev results in two folders (``--results`` and
-``BEFORE``: the same agent before and after a change of its code), context by context::
+``--against BEFORE`` compares instead each of ``--agents`` with its own results in another folder
+(the same agent before and after a change of its code, on the same contexts), context by context::
 
-    python benchmarks/robust_dev_table.py --results results/after --compare results/before --agents phyplan
+    python benchmarks/robust_dev_table.py --results results/after --against results/before --agents phyplan
 
-per task: the mean regret after the budget in each, their paired difference (mean +- SE, and the
-largest in any context), how many contexts played every trial the same (tools and controls), and
-the reasoning per context (wall, median over the contexts) and the agent process's CPU seconds
-per context (mean), each before / after and as a ratio.
+per agent and task (the tasks with the agent's results in both): the mean regret after the budget
+in each, their paired difference (mean +- SE, and the largest in any context), the one-sided paired
+Wilcoxon p of "after is lower" and of "after is higher", how many contexts played every trial the
+same (tools and controls), and the reasoning per context (wall, median over the contexts) and the
+agent process's CPU seconds per context (mean), each before / after and as a ratio. ``--setting``
+chooses the setting of every table (default: realistic).
 
 The time ratios compare like with like only where the units ran side by side (one command, one
 after the other, as ``docs/phyplan.md`` times them); across runs made at different loads they do not.
@@ -63,24 +61,6 @@ def paired(row: AgentRow, reference: AgentRow, task: str) -> tuple[float, float,
     if not differences:
         return math.nan, math.nan, 0
     return float(np.mean(differences)), results.standard_error(differences), len(differences)
-
-
-def versus_other(rows: dict[str, AgentRow], others: dict[str, AgentRow], tasks: Sequence[str]) -> None:
-    """Print each agent's paired difference to its row from another results folder, per task (the
-    agents and tasks with results in both)."""
-    names = [n for n in rows if any(others[n].cells[t].has_results for t in tasks)]
-    tasks = [t for t in tasks if all(others[n].cells[t].has_results for n in names)]
-    print("\n| A (this) - A (other) | " + " | ".join(tasks) + " |")
-    print("|---|" + "---|" * len(tasks))
-    for name in names:
-        row, cells = rows[name], []
-        for task in tasks:
-            mean, se, n = paired(row, others[name], task)
-            lower = paired_wilcoxon(row.cells[task].regret_by_context, others[name].cells[task].regret_by_context)[0]
-            higher = paired_wilcoxon(others[name].cells[task].regret_by_context, row.cells[task].regret_by_context)[0]
-            p = "n/a" if lower is None else f"p< {lower:.3f}, p> {higher:.3f}"
-            cells.append("n/a" if n == 0 else f"{mean:+.3f} ± {se:.3f} ({p})")
-        print(f"| {name} | " + " | ".join(cells) + " |")
 
 
 def agent_cpu_s(root, agent: str, tasks: Sequence[str]) -> float:
@@ -126,10 +106,12 @@ def compare_runs(after, before, agent: str, tasks: Sequence[str], setting: str =
         regret = {name: np.array([runs[i]["trials"][-1]["regret"] for i in both])
                   for name, runs in (("after", new), ("before", old))}
         differences = regret["after"] - regret["before"]
+        after, before = (dict(zip(both, regret[name])) for name in ("after", "before"))
         rows.append({
             "task": task, "contexts": len(both), "regret_before": float(regret["before"].mean()),
             "regret_after": float(regret["after"].mean()), "difference": float(differences.mean()),
             "difference_se": results.standard_error(differences), "largest": float(np.abs(differences).max()),
+            "p_lower": paired_wilcoxon(after, before)[0], "p_higher": paired_wilcoxon(before, after)[0],
             "identical": sum(_played(new[i]) == _played(old[i]) for i in both),
             **{f"wall_{name}": float(np.median([_reasoning_s(runs[i]) for i in both]))
                for name, runs in (("after", new), ("before", old))},
@@ -138,20 +120,26 @@ def compare_runs(after, before, agent: str, tasks: Sequence[str], setting: str =
     return rows
 
 
+def _p_text(p: float | None) -> str:
+    return "n/a" if p is None else f"{p:.3f}"
+
+
 def _print_comparison(rows: list[dict], agent: str) -> None:
-    print(f"{agent}: before / after, paired over the contexts both played\n")
+    print(f"\n{agent}: before / after, paired over the contexts both played\n")
     print("| task | contexts | regret before | regret after | after - before | largest abs difference "
+          "| p (after lower) | p (after higher) "
           "| identical contexts | reasoning wall s (median) | ratio | agent CPU s (mean) | ratio |")
-    print("|---|" + "---|" * 10)
+    print("|---|" + "---|" * 12)
     for row in rows:
         print(f"| {row['task']} | {row['contexts']} | {row['regret_before']:.4f} | {row['regret_after']:.4f} "
               f"| {row['difference']:+.4f} ± {row['difference_se']:.4f} | {row['largest']:.4f} "
+              f"| {_p_text(row['p_lower'])} | {_p_text(row['p_higher'])} "
               f"| {row['identical']} / {row['contexts']} "
               f"| {row['wall_before']:.2f} / {row['wall_after']:.2f} | {row['wall_before'] / row['wall_after']:.2f}x "
               f"| {row['cpu_before']:.2f} / {row['cpu_after']:.2f} | {row['cpu_before'] / row['cpu_after']:.2f}x |")
     wall = [sum(row[f"wall_{name}"] for row in rows) / len(rows) for name in ("before", "after")]
     cpu = [sum(row[f"cpu_{name}"] for row in rows) / len(rows) for name in ("before", "after")]
-    print(f"| mean over tasks | | | | | | | {wall[0]:.2f} / {wall[1]:.2f} | {wall[0] / wall[1]:.2f}x "
+    print(f"| mean over tasks | | | | | | | | | {wall[0]:.2f} / {wall[1]:.2f} | {wall[0] / wall[1]:.2f}x "
           f"| {cpu[0]:.2f} / {cpu[1]:.2f} | {cpu[0] / cpu[1]:.2f}x |")
 
 
@@ -162,29 +150,29 @@ def main(argv: Sequence[str] | None = None) -> None:
     parser.add_argument("--reference", default="phyplan-noadapt")
     parser.add_argument("--contexts", type=int, default=20)
     parser.add_argument("--switches", action="store_true")
-    parser.add_argument("--compare", metavar="BEFORE", help="compare one agent's results in --results with BEFORE's")
     parser.add_argument("--setting", default="realistic", choices=phyplan_envs.SETTING_NAMES,
-                        help="--compare: the setting of both runs (default: realistic)")
-    parser.add_argument("--against", help="another results folder: each agent's paired difference to its results there")
+                        help="the setting of the results read (default: realistic)")
+    parser.add_argument("--against", metavar="BEFORE",
+                        help="compare each agent's results in --results with its own results in BEFORE")
     args = parser.parse_args(argv)
-    if args.compare:
-        if len(args.agents) != 1:
-            raise SystemExit(f"--compare compares one agent's two runs; got --agents {' '.join(args.agents)}")
-        tasks = [t for t in TASKS if results.unit_path(results.setting_root(args.results, args.setting), "dev",
-                                                       args.agents[0], t, 0).exists()]
-        _print_comparison(compare_runs(args.results, args.compare, args.agents[0], tasks, args.setting),
-                          args.agents[0])
+    if args.against:
+        for agent in args.agents:
+            tasks = [t for t in TASKS if all(results.unit_path(results.setting_root(folder, args.setting), "dev",
+                                                               agent, t, 0).exists()
+                                             for folder in (args.results, args.against))]
+            if not tasks:
+                raise SystemExit(f"{agent} has no task with dev results in both {args.results} and {args.against}")
+            _print_comparison(compare_runs(args.results, args.against, agent, tasks, args.setting), agent)
         return
     names = list(dict.fromkeys([args.reference, *args.agents]))
 
     def read(folder: str) -> dict[str, AgentRow]:
-        return {row.name: row for row in collect(results.setting_root(folder, "realistic"), "dev",
+        return {row.name: row for row in collect(results.setting_root(folder, args.setting), "dev",
                                                  [get_agent(n) for n in names], TASKS, [0], args.contexts,
                                                  paper_only_rows=False)}
 
-    root = results.setting_root(args.results, "realistic")
+    root = results.setting_root(args.results, args.setting)
     rows = read(args.results)
-    others = read(args.against) if args.against else {}
     tasks = [t for t in TASKS if all(row.cells[t].has_results for row in rows.values())]
     reference = rows[args.reference]
 
@@ -226,9 +214,6 @@ def main(argv: Sequence[str] | None = None) -> None:
     print("|---|" + "---|" * len(tasks))
     for name in names:
         print(f"| {name} | " + " | ".join(f"{100 * rows[name].cells[t].success_rate:.0f}" for t in tasks) + " |")
-
-    if others:
-        versus_other(rows, others, tasks)
 
     if args.switches:
         print(f"\nContexts whose second trial changed construction (its reward less {args.reference}'s second):\n")
