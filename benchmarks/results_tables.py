@@ -21,7 +21,6 @@ this script builds from the committed files.
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 from pathlib import Path
 from typing import Callable, Sequence
@@ -33,25 +32,13 @@ from phyplan_agents.leaderboard import aggregate
 from phyplan_agents.leaderboard.aggregate import AgentRow
 from phyplan_agents.leaderboard.cli import baseline_names, split_held_out
 from phyplan_agents.leaderboard.presets import COMMITTED_ROOT, PRESETS
-from phyplan_agents.leaderboard.report import regret_table
+# The leaderboard's own cell formats and table layout, so the pages read as leaderboard.md does.
+from phyplan_agents.leaderboard.report import (_budget, _cached_fits_text, _fit_text, _percent, _table,
+                                               regret_table)
 
 REPO = Path(__file__).resolve().parents[1]
 BEGIN = "<!-- results:begin (python benchmarks/results_tables.py) -->"
 END = "<!-- results:end -->"
-
-
-def _markdown_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
-    return ["| " + " | ".join(header) + " |", "|" + "---|" * len(header),
-            *("| " + " | ".join(row) + " |" for row in rows)]
-
-
-def _percent(fraction: float) -> str:
-    return "–" if math.isnan(fraction) else f"{100 * fraction:.0f} %"
-
-
-def _mean(values: Sequence[float]) -> float:
-    finite = [value for value in values if not math.isnan(value)]
-    return sum(finite) / len(finite) if finite else math.nan
 
 
 def _by_agent(rows_by_setting: dict[str, Sequence[AgentRow]]) -> list[tuple[str, AgentRow]]:
@@ -64,26 +51,22 @@ def _by_agent(rows_by_setting: dict[str, Sequence[AgentRow]]) -> list[tuple[str,
 
 def success_table(rows_by_setting: dict[str, Sequence[AgentRow]], tasks: Sequence[str]) -> list[str]:
     """Per agent and setting, the share of contexts whose goal was reached within the budget."""
-    return _markdown_table(["agent", "setting", *tasks, "mean"],
-                           [[row.name, setting, *(_percent(row.cells[task].success_rate) for task in tasks),
-                             _percent(row.mean_success(tasks))] for setting, row in _by_agent(rows_by_setting)])
+    return _table(["agent", "setting", *tasks, "mean"],
+                  [[row.name, setting, *(_percent(row.cells[task].success_rate) for task in tasks),
+                    _percent(row.mean_success(tasks))] for setting, row in _by_agent(rows_by_setting)])
 
 
 def fit_table(rows_by_setting: dict[str, Sequence[AgentRow]], tasks: Sequence[str]) -> list[str]:
-    """Per learning agent and setting, a fit's mean wall time and real trials over the tasks, and the
-    fits trained against those loaded from a cache."""
-    lines = []
-    for setting, row in _by_agent(rows_by_setting):
-        cells = [row.cells[task] for task in tasks]
-        trained, cached = sum(cell.fits_trained for cell in cells), sum(cell.fits_from_cache for cell in cells)
-        if trained or cached:
-            wall, trials = _mean([cell.fit_wall_s for cell in cells]), _mean([cell.fit_real_trials for cell in cells])
-            lines.append([row.name, setting, "–" if math.isnan(wall) else f"{wall:.0f} s",
-                          "–" if math.isnan(trials) else f"{trials:.0f}", str(trained), str(cached)])
+    """Per learning agent and setting, a fit's mean wall time and real trials over the tasks that
+    trained, and how many of its fits loaded a cached model (the leaderboard's training columns)."""
+    lines = [[row.name, setting, _fit_text(row, tasks, "fit_wall_s", "{:.0f} s"),
+              _fit_text(row, tasks, "fit_real_trials", "{:.0f}"), _cached_fits_text(row, tasks)]
+             for setting, row in _by_agent(rows_by_setting)
+             if any(row.cells[task].fits_trained or row.cells[task].fits_from_cache for task in tasks)]
     if not lines:
         return ["(no fit recorded yet)"]
-    return _markdown_table(["agent", "setting", "fit wall time (mean over tasks)", "real trials per fit",
-                            "fits trained", "fits loaded from cache"], lines)
+    return _table(["agent", "setting", "fit wall time (mean over tasks)", "real trials per fit",
+                   "fits loaded from cache"], lines)
 
 
 #: Each page, and whether an agent's row belongs on it given the baselines' names.
@@ -94,22 +77,24 @@ PAGES: dict[str, Callable[[str, set[str]], bool]] = {
 
 
 def collect_rows(agents: Sequence[AgentSpec], root: Path = REPO / COMMITTED_ROOT) -> tuple[dict[str, list[AgentRow]], list[str]]:
-    """The paper preset's rows per setting from the result files under ``root``, and the tuned tasks."""
+    """The paper preset's rows per setting from the result files under ``root``, and its tasks (the
+    held-out ones included: the README's block is built from the same rows)."""
     preset = PRESETS["paper"]
     tasks = parse_tasks(list(preset.tasks))
     rows = {setting: aggregate.collect(results.setting_root(root, setting), "test", agents, tasks, preset.seeds,
                                        preset.contexts, unregistered=True) for setting in preset.settings}
-    return rows, split_held_out(tasks)[0]
+    return rows, tasks
 
 
 def block(page: str, rows_by_setting: dict[str, list[AgentRow]], tasks: Sequence[str],
           agents: Sequence[AgentSpec]) -> str:
-    """The text between ``page``'s markers: the tables of its registered ``agents``, from ``rows_by_setting``."""
+    """The text between ``page``'s markers: the tables of its registered ``agents`` on the tuned tasks of
+    ``tasks``, from ``rows_by_setting``."""
+    tasks = split_held_out(tasks)[0]
     names, baselines = {spec.name for spec in agents}, baseline_names(agents)
     chosen = {setting: [row for row in rows if row.name in names and PAGES[page](row.name, baselines)]
               for setting, rows in rows_by_setting.items()}
-    budget = next((cell.budget for rows in chosen.values() for row in rows for cell in row.cells.values()
-                   if cell.budget), 5)
+    budget = _budget([row for rows in chosen.values() for row in rows])
     lines = [f"Regret after {budget} trials on the test split (mean ± SE over contexts; the paper's Table 1 in "
              "brackets; \"–\": not run yet or not run here, with the reason in the notes):", ""]
     lines += regret_table(chosen, tasks)

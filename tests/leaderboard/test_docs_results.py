@@ -16,8 +16,8 @@ def test_each_page_shows_its_agents_from_the_result_files(tmp_path):
                chooses_tools=True)
     write_unit(tmp_path, "mbpo", "Launch", [context(0, [0.6]), context(1, [0.2])], paper_name="MBPO")
     rows, tasks = results_tables.collect_rows(AGENTS, tmp_path)
-    assert "Spillway" not in tasks  # the held-out tasks are the README's generalisation table
     phyplan = results_tables.block("docs/phyplan.md", rows, tasks, AGENTS)
+    assert "Spillway" not in phyplan  # the held-out tasks are the README's generalisation table
     ours = [line for line in phyplan.splitlines() if line.startswith("| phyplan | chooses | ideal |")]
     assert len(ours) == 1 and "| 0.12 ± 0.07 [0.05] |" in ours[0]  # regrets 0.05 and 0.2: mean 0.125, SE 0.075
     assert "| phyplan | ideal | – | 50 % |" in phyplan  # Bounce not run; one of two Launch contexts reached the goal

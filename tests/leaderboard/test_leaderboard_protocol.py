@@ -9,9 +9,10 @@ from pathlib import Path
 
 import pytest
 
+from benchmarks import results_tables
 from phyplan_agents import get_agent
 from phyplan_agents.eval import configuration, results
-from phyplan_agents.eval.cli import add_run_arguments, parse_tasks
+from phyplan_agents.eval.cli import add_run_arguments
 from phyplan_agents.eval.contexts import CONTEXT_SEED
 from phyplan_agents.eval.registry import AgentSpec, registered_agents
 from phyplan_agents.leaderboard import adaptation, aggregate, claims, cli, report
@@ -205,11 +206,8 @@ def test_the_readme_table_equals_the_committed_results():
     committed = REPO / COMMITTED_ROOT
     if cli.README_BEGIN not in readme or not any(committed.glob("**/seed*.json")):
         pytest.skip("no committed results yet (leaderboard_results/): nothing to compare the README with")
-    preset = PRESETS["paper"]
     agents = registered_agents()
-    tasks = parse_tasks(list(preset.tasks))  # the held-out tasks too: their generalisation sections
-    rows = {setting: aggregate.collect(results.setting_root(committed, setting), "test", agents, tasks, preset.seeds,
-                                       preset.contexts, unregistered=True) for setting in preset.settings}
+    rows, tasks = results_tables.collect_rows(agents, committed)  # the held-out tasks too: their sections
     assert cli.readme_block(readme) == cli.summary_markdown(rows, tasks, cli.baseline_names(agents))
 
 
